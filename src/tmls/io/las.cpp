@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <cstring>
 #include <stdexcept>
+#include <tuple>
 
 #include "tmls/core/error.hpp"
 #include "tmls/io/atomic_file.hpp"
@@ -22,25 +23,6 @@ static_assert(std::endian::native == std::endian::little, "LAS I/O assumes a lit
 namespace tmls {
 namespace {
 
-// Public header block, LAS 1.4 R15 table 3: byte offsets of the fields.
-namespace hdr {
-constexpr std::size_t kSignature = 0, kFileSourceId = 4, kGlobalEncoding = 6, kVersionMajor = 24,
-                      kVersionMinor = 25, kSystemId = 26, kSoftware = 58, kDay = 90, kYear = 92,
-                      kHeaderSize = 94, kOffsetToPoints = 96, kVlrCount = 100, kFormat = 104,
-                      kRecordLength = 105, kLegacyCount = 107, kLegacyByReturn = 111, kScale = 131,
-                      kOffset = 155, kMaxX = 179, kMinX = 187, kMaxY = 195, kMinY = 203, kMaxZ = 211,
-                      kMinZ = 219, kWaveformStart = 227, kEvlrStart = 235, kEvlrCount = 243,
-                      kCount = 247, kByReturn = 255;
-constexpr std::size_t kSize12 = 227, kSize13 = 235, kSize14 = 375;
-}  // namespace hdr
-
-constexpr std::size_t kVlrHeaderSize = 54;
-constexpr std::size_t kEvlrHeaderSize = 60;
-constexpr std::size_t kExtraBytesDescriptorSize = 192;
-constexpr std::uint16_t kWktRecordId = 2112;
-constexpr std::uint16_t kExtraBytesRecordId = 4;
-constexpr std::uint16_t kGlobalEncodingAdjustedGpsTime = 1u << 0;
-constexpr std::uint16_t kGlobalEncodingWkt = 1u << 4;
 constexpr double kScanAngleUnitDeg = 0.006;  // format 6-10 scan angle unit
 constexpr std::size_t kFormat6Length = 30;
 
@@ -53,40 +35,6 @@ T get(const std::uint8_t* p) {
 template <typename T>
 void put(std::uint8_t* p, T v) {
   std::memcpy(p, &v, sizeof(T));
-}
-
-std::string get_text(const std::uint8_t* p, std::size_t n) {
-  std::string s(reinterpret_cast<const char*>(p), n);
-  s.resize(std::strlen(s.c_str()));
-  return s;
-}
-// NUL padded; with `terminated` at least one NUL is kept at the end.
-void put_text(std::uint8_t* p, std::size_t n, const std::string& s, bool terminated = true) {
-  std::memset(p, 0, n);
-  std::memcpy(p, s.data(), std::min(s.size(), terminated ? n - 1 : n));
-}
-
-// Record length of each supported point format, without extra bytes.
-std::size_t base_record_length(unsigned format) {
-  switch (format) {
-    case 0: return 20;
-    case 1: return 28;
-    case 2: return 26;
-    case 3: return 34;
-    case 6: return 30;
-    case 7: return 36;
-    default: return 0;
-  }
-}
-
-// Size of one extra-bytes field from its data type (R15 table 24); 0 = unknown.
-std::size_t extra_bytes_size(unsigned data_type, unsigned options) {
-  static constexpr std::size_t kSizes[] = {0, 1, 1, 2, 2, 4, 4, 8, 8, 4, 8};
-  if (data_type == 0) return options;  // undocumented bytes: options holds the count
-  if (data_type <= 10) return kSizes[data_type];
-  if (data_type <= 20) return 2 * kSizes[data_type - 10];  // deprecated arrays of 2
-  if (data_type <= 30) return 3 * kSizes[data_type - 20];  // deprecated arrays of 3
-  return 0;
 }
 
 // Round half to even without a libm call (nearbyint is a call at the x86-64 baseline,
@@ -157,33 +105,18 @@ LasWriter::LasWriter(const std::filesystem::path& path, LasWriterOptions options
   m.hi.fill(std::numeric_limits<std::int32_t>::min());
 
   // Header placeholder, then the VLRs; close() rewrites the header with the totals.
-  std::vector<std::uint8_t> head(hdr::kSize14, 0);
-  auto add_vlr = [&](const char* user_id, std::uint16_t record_id, const char* description,
-                     const std::vector<std::uint8_t>& payload) {
-    if (payload.size() > 0xFFFF) {
-      throw std::invalid_argument(fmt::format("LasWriter {}: VLR payload over 65535 bytes", path.string()));
-    }
-    std::uint8_t vh[kVlrHeaderSize] = {};
-    put_text(vh + 2, 16, user_id, false);  // char[16], NUL padded, no terminator needed
-    put<std::uint16_t>(vh + 18, record_id);
-    put<std::uint16_t>(vh + 20, static_cast<std::uint16_t>(payload.size()));
-    put_text(vh + 22, 32, description);
-    head.insert(head.end(), vh, vh + kVlrHeaderSize);
-    head.insert(head.end(), payload.begin(), payload.end());
-    ++m.vlr_count;
-  };
+  std::vector<std::uint8_t> head(las_hdr::kSize14, 0);
   if (!m.options.wkt.empty()) {
     std::vector<std::uint8_t> wkt(m.options.wkt.begin(), m.options.wkt.end());
     wkt.push_back(0);  // R15: null-terminated string
-    add_vlr("LASF_Projection", kWktRecordId, "OGC WKT coordinate system", wkt);
+    LasRecord::make(kLasProjectionUserId, kLasWktRecordId, "OGC WKT coordinate system", std::move(wkt)).serialize(head);
+    ++m.vlr_count;
   }
   if (m.options.chainage_extra_bytes) {
-    std::vector<std::uint8_t> d(kExtraBytesDescriptorSize, 0);
-    d[2] = 10;  // data_type double
-    d[3] = 0;   // options: no no_data, min, max, scale or offset
-    put_text(d.data() + 4, 32, "chainage");
-    put_text(d.data() + 160, 32, "chainage of the trolley, m");
-    add_vlr("LASF_Spec", kExtraBytesRecordId, "Extra Bytes", d);
+    LasRecord::make(kLasSpecUserId, kLasExtraBytesRecordId, "Extra Bytes",
+                    LasExtraBytesField::descriptor("chainage", las_extra::kDouble, "chainage of the trolley, m"))
+        .serialize(head);
+    ++m.vlr_count;
   }
   m.offset_to_points = static_cast<std::uint32_t>(head.size());
   m.file.write(head.data(), head.size());
@@ -262,47 +195,30 @@ std::uint64_t LasWriter::count() const { return impl_->count; }
 void LasWriter::close() {
   Impl& m = *impl_;
   if (m.closed) return;
-  std::uint8_t h[hdr::kSize14] = {};
-  std::memcpy(h + hdr::kSignature, "LASF", 4);
-  put<std::uint16_t>(h + hdr::kFileSourceId, m.options.file_source_id);
+  LasHeader h;
+  h.file_source_id = m.options.file_source_id;
   // R15: the WKT bit must be set for point formats 6-10.
-  std::uint16_t encoding = kGlobalEncodingWkt;
-  if (m.options.adjusted_standard_gps_time) encoding |= kGlobalEncodingAdjustedGpsTime;
-  put<std::uint16_t>(h + hdr::kGlobalEncoding, encoding);
-  h[hdr::kVersionMajor] = 1;
-  h[hdr::kVersionMinor] = 4;
-  put_text(h + hdr::kSystemId, 32, m.options.system_identifier);
-  put_text(h + hdr::kSoftware, 32, m.options.generating_software);
-  const auto [day, year] = today_day_and_year();
-  put<std::uint16_t>(h + hdr::kDay, day);
-  put<std::uint16_t>(h + hdr::kYear, year);
-  put<std::uint16_t>(h + hdr::kHeaderSize, static_cast<std::uint16_t>(hdr::kSize14));
-  put<std::uint32_t>(h + hdr::kOffsetToPoints, m.offset_to_points);
-  put<std::uint32_t>(h + hdr::kVlrCount, m.vlr_count);
-  h[hdr::kFormat] = 6;
-  put<std::uint16_t>(h + hdr::kRecordLength, static_cast<std::uint16_t>(m.record_length));
-  // Legacy counts (kLegacyCount, kLegacyByReturn) stay 0 for format 6 (R15).
-  for (int k = 0; k < 3; ++k) {
-    put<double>(h + hdr::kScale + 8 * k, m.options.scale[k]);
-    put<double>(h + hdr::kOffset + 8 * k, m.offset[k]);
-  }
-  Vec3 lo = Vec3::Zero(), hi = Vec3::Zero();
+  h.global_encoding = kLasWkt | (m.options.adjusted_standard_gps_time ? kLasAdjustedStandardGpsTime : 0);
+  h.system_identifier = m.options.system_identifier;
+  h.generating_software = m.options.generating_software;
+  std::tie(h.creation_day, h.creation_year) = today_day_and_year();
+  h.offset_to_point_data = m.offset_to_points;
+  h.vlr_count = m.vlr_count;
+  h.point_format = 6;
+  h.point_record_length = static_cast<std::uint16_t>(m.record_length);
+  h.point_count = m.count;
+  h.points_by_return = m.by_return;
+  h.scale = m.options.scale;
+  h.offset = m.offset;
   if (m.count > 0) {
     for (int k = 0; k < 3; ++k) {
-      lo[k] = m.lo[k] * m.options.scale[k] + m.offset[k];
-      hi[k] = m.hi[k] * m.options.scale[k] + m.offset[k];
+      h.min[k] = m.lo[k] * m.options.scale[k] + m.offset[k];
+      h.max[k] = m.hi[k] * m.options.scale[k] + m.offset[k];
     }
   }
-  put<double>(h + hdr::kMaxX, hi.x());
-  put<double>(h + hdr::kMinX, lo.x());
-  put<double>(h + hdr::kMaxY, hi.y());
-  put<double>(h + hdr::kMinY, lo.y());
-  put<double>(h + hdr::kMaxZ, hi.z());
-  put<double>(h + hdr::kMinZ, lo.z());
-  put<std::uint64_t>(h + hdr::kCount, m.count);
-  for (int k = 0; k < 15; ++k) put<std::uint64_t>(h + hdr::kByReturn + 8 * k, m.by_return[k]);
+  const std::vector<std::uint8_t> bytes = h.serialize();
   m.file.seek(0);
-  m.file.write(h, sizeof h);
+  m.file.write(bytes.data(), bytes.size());
   m.file.commit();
   m.closed = true;
 }
@@ -369,26 +285,42 @@ struct LasReader::Impl {
     }
   }
 
-  void parse_extra_bytes(const std::vector<std::uint8_t>& payload) {
-    std::size_t at = base_length;
-    for (std::size_t d = 0; d + kExtraBytesDescriptorSize <= payload.size(); d += kExtraBytesDescriptorSize) {
-      const std::uint8_t* e = payload.data() + d;
-      const unsigned type = e[2];
-      const std::string name = get_text(e + 4, 32);
-      if (name == "chainage" && type == 10 && at + 8 <= info.point_record_length) {
-        chainage_at = static_cast<std::ptrdiff_t>(at);
-        info.has_chainage = true;
+  void parse_record(const LasRecordHeader& record, const std::vector<std::uint8_t>& payload) {
+    if (record.is(kLasProjectionUserId, kLasWktRecordId)) {
+      info.wkt.assign(payload.begin(), std::find(payload.begin(), payload.end(), std::uint8_t{0}));
+    } else if (record.is(kLasSpecUserId, kLasExtraBytesRecordId)) {
+      for (const LasExtraBytesField& f : LasExtraBytesField::parse(payload, base_length)) {
+        if (f.name == "chainage" && f.data_type == las_extra::kDouble &&
+            f.record_offset + sizeof(double) <= info.point_record_length) {
+          chainage_at = static_cast<std::ptrdiff_t>(f.record_offset);
+          info.has_chainage = true;
+        }
       }
-      at += extra_bytes_size(type, e[3]);
     }
   }
 
-  void parse_record(const std::string& user_id, std::uint16_t record_id, const std::vector<std::uint8_t>& payload) {
-    if (user_id == "LASF_Projection" && record_id == kWktRecordId) {
-      info.wkt.assign(payload.begin(), payload.end());
-      info.wkt.resize(std::strlen(info.wkt.c_str()));
-    } else if (user_id == "LASF_Spec" && record_id == kExtraBytesRecordId) {
-      parse_extra_bytes(payload);
+  // (E)VLRs from `pos` on, `count` of them, ending by `end`; keeps the ones TMLS uses.
+  void read_records(std::uint64_t pos, std::uint32_t count, std::uint64_t end, bool extended) {
+    const char* kind = extended ? "EVLR" : "VLR";
+    const std::size_t head_size = extended ? las_evlr::kHeaderSize : las_vlr::kHeaderSize;
+    for (std::uint32_t v = 0; v < count; ++v) {
+      const std::string limit =
+          extended ? std::string("the end of the file") : fmt::format("the offset to point data {}", end);
+      if (head_size > end || pos > end - head_size) fail(fmt::format("{} {} of {} runs past {}", kind, v + 1, count, limit));
+      std::uint8_t head[las_evlr::kHeaderSize];
+      read_at(pos, head, head_size, extended ? "EVLR header" : "VLR header");
+      const LasRecordHeader record = LasRecordHeader::parse({head, head_size}, extended);
+      if (record.length > end - pos - head_size) {
+        fail(fmt::format("{} {} of {} ({} bytes) runs past {}", kind, v + 1, count, record.length, limit));
+      }
+      const bool wanted = record.is(kLasProjectionUserId, kLasWktRecordId) ||
+                          (!extended && record.is(kLasSpecUserId, kLasExtraBytesRecordId));
+      if (wanted) {
+        std::vector<std::uint8_t> payload(record.length);
+        if (record.length > 0) read_at(pos + head_size, payload.data(), payload.size(), kind);
+        parse_record(record, payload);
+      }
+      pos += head_size + record.length;
     }
   }
 };
@@ -404,119 +336,19 @@ LasReader::LasReader(const std::filesystem::path& path) : impl_(std::make_unique
   m.fp = std::fopen(m.file.c_str(), "rb");
   if (!m.fp) m.fail(fmt::format("cannot open: {}", std::strerror(errno)));
 
-  std::uint8_t h[hdr::kSize14] = {};
+  std::uint8_t h[las_hdr::kSize14] = {};
   const std::size_t got = std::fread(h, 1, sizeof h, m.fp);
-  if (got < 4 || std::memcmp(h, "LASF", 4) != 0) {
-    std::string sig;
-    for (std::size_t k = 0; k < std::min<std::size_t>(got, 4); ++k) {
-      sig += std::isprint(h[k]) ? static_cast<char>(h[k]) : '?';
-    }
-    m.fail(fmt::format("not a LAS file: the signature is '{}', expected 'LASF'", sig));
-  }
+  static_cast<LasHeader&>(m.info) = LasHeader::parse({h, got}, file_size, m.file);
   LasHeaderInfo& info = m.info;
-  info.version_major = h[hdr::kVersionMajor];
-  info.version_minor = h[hdr::kVersionMinor];
-  if (info.version_major != 1 || info.version_minor < 2 || info.version_minor > 4) {
-    m.fail(fmt::format("unsupported LAS version {}.{} (TMLS reads 1.2 to 1.4)", info.version_major,
-                       info.version_minor));
-  }
-  const std::size_t min_header = info.version_minor == 2   ? hdr::kSize12
-                                 : info.version_minor == 3 ? hdr::kSize13
-                                                           : hdr::kSize14;
-  if (got < min_header) {
-    m.fail(fmt::format("file of {} bytes is shorter than a LAS {}.{} header ({} bytes)", file_size,
-                       info.version_major, info.version_minor, min_header));
-  }
-  info.header_size = get<std::uint16_t>(h + hdr::kHeaderSize);
-  info.offset_to_point_data = get<std::uint32_t>(h + hdr::kOffsetToPoints);
-  const std::uint32_t vlr_count = get<std::uint32_t>(h + hdr::kVlrCount);
-  const std::uint8_t format_byte = h[hdr::kFormat];
-  info.point_record_length = get<std::uint16_t>(h + hdr::kRecordLength);
-  info.global_encoding = get<std::uint16_t>(h + hdr::kGlobalEncoding);
-  info.file_source_id = get<std::uint16_t>(h + hdr::kFileSourceId);
-  info.system_identifier = get_text(h + hdr::kSystemId, 32);
-  info.generating_software = get_text(h + hdr::kSoftware, 32);
-  info.creation_day = get<std::uint16_t>(h + hdr::kDay);
-  info.creation_year = get<std::uint16_t>(h + hdr::kYear);
-  for (int k = 0; k < 3; ++k) {
-    info.scale[k] = get<double>(h + hdr::kScale + 8 * k);
-    info.offset[k] = get<double>(h + hdr::kOffset + 8 * k);
-  }
-  info.max = Vec3(get<double>(h + hdr::kMaxX), get<double>(h + hdr::kMaxY), get<double>(h + hdr::kMaxZ));
-  info.min = Vec3(get<double>(h + hdr::kMinX), get<double>(h + hdr::kMinY), get<double>(h + hdr::kMinZ));
-
-  if (info.header_size < min_header) {
-    m.fail(fmt::format("header size {} is too small for LAS {}.{} (at least {} bytes)", info.header_size,
-                       info.version_major, info.version_minor, min_header));
-  }
-  if (info.offset_to_point_data < info.header_size || info.offset_to_point_data > file_size) {
-    m.fail(fmt::format("offset to point data {} disagrees with the header size {} and the file size {}",
-                       info.offset_to_point_data, info.header_size, file_size));
-  }
-  if (format_byte & 0x80) m.fail(fmt::format("compressed (LAZ) point data, format {}, is not supported", format_byte & 0x3F));
-  info.point_format = format_byte & 0x3F;  // bit 6: old LAZ marker, ignored
-  m.base_length = base_record_length(info.point_format);
-  if (m.base_length == 0) {
-    m.fail(fmt::format("unsupported point data record format {} (TMLS reads 0, 1, 2, 3, 6 and 7)", info.point_format));
-  }
-  if (info.point_format >= 6 && info.version_minor < 4) {
-    m.fail(fmt::format("point format {} needs LAS 1.4, the file says {}.{}", info.point_format,
-                       info.version_major, info.version_minor));
-  }
-  if (info.point_record_length < m.base_length) {
-    m.fail(fmt::format("point record length {} is shorter than format {} needs ({} bytes)",
-                       info.point_record_length, info.point_format, m.base_length));
-  }
-  for (int k = 0; k < 3; ++k) {
-    if (!(info.scale[k] > 0.0) || !std::isfinite(info.scale[k]) || !std::isfinite(info.offset[k])) {
-      m.fail(fmt::format("invalid scale {} or offset {} for {}", info.scale[k], info.offset[k], "XYZ"[k]));
-    }
-  }
-
-  // Counts: LAS 1.4 has 64-bit ones (the legacy ones are 0 for formats 6-10).
-  const std::uint32_t legacy_count = get<std::uint32_t>(h + hdr::kLegacyCount);
-  info.point_count = legacy_count;
-  for (int k = 0; k < 5; ++k) info.points_by_return[k] = get<std::uint32_t>(h + hdr::kLegacyByReturn + 4 * k);
-  std::uint64_t evlr_start = 0;
-  std::uint32_t evlr_count = 0;
-  if (info.version_minor >= 4) {
-    const std::uint64_t count64 = get<std::uint64_t>(h + hdr::kCount);
-    if (count64 != 0 || legacy_count == 0) {
-      info.point_count = count64;
-      for (int k = 0; k < 15; ++k) info.points_by_return[k] = get<std::uint64_t>(h + hdr::kByReturn + 8 * k);
-    }
-    evlr_start = get<std::uint64_t>(h + hdr::kEvlrStart);
-    evlr_count = get<std::uint32_t>(h + hdr::kEvlrCount);
-  }
-  std::uint64_t waveform_start = info.version_minor >= 3 ? get<std::uint64_t>(h + hdr::kWaveformStart) : 0;
+  info.validate(file_size, m.file);
+  m.base_length = las_point_format_length(info.point_format);
 
   // VLRs lie between the header and the point data.
-  std::uint64_t pos = info.header_size;
-  for (std::uint32_t v = 0; v < vlr_count; ++v) {
-    if (pos + kVlrHeaderSize > info.offset_to_point_data) {
-      m.fail(fmt::format("VLR {} of {} runs past the offset to point data {}", v + 1, vlr_count,
-                         info.offset_to_point_data));
-    }
-    std::uint8_t vh[kVlrHeaderSize];
-    m.read_at(pos, vh, sizeof vh, "VLR header");
-    const std::uint16_t length = get<std::uint16_t>(vh + 20);
-    if (pos + kVlrHeaderSize + length > info.offset_to_point_data) {
-      m.fail(fmt::format("VLR {} of {} ({} bytes) runs past the offset to point data {}", v + 1, vlr_count, length,
-                         info.offset_to_point_data));
-    }
-    std::vector<std::uint8_t> payload(length);
-    if (length > 0) m.read_at(pos + kVlrHeaderSize, payload.data(), length, "VLR");
-    m.parse_record(get_text(vh + 2, 16), get<std::uint16_t>(vh + 18), payload);
-    pos += kVlrHeaderSize + length;
-  }
+  m.read_records(info.header_size, info.vlr_count, info.offset_to_point_data, false);
 
   // The point data must fill exactly the space up to the EVLRs / waveform data, or
   // the end of the file.
-  std::uint64_t data_end = file_size;
-  if (evlr_count > 0 && evlr_start >= info.offset_to_point_data && evlr_start <= file_size) data_end = evlr_start;
-  if (waveform_start >= info.offset_to_point_data && waveform_start > 0 && waveform_start < data_end) {
-    data_end = waveform_start;
-  }
+  const std::uint64_t data_end = info.point_data_end(file_size);
   const std::uint64_t available = data_end - info.offset_to_point_data;
   const std::uint64_t rl = info.point_record_length;
   const std::uint64_t complete = available / rl;
@@ -533,25 +365,8 @@ LasReader::LasReader(const std::filesystem::path& path) : impl_(std::make_unique
   }
 
   // EVLRs (LAS 1.4) may carry the WKT too.
-  if (evlr_count > 0 && evlr_start >= info.offset_to_point_data) {
-    pos = evlr_start;
-    for (std::uint32_t v = 0; v < evlr_count; ++v) {
-      if (pos + kEvlrHeaderSize > file_size) m.fail(fmt::format("EVLR {} of {} runs past the end of the file", v + 1, evlr_count));
-      std::uint8_t eh[kEvlrHeaderSize];
-      m.read_at(pos, eh, sizeof eh, "EVLR header");
-      const std::uint64_t length = get<std::uint64_t>(eh + 20);
-      if (length > file_size - pos - kEvlrHeaderSize) {
-        m.fail(fmt::format("EVLR {} of {} runs past the end of the file", v + 1, evlr_count));
-      }
-      const std::string user_id = get_text(eh + 2, 16);
-      const std::uint16_t record_id = get<std::uint16_t>(eh + 18);
-      if (user_id == "LASF_Projection" && record_id == kWktRecordId) {
-        std::vector<std::uint8_t> payload(length);
-        if (length > 0) m.read_at(pos + kEvlrHeaderSize, payload.data(), length, "EVLR");
-        m.parse_record(user_id, record_id, payload);
-      }
-      pos += kEvlrHeaderSize + length;
-    }
+  if (info.evlr_count > 0 && info.evlr_start >= info.offset_to_point_data) {
+    m.read_records(info.evlr_start, info.evlr_count, file_size, true);
   }
   rewind();
 }

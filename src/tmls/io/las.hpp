@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "tmls/core/rotation.hpp"
+#include "tmls/io/las_header.hpp"
 
 namespace tmls {
 
@@ -29,26 +30,9 @@ struct LasPoint {
   double chainage_m = std::numeric_limits<double>::quiet_NaN();  // extra-bytes field "chainage"
 };
 
-struct LasHeaderInfo {
-  std::uint8_t version_major = 1;
-  std::uint8_t version_minor = 4;
-  std::uint8_t point_format = 6;
-  std::uint16_t point_record_length = 30;
-  std::uint16_t header_size = 375;
-  std::uint32_t offset_to_point_data = 375;
-  std::uint16_t global_encoding = 0;
-  std::uint16_t file_source_id = 0;
-  std::string system_identifier;
-  std::string generating_software;
-  std::uint16_t creation_day = 0;
-  std::uint16_t creation_year = 0;
-  std::uint64_t point_count = 0;
-  std::array<std::uint64_t, 15> points_by_return{};
-  Vec3 scale = Vec3::Constant(0.0001);
-  Vec3 offset = Vec3::Zero();
-  Vec3 min = Vec3::Zero();
-  Vec3 max = Vec3::Zero();
-  std::string wkt;                 // OGC WKT from the LASF_Projection 2112 VLR, "" if none
+// The header block plus what the reader found in the records.
+struct LasHeaderInfo : LasHeader {
+  std::string wkt;                 // OGC WKT from the LASF_Projection 2112 (E)VLR, "" if none
   bool has_chainage = false;       // an extra-bytes double named "chainage"
 };
 
