@@ -2,7 +2,10 @@
 // against their truth, several seeds, dead reckoning alone and both methods.
 //
 //   nav_accuracy_bench [--scenario paper-260m|metro-2km] [--seeds 1,2,3] [--controls-every K]
+//                      [--config FILE]
 //
+// --config FILE applies a scenario file on top of the scenario (e.g.
+// scenarios/realistic-trolley.toml for the realistic trolley).
 // --controls-every K keeps every K-th control target position (K = 3 on metro-2km:
 // pairs every 450 m instead of 150 m). Prints a Markdown table in millimetres.
 // Uses $TMPDIR/tmls_nav_accuracy/ as scratch for the simulator's output (removed after reading).
@@ -31,9 +34,13 @@ struct Survey {
   Trajectory truth;
 };
 
-Survey simulate(const std::string& scenario, std::uint64_t seed) {
+Survey simulate(const std::string& scenario, std::uint64_t seed, const std::string& config_file) {
   const fs::path out = fs::temp_directory_path() / "tmls_nav_accuracy" / (scenario + "-" + std::to_string(seed));
   sim::ScenarioConfig c = sim::make_scenario(scenario, seed);
+  if (!config_file.empty()) {
+    sim::apply_scenario_file(c, config_file);
+    c.seed = seed;
+  }
   c.write_scan = false;
   c.write_target_observations = true;
   c.write_calibration_files = false;
@@ -74,6 +81,7 @@ int main(int argc, char** argv) {
   std::string scenario = "paper-260m";
   std::vector<std::uint64_t> seeds = {1, 2, 3};
   int every = 1;
+  std::string config_file;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i], v = argv[i + 1];
     if (a == "--scenario") {
@@ -83,6 +91,8 @@ int main(int argc, char** argv) {
       std::stringstream ss(v);
       std::string x;
       while (std::getline(ss, x, ',')) seeds.push_back(std::stoull(x));
+    } else if (a == "--config") {
+      config_file = v;
     } else if (a == "--controls-every") {
       every = std::atoi(v.c_str());
     } else {
@@ -92,10 +102,11 @@ int main(int argc, char** argv) {
   }
   std::printf("| scenario | seed | method | lateral mean mm | lateral max mm | vertical mean mm | vertical max mm |\n");
   std::printf("|---|---|---|---|---|---|---|\n");
-  const std::string label = every > 1 ? scenario + " (controls every " + std::to_string(every) + ")" : scenario;
+  std::string label = every > 1 ? scenario + " (controls every " + std::to_string(every) + ")" : scenario;
+  if (!config_file.empty()) label += " + " + fs::path(config_file).stem().string();
   std::map<std::string, std::vector<nav::DeviationStats>> all;
   for (std::uint64_t seed : seeds) {
-    const Survey s = simulate(scenario, seed);
+    const Survey s = simulate(scenario, seed, config_file);
     const std::vector<TargetObservation> obs = every > 1 ? thin_controls(s, every) : s.data.target_observations;
     for (nav::Method m : {nav::Method::Paper, nav::Method::Default}) {
       nav::SolverOptions o;

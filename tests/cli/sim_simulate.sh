@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# tmls simulate (issue 3): a small survey from a scenario file, read back by tmls info;
+# tmls simulate: a small survey from a scenario file, read back by tmls info;
 # determinism by seed; bad input exits 2.
 # Usage: bash sim_simulate.sh TMLS_BINARY SOURCE_DIR BUILD_DIR
 set -u
@@ -68,6 +68,10 @@ expect_exit 0 info-no-scan -- "$TMLS" info "$WORK/c/survey"
 expect_exit 0 estimate -- "$TMLS" simulate --config "$SRC/scenarios/example.toml" --out "$WORK/e" --estimate
 grep -q "scan points" "$WORK/out" || fail "--estimate printed no size"
 [ ! -e "$WORK/e" ] || fail "--estimate wrote files"
+expect_exit 0 realistic -- "$TMLS" simulate --config "$SRC/scenarios/realistic-trolley.toml" --out "$WORK/r" --estimate
+printf '[trolley]\nmodel = "wobbly"\n' >"$WORK/trolley.toml"
+expect_exit 2 trolley-model -- "$TMLS" simulate --config "$WORK/trolley.toml" --out "$WORK/x"
+grep -q "trolley.model" "$WORK/err" || fail "the error does not name trolley.model: $(cat "$WORK/err")"
 
 # Bad input: exit code 2 with the file, line and key.
 expect_exit 2 unknown-scenario -- "$TMLS" simulate --scenario nowhere --out "$WORK/x"

@@ -73,6 +73,8 @@ TEST(SurveyConfig, WriteReadRoundTrip) {
   c.calibration.inclinometer_zero_roll_rad = deg_to_rad(0.015);
   c.calibration.inclinometer_zero_pitch_rad = deg_to_rad(-0.01);
   c.calibration.scanner_time_offset_s = -0.0125;
+  c.calibration.odometer_lever_arm_body = Vec3(0.0, 0.75, 0.0);
+  c.calibration.odometer_time_offset_s = 0.0375;
   c.sensors.odometer_scale = 0.0003;
   c.targets.diameter_m = 0.2;
   write_survey_config(c, dir / "survey.toml");
@@ -100,6 +102,8 @@ TEST(SurveyConfig, WriteReadRoundTrip) {
   EXPECT_NEAR(r.calibration.imu_mounting.pitch, c.calibration.imu_mounting.pitch, 1e-15);
   EXPECT_NEAR(r.calibration.inclinometer_zero_pitch_rad, c.calibration.inclinometer_zero_pitch_rad, 1e-15);
   EXPECT_DOUBLE_EQ(r.calibration.scanner_time_offset_s, -0.0125);
+  EXPECT_TRUE((r.calibration.odometer_lever_arm_body - Vec3(0.0, 0.75, 0.0)).isZero(1e-15));
+  EXPECT_DOUBLE_EQ(r.calibration.odometer_time_offset_s, 0.0375);
   EXPECT_NEAR(r.sensors.gyro_bias_rad_per_s, c.sensors.gyro_bias_rad_per_s, 1e-20);
   EXPECT_NEAR(r.sensors.angle_random_walk_rad_per_sqrt_s, c.sensors.angle_random_walk_rad_per_sqrt_s, 1e-20);
   EXPECT_DOUBLE_EQ(r.sensors.odometer_scale, 0.0003);

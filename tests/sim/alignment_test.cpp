@@ -1,4 +1,4 @@
-// Alignment geometry checked analytically (issue 3 item 7).
+// Alignment geometry checked analytically.
 #include "tmls/sim/alignment.hpp"
 
 #include <gtest/gtest.h>

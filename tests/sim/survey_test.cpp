@@ -1,5 +1,5 @@
 // A simulated survey read back with the project's readers, its scan rebuilt from the
-// truth (SPEC 1), and the statistics of its injected errors (issue 3 item 7).
+// truth (SPEC 1), and the statistics of its injected errors.
 #include <gtest/gtest.h>
 
 #include <algorithm>

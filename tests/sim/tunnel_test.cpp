@@ -1,4 +1,4 @@
-// Ray casting against the tunnel checked against exact distances (issue 3 item 7).
+// Ray casting against the tunnel checked against exact distances.
 #include "tmls/sim/tunnel.hpp"
 
 #include <gtest/gtest.h>

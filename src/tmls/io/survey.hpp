@@ -46,6 +46,10 @@ struct Calibration {
   double inclinometer_zero_pitch_rad = 0.0;
   double scanner_time_offset_s = 0.0;                 // survey time = scanner time + offset
   Vec3 prism_lever_arm_body = Vec3(0.0, 0.0, 1.2);    // prism centre in b, m
+  // Where the odometer wheel touches its rail, in b (SPEC 2: ds = ds_wheel - y dpsi);
+  // zero = a wheel on the track centre.
+  Vec3 odometer_lever_arm_body = Vec3::Zero();
+  double odometer_time_offset_s = 0.0;                // survey time = odometer time + offset
 };
 
 // [sensors], a-priori 1-sigma accuracies, SI units.

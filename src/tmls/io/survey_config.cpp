@@ -274,6 +274,10 @@ SurveyConfig read_survey_config(const fs::path& folder_or_toml, Feedback& feedba
     v3 = {c.prism_lever_arm_body.x(), c.prism_lever_arm_body.y(), c.prism_lever_arm_body.z()};
     s.numbers("prism_lever_arm_m", v3);
     c.prism_lever_arm_body = Vec3(v3[0], v3[1], v3[2]);
+    v3 = {c.odometer_lever_arm_body.x(), c.odometer_lever_arm_body.y(), c.odometer_lever_arm_body.z()};
+    s.numbers("odometer_lever_arm_m", v3);
+    c.odometer_lever_arm_body = Vec3(v3[0], v3[1], v3[2]);
+    s.number("odometer_time_offset_s", c.odometer_time_offset_s);
     s.warn_unknown(feedback);
   }
   {  // [sensors], 1 sigma
@@ -396,6 +400,8 @@ void write_survey_config(const SurveyConfig& config, const fs::path& toml_path) 
                      num(rad_to_deg(c.inclinometer_zero_pitch_rad)));
   out += fmt::format("scanner_time_offset_s = {}\n", num(c.scanner_time_offset_s));
   out += fmt::format("prism_lever_arm_m = {}\n", vec3(c.prism_lever_arm_body));
+  out += fmt::format("odometer_lever_arm_m = {}\n", vec3(c.odometer_lever_arm_body));
+  out += fmt::format("odometer_time_offset_s = {}\n", num(c.odometer_time_offset_s));
   out += "\n[sensors]\n";
   out += fmt::format("gyro_bias_deg_per_h = {}\n", num(rad_to_deg(a.gyro_bias_rad_per_s) * 3600.0));
   out += fmt::format("angle_random_walk_deg_per_sqrt_h = {}\n", num(rad_to_deg(a.angle_random_walk_rad_per_sqrt_s) * 60.0));

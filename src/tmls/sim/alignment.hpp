@@ -1,5 +1,5 @@
 #pragma once
-// The track centre line (issue 3 item 1): horizontal straights, clothoid spirals and
+// The track centre line: horizontal straights, clothoid spirals and
 // arcs, a vertical profile of grades with vertical curves, cant on curves.
 // Parameterised by the 3D arc length s, so that dr/ds is exactly the forward axis of
 // b without vibration (SPEC 1: forward = (sin h cos p, cos h cos p, sin p)).

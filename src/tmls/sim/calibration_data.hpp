@@ -1,8 +1,8 @@
 #pragma once
-// Simulated calibration measurements (issue 6 item 5): the three SPEC 5 files made
+// Simulated calibration measurements: the three SPEC 5 files made
 // from true calibration values plus measurement noise, so that the whole chain can be
 // run from calibration to point cloud, and so that tests/calib can check the
-// calibration against known truth. Owned by the calib engineer (docs/TEAM.md).
+// calibration against known truth.
 //
 //   void write_calibration_files(const CalibrationTruth&, const CalibrationNoise&,
 //                                unsigned seed, const std::filesystem::path& folder);
@@ -55,7 +55,7 @@ struct CalibrationTruth {
   CalibrationScene scene;
 };
 
-// 1 sigma of the measurements, SI units (issue 6 item 7).
+// 1 sigma of the measurements, SI units.
 struct CalibrationNoise {
   double station_m = 0.001;                  // total station, per coordinate axis
   double scanner_m = 0.0005;                 // reflector centres from the static scan, per axis

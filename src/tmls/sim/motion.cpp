@@ -99,6 +99,8 @@ double MotionProfile::acceleration(double t) const {
 TruthModel::TruthModel(const ScenarioConfig& config)
     : alignment_(config.alignment),
       motion_(config.motion, config.cruise_speed_m_s),
+      crab_(config.trolley, config.seed, config.motion.start_distance_m,
+            config.motion.start_distance_m + config.motion.travel_length_m),
       motion_config_(config.motion),
       meta_(config.survey),
       start_s_(config.motion.start_distance_m),
@@ -131,13 +133,19 @@ Pose TruthModel::pose(double t) const {
   Pose pose;
   pose.time_s = t;
   pose.chainage_m = chainage_of_s(s);
-  pose.attitude.heading = wrap_two_pi(a.heading + scale * motion_config_.vibration_heading_rad * wave(0));
+  pose.attitude.heading =
+      wrap_two_pi(a.heading + crab_.crab_rad(s, a.curvature) + scale * motion_config_.vibration_heading_rad * wave(0));
   pose.attitude.pitch = a.pitch + scale * motion_config_.vibration_pitch_rad * wave(1);
   pose.attitude.roll = a.roll + scale * motion_config_.vibration_roll_rad * wave(2);
   pose.position_nav = a.position_nav;
   pose.position_nav.z() += scale * motion_config_.vibration_vertical_m * wave(3);
   pose.R_nav_body = R_nav_from_attitude(pose.attitude);
   return pose;
+}
+
+double TruthModel::crab_rad(double t) const {
+  const double s = alignment_s(t);
+  return crab_.crab_rad(s, alignment_.at(s).curvature);
 }
 
 Vec3 TruthModel::acceleration_nav(double t, const Vec3& lever_arm_body) const {

@@ -1,5 +1,5 @@
 #pragma once
-// The trolley's motion (issue 3 item 3) and the true pose of b at any time: the
+// The trolley's motion and the true pose of b at any time: the
 // distance s(t) along the alignment (standing, cosine speed ramp, cruise with small
 // speed changes, cosine stop, standing) plus a small vibration of the attitude and
 // the height while moving.
@@ -8,6 +8,7 @@
 
 #include "tmls/core/trajectory.hpp"
 #include "tmls/sim/alignment.hpp"
+#include "tmls/sim/trolley.hpp"
 
 namespace tmls::sim {
 
@@ -22,6 +23,8 @@ class MotionProfile {
   double duration_s() const { return duration_; }
   double motion_begin_s() const { return config_.static_start_s; }
   double motion_end_s() const { return motion_end_; }
+  double cruise_begin_s() const { return cruise_begin_; }  // end of the start ramp
+  double cruise_end_s() const { return cruise_end_; }      // beginning of the stop ramp
   double travel_length_m() const { return config_.travel_length_m; }
   double cruise_speed_m_s() const { return cruise_; }
 
@@ -40,7 +43,8 @@ class MotionProfile {
   double motion_end_ = 0.0, duration_ = 0.0;
 };
 
-// The true pose of b (SPEC 1) at any time, chainage included.
+// The true pose of b (SPEC 1) at any time, chainage included: the position is the track
+// centre's, the attitude the body's (the track's turned by the crab, plus vibration).
 class TruthModel {
  public:
   TruthModel(const ScenarioConfig& config);
@@ -51,12 +55,15 @@ class TruthModel {
   double s_of_chainage(double chainage_m) const;
   const Alignment& alignment() const { return alignment_; }
   const MotionProfile& motion() const { return motion_; }
+  // Heading of b minus that of the track at t (docs/simulator.md "Trolley").
+  double crab_rad(double t) const;
   // Acceleration of a point fixed in b at lever arm l_body, in n (numerical, 2nd order).
   Vec3 acceleration_nav(double t, const Vec3& lever_arm_body) const;
 
  private:
   Alignment alignment_;
   MotionProfile motion_;
+  CrabModel crab_;
   MotionConfig motion_config_;
   SurveyMeta meta_;
   double start_s_ = 0.0;

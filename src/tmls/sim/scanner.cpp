@@ -176,7 +176,7 @@ std::uint64_t write_scan_las(const ScenarioConfig& c, const TruthModel& truth, c
   std::uint64_t next = 0;
   const unsigned threads = std::max(2u, std::thread::hardware_concurrency());
   // Chunks are simulated in parallel and written in order; at most 2 per thread in
-  // flight, so memory stays at a few tens of MB whatever the length (issue 3 item 6).
+  // flight, so memory stays at a few tens of MB whatever the length.
   tbb::parallel_pipeline(
       2 * threads,
       tbb::make_filter<void, std::uint64_t>(tbb::filter_mode::serial_in_order,

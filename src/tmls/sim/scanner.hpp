@@ -1,5 +1,5 @@
 #pragma once
-// The Z+F 5016 class profile scanner (issue 3 item 4): the beam turns in the s-frame
+// The Z+F 5016 class profile scanner: the beam turns in the s-frame
 // y-z plane, every point at its own time, points in the scanner frame (SPEC 1, 2).
 //
 //   beam direction in s at scan angle a: d_s = (0, -sin a, -cos a)

@@ -1,4 +1,4 @@
-// Built-in scenarios and the scenario TOML file (issue 3 item 5, docs/simulator.md).
+// Built-in scenarios and the scenario TOML file (docs/simulator.md).
 #include <fmt/format.h>
 
 #include <cmath>
@@ -331,6 +331,39 @@ void apply_scenario_file(ScenarioConfig& c, const std::filesystem::path& path) {
     }
     s.finish();
   }
+  if (const toml::table* t = subtable(root, doc, "trolley")) {
+    // Before the sensor tables: the preset sets their defaults, their keys then override it.
+    Section s(*t, "trolley", path);
+    if (const toml::node* n = s.get("model")) {
+      std::string model;
+      s.text("model", model);
+      if (model == "ideal") {
+        set_trolley_model(c, TrolleyModel::Ideal);
+      } else if (model == "realistic") {
+        set_trolley_model(c, TrolleyModel::Realistic);
+      } else {
+        s.fail(*n, "model", "expected \"ideal\" or \"realistic\"");
+      }
+    }
+    if (const toml::node* n = s.get("odometer_wheel")) {
+      std::string wheel;
+      s.text("odometer_wheel", wheel);
+      const double half_gauge = 0.5 * c.alignment.rail_head_distance_m;
+      if (wheel == "left") {
+        c.calibration.odometer_lever_arm_body = Vec3(0.0, half_gauge, 0.0);
+      } else if (wheel == "right") {
+        c.calibration.odometer_lever_arm_body = Vec3(0.0, -half_gauge, 0.0);
+      } else if (wheel == "centre") {
+        c.calibration.odometer_lever_arm_body = Vec3::Zero();
+      } else {
+        s.fail(*n, "odometer_wheel", "expected \"left\", \"right\" or \"centre\"");
+      }
+    }
+    s.number("crab_per_curvature_m", c.trolley.crab_per_curvature_m);
+    s.number("crab_wander_deg", c.trolley.crab_wander_sigma_rad, deg);
+    s.number("crab_wander_correlation_m", c.trolley.crab_wander_correlation_m);
+    s.finish();
+  }
   if (const toml::table* t = subtable(root, doc, "tunnel")) {
     Section s(*t, "tunnel", path);
     TunnelConfig& u = c.tunnel;
@@ -410,6 +443,10 @@ void apply_scenario_file(ScenarioConfig& c, const std::filesystem::path& path) {
       s.vec3("gyro_bias_error_deg_per_h", v, deg_per_h);
       m.gyro_bias_rad_per_s = v;
     }
+    s.number("attitude_wander_deg", m.attitude_wander_sigma_rad, deg);
+    s.number("attitude_wander_correlation_s", m.attitude_wander_correlation_s);
+    s.number("heading_step_deg", m.heading_step_rad, deg);
+    s.number("heading_step_time_s", m.heading_step_time_s);
     s.finish();
   }
   if (const toml::table* t = subtable(root, doc, "odometer")) {
@@ -422,6 +459,27 @@ void apply_scenario_file(ScenarioConfig& c, const std::filesystem::path& path) {
     s.number("latency_s", m.latency_s);
     s.number("slip_while_accelerating", m.slip_while_accelerating);
     s.number("slip_random_walk_m_per_sqrt_m", m.slip_random_walk_m_per_sqrt_m);
+    s.integer("slips_at_start", m.slips_at_start);
+    s.integer("slips_at_stop", m.slips_at_stop);
+    s.integer("slips_on_wet_rail", m.slips_on_wet_rail);
+    s.number("slip_size_min_m", m.slip_size_min_m);
+    s.number("slip_size_max_m", m.slip_size_max_m);
+    s.number("slip_duration_s", m.slip_duration_s);
+    s.number("scale_wander_sigma", m.scale_wander_sigma);
+    s.number("scale_wander_correlation_s", m.scale_wander_correlation_s);
+    s.number("scale_wear_per_km", m.scale_wear_per_km);
+    if (const toml::array* arr = s.array_of_tables("slip")) {
+      m.slip_events.clear();
+      for (std::size_t i = 0; i < arr->size(); ++i) {
+        Section e(*(*arr)[i].as_table(), fmt::format("odometer.slip[{}]", i + 1), path);
+        OdometerSlip slip;
+        e.number("time_s", slip.time_s);
+        e.number("size_m", slip.size_m);
+        e.number("duration_s", slip.duration_s);
+        e.finish();
+        m.slip_events.push_back(slip);
+      }
+    }
     s.finish();
   }
   if (const toml::table* t = subtable(root, doc, "inclinometer")) {
@@ -483,6 +541,15 @@ void apply_scenario_file(ScenarioConfig& c, const std::filesystem::path& path) {
     }
     s.number("scanner_time_offset_s", m.scanner_time_offset_s);
     s.vec3("prism_lever_arm_m", m.prism_lever_arm_body);
+    s.vec3("odometer_lever_arm_m", m.odometer_lever_arm_body);
+    s.number("odometer_time_offset_s", m.odometer_time_offset_s);
+    if (s.get("declared_odometer_lever_arm_m")) {
+      Vec3 v = m.odometer_lever_arm_body;
+      s.vec3("declared_odometer_lever_arm_m", v);
+      m.declared_odometer_lever_arm_body = v;
+    }
+    s.optional_number("declared_scanner_time_offset_s", m.declared_scanner_time_offset_s);
+    s.optional_number("declared_odometer_time_offset_s", m.declared_odometer_time_offset_s);
     s.number("lever_arm_residual_m", m.lever_arm_residual_m);
     s.number("boresight_residual_deg", m.boresight_residual_rad, deg);
     s.number("mounting_residual_deg", m.mounting_residual_rad, deg);
@@ -524,6 +591,21 @@ void ScenarioConfig::validate() const {
   require(scanner.field_of_view_rad > 0.0 && scanner.field_of_view_rad <= kTwoPi, "field_of_view_deg in (0, 360]");
   require(scanner.min_range_m >= 0.0 && scanner.max_range_m > scanner.min_range_m, "scanner ranges");
   require(inclinometer.lowpass_tau_s > 0.0, "inclinometer lowpass_tau_s must be > 0");
+  require(odometer.slips_at_start >= 0 && odometer.slips_at_stop >= 0 && odometer.slips_on_wet_rail >= 0,
+          "odometer slip counts must be >= 0");
+  require(odometer.slip_size_min_m >= 0.0 && odometer.slip_size_max_m >= odometer.slip_size_min_m,
+          "odometer slip sizes: 0 <= slip_size_min_m <= slip_size_max_m");
+  require(odometer.slip_duration_s > 0.0, "odometer slip_duration_s must be > 0");
+  for (const OdometerSlip& slip : odometer.slip_events) {
+    require(slip.duration_s > 0.0 && slip.time_s >= 0.0, "odometer slip: time_s >= 0 and duration_s > 0");
+  }
+  require(odometer.scale_wander_sigma >= 0.0 && odometer.scale_wander_correlation_s > 0.0,
+          "odometer scale wander: sigma >= 0, correlation > 0");
+  require(imu.attitude_wander_sigma_rad >= 0.0 && imu.attitude_wander_correlation_s > 0.0,
+          "imu attitude wander: sigma >= 0, correlation > 0");
+  require(trolley.crab_wander_sigma_rad >= 0.0 && trolley.crab_wander_correlation_m > 0.0,
+          "trolley crab wander: sigma >= 0, correlation > 0");
+  require(std::abs(calibration.odometer_lever_arm_body.y()) <= 2.0, "odometer_lever_arm_m: |y| must be <= 2 m");
   std::set<std::string> ids;
   for (const TargetPlacement& t : targets) {
     require(!t.id.empty() && t.id.find_first_of(", \t\"") == std::string::npos,

@@ -6,6 +6,7 @@
 
 #include "tmls/core/angles.hpp"
 #include "tmls/sim/csv_stream.hpp"
+#include "tmls/sim/odometer.hpp"
 
 namespace tmls::sim {
 namespace {
@@ -19,25 +20,6 @@ double draw(std::mt19937_64& rng, double sigma, const std::optional<double>& fix
 }
 
 double quantise(double value, double step) { return step > 0.0 ? std::round(value / step) * step : value; }
-
-// First-order Gauss-Markov noise of standard deviation sigma and correlation time tau.
-class GaussMarkov {
- public:
-  GaussMarkov(double sigma, double tau_s, double dt_s, std::mt19937_64& rng)
-      : sigma_(sigma), phi_(std::exp(-dt_s / tau_s)), rng_(rng) {
-    value_ = sigma_ * n_(rng_);
-  }
-  double next() {
-    value_ = phi_ * value_ + sigma_ * std::sqrt(1.0 - phi_ * phi_) * n_(rng_);
-    return value_;
-  }
-
- private:
-  double sigma_, phi_;
-  std::mt19937_64& rng_;
-  std::normal_distribution<double> n_{0.0, 1.0};
-  double value_ = 0.0;
-};
 
 }  // namespace
 
@@ -85,6 +67,17 @@ InjectedErrors draw_errors(const ScenarioConfig& c) {
   e.nominal_inclinometer_zero_pitch_rad =
       cal.inclinometer_zero_pitch_rad + cal.inclinometer_zero_residual_rad * n(rng);
   e.nominal_scanner_time_offset_s = cal.scanner_time_offset_s + cal.time_offset_residual_s * n(rng);
+  // Drawn after the others, so that adding them left the earlier draws of a seed alone.
+  e.nominal_odometer_time_offset_s = cal.odometer_time_offset_s + cal.time_offset_residual_s * n(rng);
+  if (cal.declared_scanner_time_offset_s) e.nominal_scanner_time_offset_s = *cal.declared_scanner_time_offset_s;
+  if (cal.declared_odometer_time_offset_s) e.nominal_odometer_time_offset_s = *cal.declared_odometer_time_offset_s;
+  e.nominal_odometer_lever_arm_body = cal.declared_odometer_lever_arm_body.value_or(cal.odometer_lever_arm_body);
+  const MotionProfile motion(c.motion, c.cruise_speed_m_s);
+  e.slips = make_slip_events(c, motion);
+  if (c.imu.heading_step_rad != 0.0) {
+    e.heading_step_time_s = c.imu.heading_step_time_s >= 0.0 ? c.imu.heading_step_time_s
+                                                              : 0.5 * (motion.motion_begin_s() + motion.motion_end_s());
+  }
   return e;
 }
 
@@ -108,6 +101,14 @@ void write_imu_csv(const std::filesystem::path& path, const ScenarioConfig& c, c
   out.text("# tmls simulate: INS attitude of the i frame (SPEC 2 imu); errors in truth/params.toml\n");
   out.text("time_s,heading_deg,pitch_deg,roll_deg\n");
   Vec3 arw = Vec3::Zero();
+  // Attitude wander (Gauss-Markov per axis) from a stream of its own, so that the noise
+  // of the other terms stays that of the seed.
+  std::mt19937_64 wander_rng(stream_seed(c.seed, Stream::ImuWander));
+  const bool wanders = imu.attitude_wander_sigma_rad > 0.0;
+  std::vector<GaussMarkov> wander;
+  if (wanders) {
+    for (int i = 0; i < 3; ++i) wander.emplace_back(imu.attitude_wander_sigma_rad, imu.attitude_wander_correlation_s, wander_rng);
+  }
   double previous_t = span.begin_s, previous_heading = 0.0, heading_change = 0.0;
   const double arw_sigma = imu.angle_random_walk_rad_per_sqrt_s;
   for (std::uint64_t k = 0;; ++k) {
@@ -123,8 +124,13 @@ void write_imu_csv(const std::filesystem::path& path, const ScenarioConfig& c, c
       const double step = std::sqrt(t - previous_t) * arw_sigma;
       for (int i = 0; i < 3; ++i) arw[i] += step * n(rng);
     }
+    Vec3 err = ins_angle_error(e, t - span.begin_s, heading_change, arw);
+    if (wanders) {
+      for (int i = 0; i < 3; ++i) err[i] += k == 0 ? wander[static_cast<std::size_t>(i)].value()
+                                                   : wander[static_cast<std::size_t>(i)].next(t - previous_t);
+    }
+    if (e.heading_step_time_s >= 0.0 && t >= e.heading_step_time_s) err.z() += imu.heading_step_rad;
     previous_t = t;
-    const Vec3 err = ins_angle_error(e, t - span.begin_s, heading_change, arw);
     Vec3 noise;
     for (int i = 0; i < 3; ++i) {
       noise[i] = imu.jitter_amplitude_rad * std::sin(kTwoPi * imu.jitter_frequency_hz * t + e.jitter_phase[i]) +
@@ -136,35 +142,6 @@ void write_imu_csv(const std::filesystem::path& path, const ScenarioConfig& c, c
     if (heading_deg >= 359.9999995) heading_deg = 0.0;  // stays in [0, 360) after rounding
     out.row("{:.6f},{:.7f},{:.7f},{:.7f}\n", t, heading_deg, rad_to_deg(a.pitch + err.y() + noise.y()),
             rad_to_deg(a.roll + err.x() + noise.x()));
-  }
-  out.commit();
-}
-
-void write_odometer_csv(const std::filesystem::path& path, const ScenarioConfig& c, const TruthModel& truth,
-                        const InjectedErrors& e, Span span) {
-  const OdometerConfig& odo = c.odometer;
-  std::mt19937_64 rng(stream_seed(c.seed, Stream::Odometer));
-  std::normal_distribution<double> n(0.0, 1.0);
-  const MotionProfile& motion = truth.motion();
-  const double dt = 1.0 / odo.rate_hz;
-  CsvStream out(path);
-  out.text("# tmls simulate: cumulative odometer distance (SPEC 2 odometer); errors in truth/params.toml\n");
-  out.text("time_s,distance_m\n");
-  double slip = 0.0, previous_d = 0.0;
-  for (std::uint64_t k = 0;; ++k) {
-    const double t = span.begin_s + static_cast<double>(k) * dt;
-    if (t > span.end_s + 1e-9) break;
-    const double t_sensed = t - odo.latency_s;  // the reading lags the motion
-    const double d = motion.distance(std::max(t_sensed, 0.0));
-    const double step = d - previous_d;
-    previous_d = d;
-    if (step > 0.0) {
-      if (std::abs(motion.acceleration(t_sensed)) > 0.02) slip += odo.slip_while_accelerating * step;
-      slip += odo.slip_random_walk_m_per_sqrt_m * std::sqrt(step) * n(rng);
-    }
-    // SPEC 1: grid distance = k * ground distance, so the wheel reads grid / k.
-    const double reading = (1.0 + e.odometer_scale_error) * (d - slip) / c.survey.grid_scale_factor;
-    out.row("{:.6f},{:.5f}\n", t, quantise(reading, odo.resolution_m));
   }
   out.commit();
 }
@@ -213,8 +190,8 @@ void write_reference_csv(const std::filesystem::path& path, const ScenarioConfig
   std::mt19937_64 rng(stream_seed(c.seed, Stream::Reference));
   const double dt = 1.0 / ref.rate_hz;
   std::vector<GaussMarkov> noise;
-  for (int k = 0; k < 3; ++k) noise.emplace_back(ref.position_sigma_m, ref.correlation_s, dt, rng);
-  for (int k = 0; k < 3; ++k) noise.emplace_back(ref.attitude_sigma_rad, ref.correlation_s, dt, rng);
+  for (int k = 0; k < 3; ++k) noise.emplace_back(ref.position_sigma_m, ref.correlation_s, rng);
+  for (int k = 0; k < 3; ++k) noise.emplace_back(ref.attitude_sigma_rad, ref.correlation_s, rng);
   CsvStream out(path);
   out.text("# tmls simulate: reference trajectory (GNSS/INS-like, Gauss-Markov noise), evaluation only\n");
   out.text("time_s,east_m,north_m,height_m,heading_deg,pitch_deg,roll_deg\n");
@@ -223,7 +200,7 @@ void write_reference_csv(const std::filesystem::path& path, const ScenarioConfig
     if (t > span.end_s + 1e-9) break;
     const Pose p = truth.pose(t);
     double nz[6];
-    for (int i = 0; i < 6; ++i) nz[i] = noise[static_cast<std::size_t>(i)].next();
+    for (int i = 0; i < 6; ++i) nz[i] = noise[static_cast<std::size_t>(i)].next(dt);
     double heading_deg = rad_to_deg(wrap_two_pi(p.attitude.heading + nz[3]));
     if (heading_deg >= 359.999995) heading_deg = 0.0;
     out.row("{:.6f},{:.4f},{:.4f},{:.4f},{:.5f},{:.5f},{:.5f}\n", t, p.position_nav.x() + nz[0],

@@ -1,20 +1,33 @@
 #pragma once
-// Sensor error models (issue 3 item 4) and the survey CSV files they write (SPEC 2).
+// Sensor error models and the survey CSV files they write (SPEC 2).
 // The injected errors are drawn once per seed (draw_errors) and written to
 // truth/params.toml; the noise of each file comes from its own random stream, so
 // the files do not depend on each other or on the order they are written in.
 #include <filesystem>
+#include <string>
 #include <vector>
 
+#include "tmls/sim/random_streams.hpp"
 #include "tmls/sim/tunnel.hpp"
 
 namespace tmls::sim {
+
+// A slip event of the odometer wheel as it happened (truth/params.toml [[odometer.slip]]).
+struct SlipEvent {
+  std::string kind;         // "start", "stop", "wet_rail" or "given"
+  double time_s = 0.0;      // survey time it begins
+  double chainage_m = 0.0;  // SPEC 1 chainage of the trolley then
+  double size_m = 0.0;      // counted minus run: > 0 spin, < 0 skid
+  double duration_s = 0.2;
+};
 
 // Everything injected, SI units. The INS angle errors are (docs/simulator.md):
 //   d_heading(t) = heading_alignment + gyro_bias.z * t + gyro_scale * (heading_i(t) - heading_i(0)) + ARW
 //   d_pitch(t)   = pitch_alignment   + gyro_bias.y * t + ARW
 //   d_roll(t)    = roll_alignment    + gyro_bias.x * t + ARW
-// output = angles of C_i^n = C_b^n C_i^b (true mounting) + d + jitter + white noise.
+// plus an optional Gauss-Markov wander per axis and a heading step at heading_step_time_s;
+// output = angles of C_i^n = C_b^n C_i^b (true mounting, C_b^n with the crab) + d + jitter
+// + white noise.
 struct InjectedErrors {
   double imu_heading_alignment_rad = 0.0;
   double imu_pitch_alignment_rad = 0.0;
@@ -30,6 +43,11 @@ struct InjectedErrors {
   double nominal_inclinometer_zero_roll_rad = 0.0;
   double nominal_inclinometer_zero_pitch_rad = 0.0;
   double nominal_scanner_time_offset_s = 0.0;
+  Vec3 nominal_odometer_lever_arm_body = Vec3::Zero();
+  double nominal_odometer_time_offset_s = 0.0;
+  // Odometer slip events and the INS heading step (survey time it happens, < 0 none).
+  std::vector<SlipEvent> slips;
+  double heading_step_time_s = -1.0;
 };
 
 InjectedErrors draw_errors(const ScenarioConfig& config);
@@ -39,10 +57,6 @@ InjectedErrors draw_errors(const ScenarioConfig& config);
 // heading_change the unwrapped change of the true i-frame heading since t = 0.
 Vec3 ins_angle_error(const InjectedErrors& e, double t, double heading_change, const Vec3& arw);
 
-// Distinct random streams of one seed.
-enum class Stream : unsigned { Imu = 1, Odometer, Inclinometer, Reference, TotalStation, Picks, Scan };
-std::uint64_t stream_seed(std::uint64_t seed, Stream stream, std::uint64_t index = 0);
-
 // Survey span in survey time: [0, duration].
 struct Span {
   double begin_s = 0.0;
@@ -51,8 +65,6 @@ struct Span {
 
 void write_imu_csv(const std::filesystem::path& path, const ScenarioConfig& config, const TruthModel& truth,
                    const InjectedErrors& errors, Span span);
-void write_odometer_csv(const std::filesystem::path& path, const ScenarioConfig& config, const TruthModel& truth,
-                        const InjectedErrors& errors, Span span);
 void write_inclinometer_csv(const std::filesystem::path& path, const ScenarioConfig& config,
                             const TruthModel& truth, Span span);
 void write_reference_csv(const std::filesystem::path& path, const ScenarioConfig& config, const TruthModel& truth,

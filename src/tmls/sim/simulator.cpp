@@ -13,6 +13,7 @@
 #include "tmls/io/las.hpp"
 #include "tmls/io/survey.hpp"
 #include "tmls/sim/calibration_data.hpp"
+#include "tmls/sim/odometer.hpp"
 #include "tmls/sim/scanner.hpp"
 #include "tmls/sim/sensors.hpp"
 
@@ -64,11 +65,37 @@ std::string params_toml(const ScenarioConfig& c, const InjectedErrors& e, const 
   s += fmt::format("jitter_phase_rad = [{:.9f}, {:.9f}, {:.9f}]  # roll, pitch, heading\n", e.jitter_phase[0],
                    e.jitter_phase[1], e.jitter_phase[2]);
   s += fmt::format("time_jitter_s = {}\nrate_hz = {}\n", c.imu.time_jitter_s, c.imu.rate_hz);
-  s += "\n[odometer]\n# reading(t) = quantise((1 + scale_error) (distance(t - latency) - slip) / grid_scale_factor)\n";
+  s += "# + Gauss-Markov wander per axis (sigma, correlation time); + heading_step_deg from heading_step_time_s on\n";
+  s += fmt::format("attitude_wander_sigma_deg = {}\nattitude_wander_correlation_s = {}\n",
+                   rad_to_deg(c.imu.attitude_wander_sigma_rad), c.imu.attitude_wander_correlation_s);
+  s += fmt::format("heading_step_deg = {}\n", e.heading_step_time_s >= 0.0 ? rad_to_deg(c.imu.heading_step_rad) : 0.0);
+  if (e.heading_step_time_s >= 0.0) {
+    s += fmt::format("heading_step_time_s = {:.6f}\nheading_step_chainage_m = {:.6f}\n", e.heading_step_time_s,
+                     truth.pose(e.heading_step_time_s).chainage_m);
+  }
+  s += "\n[odometer]\n# reading(odometer time t) at survey time u = t + time_offset_s - latency_s:\n";
+  s += "# quantise(((1 + scale_error) X(u) + integral of eps dX) / grid_scale_factor),\n";
+  s += "# X = wheel distance (track distance + integral of (omega x lever_arm)_x) - slip + slip events,\n";
+  s += "# eps = Gauss-Markov scale wander + scale_wear_per_km * distance; truth/odometer.csv has them\n";
+  s += fmt::format("lever_arm_m = {}\n", vec_array(cal.odometer_lever_arm_body, 1.0, 9));
+  s += fmt::format("time_offset_s = {:.9f}\n", cal.odometer_time_offset_s);
   s += fmt::format("scale_error = {:.9e}\n", e.odometer_scale_error);
   s += fmt::format("latency_s = {}\nresolution_m = {}\n", c.odometer.latency_s, c.odometer.resolution_m);
   s += fmt::format("slip_while_accelerating = {}\nslip_random_walk_m_per_sqrt_m = {}\nrate_hz = {}\n",
                    c.odometer.slip_while_accelerating, c.odometer.slip_random_walk_m_per_sqrt_m, c.odometer.rate_hz);
+  s += fmt::format("scale_wander_sigma = {}\nscale_wander_correlation_s = {}\nscale_wear_per_km = {}\n",
+                   c.odometer.scale_wander_sigma, c.odometer.scale_wander_correlation_s, c.odometer.scale_wear_per_km);
+  s += fmt::format("slip_events = {}\n", e.slips.size());
+  for (const SlipEvent& slip : e.slips) {
+    s += fmt::format("\n[[odometer.slip]]  # counted minus run, a cosine step over duration_s\nkind = \"{}\"\n"
+                     "time_s = {:.6f}\nchainage_m = {:.6f}\nsize_m = {:.6f}\nduration_s = {}\n",
+                     slip.kind, slip.time_s, slip.chainage_m, slip.size_m, slip.duration_s);
+  }
+  s += "\n[trolley]\n# heading of b = heading of the track + crab; crab = crab_per_curvature_m * curvature + wander(s)\n";
+  s += fmt::format("model = \"{}\"\n", c.trolley.model == TrolleyModel::Realistic ? "realistic" : "ideal");
+  s += fmt::format("crab_per_curvature_m = {}\ncrab_wander_sigma_deg = {}\ncrab_wander_correlation_m = {}\n",
+                   c.trolley.crab_per_curvature_m, rad_to_deg(c.trolley.crab_wander_sigma_rad),
+                   c.trolley.crab_wander_correlation_m);
   s += "\n[inclinometer]\n# reading = lowpass(tilt of the specific force in b) + zero + noise, quantised\n";
   s += fmt::format("zero_deg = [{:.9f}, {:.9f}]\n", rad_to_deg(cal.inclinometer_zero_roll_rad),
                    rad_to_deg(cal.inclinometer_zero_pitch_rad));
@@ -83,6 +110,8 @@ std::string params_toml(const ScenarioConfig& c, const InjectedErrors& e, const 
                    rad_to_deg(cal.inclinometer_zero_pitch_rad));
   s += fmt::format("scanner_time_offset_s = {:.9f}\n", cal.scanner_time_offset_s);
   s += fmt::format("prism_lever_arm_m = {}\n", vec_array(cal.prism_lever_arm_body));
+  s += fmt::format("odometer_lever_arm_m = {}\n", vec_array(cal.odometer_lever_arm_body, 1.0, 9));
+  s += fmt::format("odometer_time_offset_s = {:.9f}\n", cal.odometer_time_offset_s);
   s += "\n[calibration_error]\n# nominal (survey.toml) - true\n";
   s += fmt::format("scanner_lever_arm_m = {}\n", vec_array(e.nominal_lever_arm_body - cal.scanner_lever_arm_body, 1.0, 9));
   auto diff = [](const MountingAngles& a, const MountingAngles& b) {
@@ -94,6 +123,9 @@ std::string params_toml(const ScenarioConfig& c, const InjectedErrors& e, const 
                    rad_to_deg(e.nominal_inclinometer_zero_roll_rad - cal.inclinometer_zero_roll_rad),
                    rad_to_deg(e.nominal_inclinometer_zero_pitch_rad - cal.inclinometer_zero_pitch_rad));
   s += fmt::format("scanner_time_offset_s = {:.9f}\n", e.nominal_scanner_time_offset_s - cal.scanner_time_offset_s);
+  s += fmt::format("odometer_lever_arm_m = {}\n",
+                   vec_array(e.nominal_odometer_lever_arm_body - cal.odometer_lever_arm_body, 1.0, 9));
+  s += fmt::format("odometer_time_offset_s = {:.9f}\n", e.nominal_odometer_time_offset_s - cal.odometer_time_offset_s);
   s += "\n[scanner]\n";
   s += fmt::format("profiles_per_s = {}\npoints_per_profile = {}\nfield_of_view_deg = {}\n", c.scan_profiles_per_s,
                    c.scan_points_per_profile, rad_to_deg(c.scanner.field_of_view_rad));
@@ -139,6 +171,8 @@ SurveyConfig survey_config(const ScenarioConfig& c, const InjectedErrors& e, con
   s.calibration.inclinometer_zero_pitch_rad = e.nominal_inclinometer_zero_pitch_rad;
   s.calibration.scanner_time_offset_s = e.nominal_scanner_time_offset_s;
   s.calibration.prism_lever_arm_body = c.calibration.prism_lever_arm_body;
+  s.calibration.odometer_lever_arm_body = e.nominal_odometer_lever_arm_body;
+  s.calibration.odometer_time_offset_s = e.nominal_odometer_time_offset_s;
   // [sensors]: the a-priori 1-sigma accuracies the errors were drawn with.
   s.sensors.gyro_bias_rad_per_s = c.imu.gyro_bias_sigma_rad_per_s;
   s.sensors.angle_random_walk_rad_per_sqrt_s = c.imu.angle_random_walk_rad_per_sqrt_s;
@@ -185,7 +219,7 @@ OutputEstimate estimate_output(const ScenarioConfig& c) {
   const double d = e.duration_s;
   e.bytes = e.scan_points * kBytesPerLasPoint +
             static_cast<std::uint64_t>(d * (c.imu.rate_hz * 45.0 + c.odometer.rate_hz * 18.0 +
-                                            c.inclinometer.rate_hz * 24.0 +
+                                            c.inclinometer.rate_hz * 24.0 + c.odometer.rate_hz * 6.0 +
                                             (c.reference.enabled ? c.reference.rate_hz * 70.0 : 0.0) +
                                             110.0 / c.truth.trajectory_interval_s));
   return e;
@@ -232,7 +266,7 @@ SimulationSummary simulate_survey(const ScenarioConfig& config, const std::files
   {
     ProgressScope progress(feedback, "sensors", 0);
     tbb::parallel_invoke([&] { write_imu_csv(sd / "imu.csv", config, truth, errors, span); },
-                         [&] { write_odometer_csv(sd / "odometer.csv", config, truth, errors, span); },
+                         [&] { write_odometer_csv(sd / "odometer.csv", td / "odometer.csv", config, truth, errors, span); },
                          [&] { write_inclinometer_csv(sd / "inclinometer.csv", config, truth, span); },
                          [&] {
                            if (config.reference.enabled) write_reference_csv(sd / "reference.csv", config, truth, span);

@@ -1,8 +1,5 @@
 #pragma once
-// CONTRACT (lead): what the other layers' tests and `tmls demo` rely on. The sim
-// engineer owns this file and fleshes it out; keep these names working.
-//
-// The survey simulator (issue 3): writes OUT/survey (SPEC 2) and OUT/truth (SPEC 4).
+// The survey simulator: writes OUT/survey (SPEC 2) and OUT/truth (SPEC 4).
 // Every parameter, its unit and its TOML key: docs/simulator.md. SI units and
 // radians inside; the scenario TOML file uses degrees (keys ending in _deg).
 #include <cstdint>
@@ -17,7 +14,7 @@
 
 namespace tmls::sim {
 
-// ---- Alignment (issue 3 item 1) -------------------------------------------------
+// ---- Alignment -------------------------------------------------
 // The track centre line, parameterised by its 3D arc length s (SPEC 1 chainage
 // before offset and direction). Heading curvature and cant are linear in s along a
 // spiral (clothoid), constant along an arc; the grade is linear in s along a
@@ -42,7 +39,7 @@ struct GradeChange {
   double vertical_radius_m = 5000.0;
 };
 
-// Metro design limits (issue 3 item 1); make_alignment throws InputError beyond them.
+// Metro design limits; make_alignment throws InputError beyond them.
 struct MetroLimits {
   double min_radius_m = 300.0;
   double max_grade = 0.030;
@@ -60,7 +57,7 @@ struct AlignmentConfig {
   MetroLimits limits;
 };
 
-// ---- Tunnel (issue 3 item 2) --------------------------------------------------
+// ---- Tunnel --------------------------------------------------
 struct TunnelConfig {
   double inner_radius_m = 2.7;        // 5.4 m inner diameter
   double axis_height_m = 1.75;        // tunnel axis above the track centre, along n up
@@ -77,7 +74,7 @@ struct TunnelConfig {
 
 enum class TargetSide { Left, Right };
 
-// A circular retro-reflective target on the wall (issue 3 item 2).
+// A circular retro-reflective target on the wall.
 struct TargetPlacement {
   std::string id;
   double chainage_m = 0.0;            // SPEC 1 chainage of its cross-section
@@ -86,7 +83,7 @@ struct TargetPlacement {
   bool control = true;                // role control, else check
 };
 
-// ---- Motion (issue 3 item 3) ----------------------------------------------------
+// ---- Motion ----------------------------------------------------
 struct MotionConfig {
   double start_distance_m = 5.0;      // s of the trolley at the start (tunnel behind it)
   double travel_length_m = 260.0;     // distance travelled
@@ -104,7 +101,7 @@ struct MotionConfig {
   double vibration_frequency_hz = 11.0;  // base frequency; harmonics at 1.7x and 2.9x
 };
 
-// ---- Sensors (issue 3 item 4) ---------------------------------------------------
+// ---- Sensors ---------------------------------------------------
 // Each injected error is drawn once per seed from N(0, sigma) unless a value is given.
 struct ImuConfig {
   double rate_hz = 200.0;
@@ -119,6 +116,22 @@ struct ImuConfig {
   double time_jitter_s = 5.0e-5;                                // sample time jitter (uniform +-)
   std::optional<double> heading_alignment_error_rad, pitch_alignment_error_rad, roll_alignment_error_rad;
   std::optional<Vec3> gyro_bias_rad_per_s;                      // about (roll, pitch, heading)
+  // Attitude error that wanders beyond bias and random walk: first-order Gauss-Markov
+  // per axis (roll, pitch, heading), sigma and correlation time.
+  double attitude_wander_sigma_rad = 0.0;
+  double attitude_wander_correlation_s = 60.0;
+  // A re-alignment mid-survey: the heading error jumps by heading_step_rad between two
+  // samples at heading_step_time_s (survey time; < 0: the middle of the motion). 0 = none.
+  double heading_step_rad = 0.0;
+  double heading_step_time_s = -1.0;
+};
+
+// A slip of the odometer wheel: it counts size_m more (spin, > 0) or less (skid, < 0)
+// than it runs, smoothly over duration_s from time_s (survey time).
+struct OdometerSlip {
+  double time_s = 0.0;
+  double size_m = 0.0;
+  double duration_s = 0.2;
 };
 
 struct OdometerConfig {
@@ -129,6 +142,21 @@ struct OdometerConfig {
   double latency_s = 0.004;               // reading at t is the distance at t - latency
   double slip_while_accelerating = 3.0e-4;  // fraction of the distance lost while |a| > 0.02 m/s^2
   double slip_random_walk_m_per_sqrt_m = 2.0e-5;
+  // Slip events: given ones, plus ones drawn per seed while moving (a spin while
+  // starting, a skid while stopping, a slip of either sign on a wet rail in cruise),
+  // each of a size drawn uniformly in [slip_size_min_m, slip_size_max_m].
+  std::vector<OdometerSlip> slip_events;
+  int slips_at_start = 0;
+  int slips_at_stop = 0;
+  int slips_on_wet_rail = 0;
+  double slip_size_min_m = 0.005;
+  double slip_size_max_m = 0.030;
+  double slip_duration_s = 0.2;
+  // The scale wanders with temperature (first-order Gauss-Markov in time, relative) and
+  // grows with wear (relative change per km travelled).
+  double scale_wander_sigma = 0.0;
+  double scale_wander_correlation_s = 300.0;
+  double scale_wear_per_km = 0.0;
 };
 
 struct InclinometerConfig {
@@ -177,12 +205,34 @@ struct CalibrationSetup {
   double inclinometer_zero_pitch_rad = -0.00017;
   double scanner_time_offset_s = 0.25;                  // survey time = scanner time + offset
   Vec3 prism_lever_arm_body = Vec3(0.0, 0.0, 1.2);
+  // Where the odometer wheel touches its rail, in b (SPEC 2); 0 = on the track centre.
+  Vec3 odometer_lever_arm_body = Vec3::Zero();
+  double odometer_time_offset_s = 0.0;                  // survey time = odometer time + offset
+  // The values declared in survey.toml when they are not true + residual (a survey whose
+  // calibration is wrong): unset = the odometer lever arm as true, time offsets true +
+  // time_offset_residual_s noise.
+  std::optional<Vec3> declared_odometer_lever_arm_body;
+  std::optional<double> declared_scanner_time_offset_s;
+  std::optional<double> declared_odometer_time_offset_s;
   // residual errors of the calibration (1 sigma)
   double lever_arm_residual_m = 0.0005;
   double boresight_residual_rad = 8.726646259971648e-05;   // 0.005 deg
   double mounting_residual_rad = 8.726646259971648e-05;    // 0.005 deg
   double inclinometer_zero_residual_rad = 3.490658503988659e-05;  // 0.002 deg
   double time_offset_residual_s = 0.0002;
+};
+
+// The trolley's body against its track. The body is not tangent to the track: its
+// heading is the track's plus a crab angle k * curvature (k = crab_per_curvature_m, the
+// offset of the trolley's reference point from the middle of its wheelbase) plus a
+// Gauss-Markov wander along the track (the play of the wheels against the rails). The
+// INS and the scanner follow the body; the track centre (position) follows the track.
+enum class TrolleyModel { Ideal, Realistic };
+struct TrolleyConfig {
+  TrolleyModel model = TrolleyModel::Ideal;   // the preset last applied (set_trolley_model)
+  double crab_per_curvature_m = 0.0;          // crab (rad) = k * curvature (1/m)
+  double crab_wander_sigma_rad = 0.0;
+  double crab_wander_correlation_m = 20.0;    // along the track; standing still it stays
 };
 
 struct SurveyMeta {
@@ -220,11 +270,19 @@ struct ScenarioConfig {
   TotalStationConfig total_station;
   ReferenceConfig reference;
   CalibrationSetup calibration;
+  TrolleyConfig trolley;
   TruthConfig truth;
 
   // Throws InputError naming the first bad field (STYLE 6: config structs validate themselves).
   void validate() const;
 };
+
+// The trolley presets (docs/simulator.md "Trolley"): Ideal = a wheel on the track
+// centre, no slip events, no scale wander, no crab, no attitude wander, no odometer time
+// offset; Realistic = the odometer wheel on the left rail head, a spin at the start, a
+// skid at the stop and a wet-rail slip, a wandering odometer scale, crab, INS attitude
+// wander and an odometer time offset. Sets only those fields; the heading step stays off.
+void set_trolley_model(ScenarioConfig& config, TrolleyModel model);
 
 // Built-in scenarios: "paper-260m", "metro-2km", "long-10km". Unknown name: InputError.
 ScenarioConfig make_scenario(std::string_view name, std::uint64_t seed = 1);
@@ -241,7 +299,7 @@ struct SimulationSummary {
   double duration_s = 0.0;
 };
 
-// Expected output size before writing (issue 3 item 6).
+// Expected output size before writing.
 struct OutputEstimate {
   std::uint64_t scan_points = 0;
   std::uint64_t bytes = 0;
