@@ -40,11 +40,11 @@ void set_trolley_model(ScenarioConfig& c, TrolleyModel model) {
   o.scale_wander_sigma = real ? 1.0e-4 : 0.0;
   o.scale_wander_correlation_s = 300.0;
   o.scale_wear_per_km = real ? 2.0e-5 : 0.0;
-  c.trolley.crab_per_curvature_m = real ? 0.1 : 0.0;
-  c.trolley.crab_wander_sigma_rad = real ? deg_to_rad(0.01) : 0.0;
+  c.trolley.crab_per_curvature_m = real ? 0.13 : 0.0;
+  c.trolley.crab_wander_sigma_rad = real ? deg_to_rad(0.004) : 0.0;
   c.trolley.crab_wander_correlation_m = 20.0;
-  c.imu.attitude_wander_sigma_rad = real ? deg_to_rad(0.003) : 0.0;
-  c.imu.attitude_wander_correlation_s = 60.0;
+  c.imu.attitude_wander_sigma_rad = real ? deg_to_rad(0.006) : 0.0;
+  c.imu.attitude_wander_correlation_s = 30.0;
 }
 
 }  // namespace tmls::sim
