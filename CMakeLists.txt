@@ -1,7 +1,7 @@
 cmake_minimum_required(VERSION 3.25)
 project(tmls VERSION 0.1.0 LANGUAGES CXX)
 
-# Release by default (issue 2): surveyors run this on long surveys.
+# Release by default: surveyors run this on long surveys.
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
@@ -35,8 +35,13 @@ find_package(TBB REQUIRED)
 find_package(Threads REQUIRED)
 find_package(GTest REQUIRED)
 
+include(cmake/TmlsPch.cmake)
 include(cmake/TmlsModule.cmake)
 enable_testing()
+
+# What `make test` builds: every test executable (added by tmls_add_module) and the
+# tmls executable the command-line tests run; no benchmark.
+add_custom_target(tmls_tests)
 
 # Layers, each depending only on those below it (docs/architecture.md).
 tmls_add_module(core     DEPS Eigen3::Eigen fmt::fmt)
@@ -51,6 +56,8 @@ tmls_add_module(pipeline DEPS tmls_report tmls_scan tmls_nav nlohmann_json::nloh
 file(GLOB TMLS_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/apps/tmls/*.cpp)
 add_executable(tmls ${TMLS_APP_SOURCES})
 target_link_libraries(tmls PRIVATE tmls_pipeline tmls_sim tmls_calib CLI11::CLI11)
+tmls_use_pch(tmls)
+add_dependencies(tmls_tests tmls)
 
 # Command-line tests: shell scripts under tests/cli run against build/bin/tmls.
 file(GLOB TMLS_CLI_TESTS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/cli/*.sh)
@@ -63,9 +70,14 @@ endforeach()
 if(TMLS_BUILD_BENCH)
   find_package(benchmark REQUIRED)
   file(GLOB TMLS_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/bench/*_bench.cpp)
+  # What `make bench` builds: every benchmark and the tmls executable.
+  add_custom_target(tmls_benches)
+  add_dependencies(tmls_benches tmls)
   foreach(src ${TMLS_BENCH_SOURCES})
     get_filename_component(name ${src} NAME_WE)
     add_executable(${name} ${src})
     target_link_libraries(${name} PRIVATE tmls_pipeline tmls_sim tmls_calib benchmark::benchmark)
+    tmls_use_pch(${name})
+    add_dependencies(tmls_benches ${name})
   endforeach()
 endif()

@@ -2,7 +2,8 @@
 #
 # One library per layer: every src/tmls/NAME/*.cpp becomes tmls_NAME; every
 # tests/NAME/*_test.cpp is compiled into tmls_NAME_tests and registered with ctest
-# (one ctest entry per GoogleTest case). New files need no CMake edit.
+# (one ctest entry per GoogleTest case) and added to the tmls_tests target (what
+# `make test` builds). New files need no CMake edit.
 function(tmls_add_module name)
   cmake_parse_arguments(ARG "" "" "DEPS;TEST_DEPS" ${ARGN})
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/tmls/${name}/*.cpp)
@@ -15,14 +16,18 @@ function(tmls_add_module name)
   target_include_directories(tmls_${name} PUBLIC ${CMAKE_SOURCE_DIR}/src)
   target_link_libraries(tmls_${name} PUBLIC ${ARG_DEPS})
   target_compile_definitions(tmls_${name} PUBLIC TMLS_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  tmls_use_pch(tmls_${name})
 
   file(GLOB tests CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/${name}/*_test.cpp)
   if(tests)
     add_executable(tmls_${name}_tests ${tests})
     target_link_libraries(tmls_${name}_tests PRIVATE tmls_${name} ${ARG_TEST_DEPS} GTest::gtest GTest::gmock GTest::gtest_main)
     target_compile_definitions(tmls_${name}_tests PRIVATE
+      TMLS_TEST_DATA_DIR="${CMAKE_SOURCE_DIR}/tests/data"
       TMLS_SHARED_DIR="${CMAKE_SOURCE_DIR}/../shared"
       TMLS_BINARY_DIR="${CMAKE_BINARY_DIR}")
+    tmls_use_pch(tmls_${name}_tests TEST)
+    add_dependencies(tmls_tests tmls_${name}_tests)
     include(GoogleTest)
     gtest_discover_tests(tmls_${name}_tests PROPERTIES LABELS ${name} DISCOVERY_TIMEOUT 60)
   endif()
