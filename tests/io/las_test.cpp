@@ -396,7 +396,7 @@ TEST_F(LasBadInput, UnsupportedFormat) {
   b[104] = 5;
   EXPECT_INPUT_ERROR(LasReader(patched(b)), "bad.las", "unsupported point data record format 5");
   b[104] = 6 | 0x80;
-  EXPECT_INPUT_ERROR(LasReader(patched(b)), "compressed (LAZ)");
+  EXPECT_INPUT_ERROR(LasReader(patched(b)), "compressed point data", "without the LASzip VLR");
   b = bytes_;
   b[25] = 3;  // format 6 in a 1.3 file
   EXPECT_INPUT_ERROR(LasReader(patched(b)), "format 6 needs LAS 1.4");

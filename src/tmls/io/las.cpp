@@ -17,6 +17,9 @@
 
 #include "tmls/core/error.hpp"
 #include "tmls/io/atomic_file.hpp"
+#include "tmls/io/laz/laszip_vlr.hpp"
+#include "tmls/io/laz/laz_point_reader.hpp"
+#include "tmls/io/laz/laz_point_writer.hpp"
 
 static_assert(std::endian::native == std::endian::little, "LAS I/O assumes a little-endian host");
 
@@ -87,6 +90,7 @@ struct LasWriter::Impl {
   std::array<std::uint64_t, 15> by_return{};
   std::array<std::int32_t, 3> lo{}, hi{};
   std::vector<std::uint8_t> buffer;
+  std::unique_ptr<laz::LazPointWriter> laz_points;  // options.laz
 
   Impl(const std::filesystem::path& p, LasWriterOptions o) : path(p), options(std::move(o)), file(p) {}
 };
@@ -118,8 +122,16 @@ LasWriter::LasWriter(const std::filesystem::path& path, LasWriterOptions options
         .serialize(head);
     ++m.vlr_count;
   }
+  const auto extra_bytes = static_cast<std::uint16_t>(m.record_length - kFormat6Length);
+  if (m.options.laz) {
+    LasRecord::make(laz::kLaszipUserId, laz::kLaszipRecordId, "LASzip layered chunks, TMLS",
+                    laz::LaszipVlr::for_format6(extra_bytes).serialize())
+        .serialize(head);
+    ++m.vlr_count;
+  }
   m.offset_to_points = static_cast<std::uint32_t>(head.size());
   m.file.write(head.data(), head.size());
+  if (m.options.laz) m.laz_points = std::make_unique<laz::LazPointWriter>(m.file, extra_bytes);
   m.buffer.resize((std::size_t{1} << 16) * m.record_length);
 }
 
@@ -185,7 +197,8 @@ void LasWriter::write(std::span<const LasPoint> points) {
     }
     m.lo = {lo0, lo1, lo2};
     m.hi = {hi0, hi1, hi2};
-    m.file.write(m.buffer.data(), n * rl);
+    if (m.laz_points) m.laz_points->write(m.buffer.data(), n);
+    else m.file.write(m.buffer.data(), n * rl);
   }
   m.count += points.size();
 }
@@ -195,6 +208,7 @@ std::uint64_t LasWriter::count() const { return impl_->count; }
 void LasWriter::close() {
   Impl& m = *impl_;
   if (m.closed) return;
+  if (m.laz_points) m.laz_points->finish();
   LasHeader h;
   h.file_source_id = m.options.file_source_id;
   // R15: the WKT bit must be set for point formats 6-10.
@@ -205,6 +219,7 @@ void LasWriter::close() {
   h.offset_to_point_data = m.offset_to_points;
   h.vlr_count = m.vlr_count;
   h.point_format = 6;
+  h.compressed = m.laz_points != nullptr;  // format byte bit 7: LASzip point data
   h.point_record_length = static_cast<std::uint16_t>(m.record_length);
   h.point_count = m.count;
   h.points_by_return = m.by_return;
@@ -273,6 +288,8 @@ struct LasReader::Impl {
   std::ptrdiff_t chainage_at = -1;  // byte offset of the chainage double in a record
   std::uint64_t read_count = 0;
   std::vector<std::uint8_t> buffer;
+  std::vector<std::uint8_t> laszip_vlr;        // payload of the "laszip encoded" VLR
+  std::unique_ptr<laz::LazPointReader> laz_points;
 
   ~Impl() {
     if (fp) std::fclose(fp);
@@ -296,6 +313,8 @@ struct LasReader::Impl {
           info.has_chainage = true;
         }
       }
+    } else if (record.is(laz::kLaszipUserId, laz::kLaszipRecordId)) {
+      laszip_vlr = payload;
     }
   }
 
@@ -314,7 +333,8 @@ struct LasReader::Impl {
         fail(fmt::format("{} {} of {} ({} bytes) runs past {}", kind, v + 1, count, record.length, limit));
       }
       const bool wanted = record.is(kLasProjectionUserId, kLasWktRecordId) ||
-                          (!extended && record.is(kLasSpecUserId, kLasExtraBytesRecordId));
+                          (!extended && record.is(kLasSpecUserId, kLasExtraBytesRecordId)) ||
+                          (!extended && record.is(laz::kLaszipUserId, laz::kLaszipRecordId));
       if (wanted) {
         std::vector<std::uint8_t> payload(record.length);
         if (record.length > 0) read_at(pos + head_size, payload.data(), payload.size(), kind);
@@ -340,7 +360,7 @@ LasReader::LasReader(const std::filesystem::path& path) : impl_(std::make_unique
   const std::size_t got = std::fread(h, 1, sizeof h, m.fp);
   static_cast<LasHeader&>(m.info) = LasHeader::parse({h, got}, file_size, m.file);
   LasHeaderInfo& info = m.info;
-  info.validate(file_size, m.file);
+  info.validate(file_size, m.file, /*allow_compressed=*/true);  // LAZ: needs its VLR, below
   m.base_length = las_point_format_length(info.point_format);
 
   // VLRs lie between the header and the point data.
@@ -349,19 +369,32 @@ LasReader::LasReader(const std::filesystem::path& path) : impl_(std::make_unique
   // The point data must fill exactly the space up to the EVLRs / waveform data, or
   // the end of the file.
   const std::uint64_t data_end = info.point_data_end(file_size);
-  const std::uint64_t available = data_end - info.offset_to_point_data;
-  const std::uint64_t rl = info.point_record_length;
-  const std::uint64_t complete = available / rl;
-  if (info.point_count > complete) {
-    m.fail(fmt::format("truncated point data: the header says {} points of {} bytes from offset {}, the file "
-                       "holds {} complete ({} missing)",
-                       info.point_count, rl, info.offset_to_point_data, complete, info.point_count - complete));
-  }
-  if (info.point_count * rl != available) {
-    m.fail(fmt::format("the header disagrees with the file size: {} points of {} bytes from offset {} end at "
-                       "byte {}, the point data ends at byte {}",
-                       info.point_count, rl, info.offset_to_point_data,
-                       info.offset_to_point_data + info.point_count * rl, data_end));
+  if (info.compressed) {
+    // LAZ: the chunk table accounts for the point data (laz/laz_point_reader.hpp).
+    if (m.laszip_vlr.empty()) m.fail("compressed point data (format byte bit 7) without the LASzip VLR");
+    laz::LaszipVlr vlr;
+    try {
+      vlr = laz::LaszipVlr::parse(m.laszip_vlr);
+    } catch (const std::invalid_argument& e) {
+      m.fail(fmt::format("invalid LASzip VLR: {}", e.what()));
+    }
+    m.laz_points = std::make_unique<laz::LazPointReader>(
+        path, vlr, laz::LazPointData{info.point_count, info.point_record_length, info.offset_to_point_data, data_end});
+  } else {
+    const std::uint64_t available = data_end - info.offset_to_point_data;
+    const std::uint64_t rl = info.point_record_length;
+    const std::uint64_t complete = available / rl;
+    if (info.point_count > complete) {
+      m.fail(fmt::format("truncated point data: the header says {} points of {} bytes from offset {}, the file "
+                         "holds {} complete ({} missing)",
+                         info.point_count, rl, info.offset_to_point_data, complete, info.point_count - complete));
+    }
+    if (info.point_count * rl != available) {
+      m.fail(fmt::format("the header disagrees with the file size: {} points of {} bytes from offset {} end at "
+                         "byte {}, the point data ends at byte {}",
+                         info.point_count, rl, info.offset_to_point_data,
+                         info.offset_to_point_data + info.point_count * rl, data_end));
+    }
   }
 
   // EVLRs (LAS 1.4) may carry the WKT too.
@@ -379,6 +412,11 @@ std::uint64_t LasReader::points_read() const { return impl_->read_count; }
 
 void LasReader::rewind() {
   Impl& m = *impl_;
+  m.read_count = 0;
+  if (m.laz_points) {
+    m.laz_points->rewind();
+    return;
+  }
   if (std::fseek(m.fp, static_cast<long>(m.info.offset_to_point_data), SEEK_SET) != 0) {
     m.fail("cannot seek to the point data");
   }
@@ -394,7 +432,8 @@ std::size_t LasReader::read(std::vector<LasPoint>& out, std::size_t max_points) 
   if (n == 0) return 0;
   const std::size_t rl = info.point_record_length;
   if (m.buffer.size() < n * rl) m.buffer.resize(n * rl);
-  const std::size_t got = std::fread(m.buffer.data(), 1, n * rl, m.fp);
+  const std::size_t got = m.laz_points ? (m.laz_points->read(m.buffer.data(), n), n * rl)
+                                       : std::fread(m.buffer.data(), 1, n * rl, m.fp);
   if (got != n * rl) {
     m.fail(fmt::format("truncated point data: point {} of {} cannot be read (the file changed while read?)",
                        m.read_count + got / rl + 1, info.point_count));

@@ -1,7 +1,7 @@
 #pragma once
 // ASPRS LAS 1.4 (R15) I/O, streaming (docs/formats.md). The writer makes point data
-// record format 6; the reader takes LAS 1.2-1.4, formats 0-3, 6 and 7. Neither
-// ever holds a whole file in memory.
+// record format 6, as LAS or LAZ; the reader takes LAS 1.2-1.4, formats 0-3, 6 and 7,
+// and their LAZ (src/tmls/io/laz). Neither ever holds a whole file in memory.
 #include <array>
 #include <cstdint>
 #include <filesystem>
@@ -48,6 +48,9 @@ struct LasWriterOptions {
   std::string wkt;                 // written as a LASF_Projection 2112 VLR when not empty
   bool adjusted_standard_gps_time = false;  // global encoding bit 0
   bool chainage_extra_bytes = false;        // add the "chainage" double (extra-bytes VLR)
+  // LASzip-compressed point data (LAZ, docs/formats.md#laz): the same records, coded
+  // with the layered chunked compressor, and the "laszip encoded" VLR.
+  bool laz = false;
 
   // Scale positive and finite, offset finite, WKT under 65535 bytes (one VLR).
   // The WKT text is written as given (docs/formats.md): "EPSG:NNNN" is not turned

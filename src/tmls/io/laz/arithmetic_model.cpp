@@ -1,0 +1,68 @@
+// Model updates of the LASzip arithmetic coder (arithmetic_model.hpp).
+#include "tmls/io/laz/arithmetic_model.hpp"
+
+#include <algorithm>
+#include <stdexcept>
+
+namespace tmls::laz {
+
+SymbolModel::SymbolModel(std::uint32_t symbols, bool decoder_table)
+    : symbols_(symbols), symbol_count_(symbols, 1), update_cycle_(symbols), symbols_until_update_(0) {
+  if (symbols < 2 || symbols > 2048) throw std::invalid_argument("SymbolModel: 2 to 2048 symbols");
+  distribution.assign(symbols, 0);
+  if (decoder_table && symbols > 16) {
+    std::uint32_t table_bits = 3;
+    while (symbols > (1u << (table_bits + 2))) ++table_bits;
+    table_size = 1u << table_bits;
+    table_shift = kLengthShift - table_bits;
+    table.assign(table_size + 2, 0);
+  }
+  update();
+  update_cycle_ = symbols_until_update_ = (symbols + 6) >> 1;
+}
+
+void SymbolModel::update() {
+  total_count_ += update_cycle_;
+  if (total_count_ > kMaxCount) {
+    total_count_ = 0;
+    for (std::uint32_t& c : symbol_count_) {
+      c = (c + 1) >> 1;
+      total_count_ += c;
+    }
+  }
+  const std::uint32_t scale = 0x80000000u / total_count_;
+  std::uint32_t sum = 0;
+  if (table_size == 0) {
+    for (std::uint32_t k = 0; k < symbols_; ++k) {
+      distribution[k] = (scale * sum) >> (31 - kLengthShift);
+      sum += symbol_count_[k];
+    }
+  } else {
+    std::uint32_t s = 0;
+    for (std::uint32_t k = 0; k < symbols_; ++k) {
+      distribution[k] = (scale * sum) >> (31 - kLengthShift);
+      sum += symbol_count_[k];
+      const std::uint32_t w = distribution[k] >> table_shift;
+      while (s < w) table[++s] = k - 1;
+    }
+    table[0] = 0;
+    while (s <= table_size) table[++s] = symbols_ - 1;
+  }
+  update_cycle_ = std::min((5 * update_cycle_) >> 2, (symbols_ + 6) << 3);
+  symbols_until_update_ = update_cycle_;
+}
+
+void BitModel::update() {
+  bit_count_ += update_cycle_;
+  if (bit_count_ > kMaxCount) {
+    bit_count_ = (bit_count_ + 1) >> 1;
+    bit_0_count_ = (bit_0_count_ + 1) >> 1;
+    if (bit_0_count_ == bit_count_) ++bit_count_;
+  }
+  const std::uint32_t scale = 0x80000000u / bit_count_;
+  bit_0_prob = (bit_0_count_ * scale) >> (31 - kLengthShift);
+  update_cycle_ = std::min((5 * update_cycle_) >> 2, 64u);
+  bits_until_update_ = update_cycle_;
+}
+
+}  // namespace tmls::laz

@@ -1,0 +1,111 @@
+// LASzip BYTE14 v3 layered coder (byte14.hpp).
+#include "tmls/io/laz/byte14.hpp"
+
+#include <algorithm>
+
+namespace tmls::laz {
+namespace {
+
+std::vector<SymbolModel> fresh_models(std::size_t count, bool decoder) {
+  std::vector<SymbolModel> m;
+  m.reserve(count);
+  for (std::size_t k = 0; k < count; ++k) m.emplace_back(256, decoder);
+  return m;
+}
+
+// The context logic of both directions: a new scanner channel starts from the bytes
+// of the channel used last, with fresh models; version 3 then compares with the new
+// channel's bytes only when the channel was new (the format's quirk), version 4
+// always. Returns the context whose last bytes the point is coded against.
+template <typename Models, typename Last>
+unsigned select_context(unsigned context, unsigned version, bool decoder, std::size_t count, unsigned& last_context,
+                        Models& models, Last& last) {
+  unsigned from = last_context;
+  if (context != last_context) {
+    last_context = context;
+    if (models[context].empty()) {
+      models[context] = fresh_models(count, decoder);
+      last[context] = last[from];
+      if (version == 3) from = context;
+    }
+    if (version != 3) from = context;
+  }
+  return from;
+}
+
+}  // namespace
+
+Byte14Encoder::Byte14Encoder(std::size_t count) : count_(count), enc_(count), changed_(count, false) {}
+
+void Byte14Encoder::init(const std::uint8_t* bytes, unsigned context) {
+  for (auto& e : enc_) e.reset();
+  std::fill(changed_.begin(), changed_.end(), false);
+  for (auto& m : models_) m.clear();
+  models_[context] = fresh_models(count_, false);
+  last_[context].assign(bytes, bytes + count_);
+  last_context_ = context;
+}
+
+
+void Byte14Encoder::encode(const std::uint8_t* bytes, unsigned context) {
+  const unsigned from = select_context(context, 3, false, count_, last_context_, models_, last_);
+  std::vector<std::uint8_t>& last = last_[from];
+  std::vector<SymbolModel>& models = models_[context];
+  for (std::size_t k = 0; k < count_; ++k) {
+    const auto diff = static_cast<std::uint8_t>(bytes[k] - last[k]);
+    enc_[k].encode_symbol(models[k], diff);
+    if (diff != 0) {
+      changed_[k] = true;
+      last[k] = bytes[k];
+    }
+  }
+}
+
+void Byte14Encoder::done() {
+  for (auto& e : enc_) e.done();
+}
+std::uint32_t Byte14Encoder::layer_size(std::size_t k) const {
+  return changed_[k] ? static_cast<std::uint32_t>(enc_[k].bytes().size()) : 0;
+}
+std::span<const std::uint8_t> Byte14Encoder::layer(std::size_t k) const {
+  if (!changed_[k]) return {};
+  return enc_[k].bytes();
+}
+
+Byte14Decoder::Byte14Decoder(std::size_t count, unsigned version)
+    : count_(count), version_(version), dec_(count), present_(count, false) {}
+
+void Byte14Decoder::init(const std::uint8_t* bytes, unsigned context) {
+  for (auto& m : models_) m.clear();
+  models_[context] = fresh_models(count_, true);
+  last_[context].assign(bytes, bytes + count_);
+  last_context_ = context;
+}
+
+void Byte14Decoder::start_layers(const std::vector<std::span<const std::uint8_t>>& layers) {
+  for (std::size_t k = 0; k < count_; ++k) {
+    present_[k] = !layers[k].empty();
+    if (present_[k]) dec_[k].start(layers[k]);
+  }
+}
+
+std::size_t Byte14Decoder::overrun() const {
+  std::size_t total = 0;
+  for (std::size_t k = 0; k < count_; ++k) {
+    if (present_[k]) total += dec_[k].overrun();
+  }
+  return total;
+}
+
+
+void Byte14Decoder::decode(std::uint8_t* bytes, unsigned context) {
+  const unsigned from = select_context(context, version_, true, count_, last_context_, models_, last_);
+  std::vector<std::uint8_t>& last = last_[from];
+  std::vector<SymbolModel>& models = models_[context];
+  for (std::size_t k = 0; k < count_; ++k) {
+    if (present_[k]) last[k] = static_cast<std::uint8_t>(last[k] + dec_[k].decode_symbol(models[k]));
+    bytes[k] = last[k];
+  }
+}
+
+}  // namespace tmls::laz

@@ -1,0 +1,54 @@
+#pragma once
+// LASzip "BYTE14" item, version 3: the extra bytes of a point record (formats 6 to 10),
+// one layer per byte, each byte coded as its difference (mod 256) from the same byte
+// of the last point, with a model per byte and scanner-channel context
+// (docs/formats.md#laz). A layer whose byte never changed in the chunk is left out.
+#include <array>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "tmls/io/laz/arithmetic_decoder.hpp"
+#include "tmls/io/laz/arithmetic_encoder.hpp"
+
+namespace tmls::laz {
+
+class Byte14Encoder {
+ public:
+  explicit Byte14Encoder(std::size_t count);
+  void init(const std::uint8_t* bytes, unsigned context);
+  void encode(const std::uint8_t* bytes, unsigned context);
+  void done();
+  std::uint32_t layer_size(std::size_t k) const;
+  std::span<const std::uint8_t> layer(std::size_t k) const;
+  std::size_t count() const { return count_; }
+
+ private:
+  std::size_t count_;
+  std::vector<ArithmeticEncoder> enc_;
+  std::vector<bool> changed_;
+  std::array<std::vector<SymbolModel>, 4> models_;   // empty = context unused
+  std::array<std::vector<std::uint8_t>, 4> last_;
+  unsigned last_context_ = 0;
+};
+
+class Byte14Decoder {
+ public:
+  Byte14Decoder(std::size_t count, unsigned version = 3);
+  void init(const std::uint8_t* bytes, unsigned context);
+  void start_layers(const std::vector<std::span<const std::uint8_t>>& layers);
+  void decode(std::uint8_t* bytes, unsigned context);
+  std::size_t overrun() const;
+  std::size_t count() const { return count_; }
+
+ private:
+  std::size_t count_;
+  unsigned version_;
+  std::vector<ArithmeticDecoder> dec_;
+  std::vector<bool> present_;
+  std::array<std::vector<SymbolModel>, 4> models_;
+  std::array<std::vector<std::uint8_t>, 4> last_;
+  unsigned last_context_ = 0;
+};
+
+}  // namespace tmls::laz

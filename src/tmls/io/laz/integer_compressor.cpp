@@ -1,0 +1,85 @@
+// LASzip's integer compressor (integer_compressor.hpp). Arithmetic on correctors is
+// done in uint32_t where it may wrap, as the format defines it modulo 2^32.
+#include "tmls/io/laz/integer_compressor.hpp"
+
+#include <limits>
+
+namespace tmls::laz {
+
+IntegerCoderModels::IntegerCoderModels(std::uint32_t bits, std::uint32_t contexts, bool decoder,
+                                       std::uint32_t bits_high)
+    : bits_high_(bits_high) {
+  if (bits >= 1 && bits < 32) {
+    corr_bits_ = bits;
+    corr_range_ = 1u << bits;
+    corr_min_ = -static_cast<std::int32_t>(corr_range_ / 2);
+    corr_max_ = static_cast<std::int32_t>(corr_min_ + static_cast<std::int32_t>(corr_range_ - 1));
+  } else {
+    corr_bits_ = 32;
+    corr_range_ = 0;
+    corr_min_ = std::numeric_limits<std::int32_t>::min();
+    corr_max_ = std::numeric_limits<std::int32_t>::max();
+  }
+  k_models_.reserve(contexts);
+  for (std::uint32_t c = 0; c < contexts; ++c) k_models_.emplace_back(corr_bits_ + 1, decoder);
+  corrector_.reserve(corr_bits_);
+  for (std::uint32_t i = 1; i <= corr_bits_; ++i) {
+    corrector_.emplace_back(i <= bits_high_ ? 1u << i : 1u << bits_high_, decoder);
+  }
+}
+
+void IntegerCompressor::compress(ArithmeticEncoder& enc, std::int32_t pred, std::int32_t real,
+                                 std::uint32_t context) {
+  std::int32_t c = static_cast<std::int32_t>(static_cast<std::uint32_t>(real) - static_cast<std::uint32_t>(pred));
+  if (c < corr_min_) c = static_cast<std::int32_t>(static_cast<std::uint32_t>(c) + corr_range_);
+  else if (c > corr_max_) c = static_cast<std::int32_t>(static_cast<std::uint32_t>(c) - corr_range_);
+
+  // k: bits needed for c in (-2^k, 2^k]: |c| for c <= 0, c - 1 for c > 0.
+  std::uint32_t c1 = c <= 0 ? 0u - static_cast<std::uint32_t>(c) : static_cast<std::uint32_t>(c) - 1u;
+  k_ = c1 == 0 ? 0 : 32 - static_cast<std::uint32_t>(__builtin_clz(c1));
+  enc.encode_symbol(k_models_[context], k_);
+  if (k_ == 0) {
+    enc.encode_bit(corrector_0_, static_cast<std::uint32_t>(c));
+    return;
+  }
+  if (k_ >= 32) return;  // c is corr_min: k alone says it
+  // Map c into [0, 2^k): the positive half above, the negative half below.
+  std::uint32_t u = c >= 0 ? static_cast<std::uint32_t>(c) - 1u
+                           : static_cast<std::uint32_t>(c) + ((1u << k_) - 1u);
+  if (k_ <= bits_high_) {
+    enc.encode_symbol(corrector_[k_ - 1], u);
+  } else {
+    const std::uint32_t k1 = k_ - bits_high_;
+    const std::uint32_t low = u & ((1u << k1) - 1u);
+    enc.encode_symbol(corrector_[k_ - 1], u >> k1);
+    enc.write_bits(k1, low);
+  }
+}
+
+std::int32_t IntegerDecompressor::decompress(ArithmeticDecoder& dec, std::int32_t pred, std::uint32_t context) {
+  k_ = dec.decode_symbol(k_models_[context]);
+  std::uint32_t c;
+  if (k_ == 0) {
+    c = dec.decode_bit(corrector_0_);
+  } else if (k_ < 32) {
+    std::uint32_t u;
+    if (k_ <= bits_high_) {
+      u = dec.decode_symbol(corrector_[k_ - 1]);
+    } else {
+      const std::uint32_t k1 = k_ - bits_high_;
+      u = dec.decode_symbol(corrector_[k_ - 1]);
+      u = (u << k1) | dec.read_bits(k1);
+    }
+    c = u >= (1u << (k_ - 1)) ? u + 1u : u - ((1u << k_) - 1u);
+  } else {
+    c = static_cast<std::uint32_t>(corr_min_);
+  }
+  std::int32_t real = static_cast<std::int32_t>(static_cast<std::uint32_t>(pred) + c);
+  if (real < 0) real = static_cast<std::int32_t>(static_cast<std::uint32_t>(real) + corr_range_);
+  else if (corr_range_ != 0 && static_cast<std::uint32_t>(real) >= corr_range_) {
+    real = static_cast<std::int32_t>(static_cast<std::uint32_t>(real) - corr_range_);
+  }
+  return real;
+}
+
+}  // namespace tmls::laz

@@ -1,0 +1,56 @@
+#pragma once
+// Reads LASzip-compressed point data (docs/formats.md#laz) as raw point records:
+// checks the chunk table against the header and the file at construction, then
+// decompresses chunk by chunk as records are asked for. Damage gives InputError
+// naming the file and the chunk.
+#include <cstdint>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "tmls/io/laz/chunk_decoder.hpp"
+#include "tmls/io/laz/chunk_table.hpp"
+#include "tmls/io/laz/laszip_vlr.hpp"
+
+namespace tmls::laz {
+
+struct LazPointData {
+  std::uint64_t point_count = 0;
+  std::size_t record_length = 0;
+  std::uint64_t start = 0;  // LAS offset to point data
+  std::uint64_t end = 0;    // start of the EVLRs, or the file size
+};
+
+class LazPointReader {
+ public:
+  LazPointReader(const std::filesystem::path& path, const LaszipVlr& vlr, const LazPointData& data);
+  ~LazPointReader();
+  LazPointReader(const LazPointReader&) = delete;
+  LazPointReader& operator=(const LazPointReader&) = delete;
+
+  // The next `n` records (n <= points left) into `out`, back to back.
+  void read(std::uint8_t* out, std::size_t n);
+  void rewind();
+  std::size_t chunk_count() const { return chunks_.size(); }
+
+ private:
+  [[noreturn]] void fail(const std::string& what) const;
+  void read_bytes(std::uint64_t at, void* out, std::size_t n, const char* what);
+  void open_chunk(std::size_t k);
+
+  std::filesystem::path path_;
+  std::string file_;
+  std::FILE* fp_ = nullptr;
+  LaszipVlr vlr_;
+  LazPointData data_;
+  std::vector<ChunkEntry> chunks_;
+  std::vector<std::uint64_t> chunk_offsets_, chunk_first_point_;
+  std::unique_ptr<ChunkDecoder> decoder_;
+  std::vector<std::uint8_t> chunk_bytes_;
+  std::size_t chunk_ = 0;           // chunk being decoded
+  std::uint64_t left_in_chunk_ = 0;
+};
+
+}  // namespace tmls::laz
