@@ -56,6 +56,10 @@ tmls_add_module(calib    DEPS tmls_io TEST_DEPS tmls_sim)
 tmls_add_module(report   DEPS tmls_io nlohmann_json::nlohmann_json)
 tmls_add_module(pipeline DEPS tmls_report tmls_scan tmls_nav nlohmann_json::nlohmann_json TEST_DEPS tmls_sim)
 
+# Tests read their data from tests/data/ only. The project's shared data folder, when
+# it sits beside the checkout, is read by one test: the copies must not drift from it.
+target_compile_definitions(tmls_io_tests PRIVATE TMLS_SHARED_DIR="${CMAKE_SOURCE_DIR}/../shared")
+
 file(GLOB TMLS_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/apps/tmls/*.cpp)
 add_executable(tmls ${TMLS_APP_SOURCES})
 target_link_libraries(tmls PRIVATE tmls_pipeline tmls_sim tmls_calib CLI11::CLI11)

@@ -24,7 +24,6 @@ function(tmls_add_module name)
     target_link_libraries(tmls_${name}_tests PRIVATE tmls_${name} ${ARG_TEST_DEPS} GTest::gtest GTest::gmock GTest::gtest_main)
     target_compile_definitions(tmls_${name}_tests PRIVATE
       TMLS_TEST_DATA_DIR="${CMAKE_SOURCE_DIR}/tests/data"
-      TMLS_SHARED_DIR="${CMAKE_SOURCE_DIR}/../shared"
       TMLS_BINARY_DIR="${CMAKE_BINARY_DIR}")
     tmls_use_pch(tmls_${name}_tests TEST)
     add_dependencies(tmls_tests tmls_${name}_tests)

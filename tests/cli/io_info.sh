@@ -1,12 +1,12 @@
 #!/usr/bin/env bash
-# tmls info on the shared sample survey (exit 0, expected lines) and on broken
+# tmls info on the sample survey of tests/data (exit 0, expected lines) and on broken
 # copies of it (exit 2, the message names the file, line and column).
 # Called by ctest as: bash io_info.sh TMLS_BINARY SOURCE_DIR BUILD_DIR
 set -euo pipefail
 tmls=$1
 source_dir=$2
 build_dir=$3
-survey="$source_dir/../shared/samples/sample40/survey"
+survey="$source_dir/tests/data/samples/sample40/survey"
 work=$(mktemp -d "$build_dir/io_info.XXXXXX")
 trap 'rm -rf "$work"' EXIT
 fail() { echo "FAIL: $*" >&2; exit 1; }

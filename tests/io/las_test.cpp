@@ -17,7 +17,7 @@ namespace fs = std::filesystem;
 using test::ScratchDir;
 using ::testing::HasSubstr;
 
-const fs::path kSampleScan = fs::path(TMLS_SHARED_DIR) / "samples/sample40/survey/scan.las";
+const fs::path kSampleScan = fs::path(TMLS_TEST_DATA_DIR) / "samples/sample40/survey/scan.las";
 
 std::vector<std::uint8_t> read_bytes(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);

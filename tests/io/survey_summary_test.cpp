@@ -62,7 +62,7 @@ TEST(ScanProfileCounter, WrapStartsAProfileTheShadowDoesNot) {
   }
 }
 
-const fs::path kSample40 = fs::path(TMLS_SHARED_DIR) / "samples/sample40/survey";
+const fs::path kSample40 = fs::path(TMLS_TEST_DATA_DIR) / "samples/sample40/survey";
 
 TEST(SurveySummary, Sample40) {
   const SurveySummary s = summarize_survey(read_survey_config(kSample40));

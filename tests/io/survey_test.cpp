@@ -14,7 +14,7 @@ using test::ScratchDir;
 using test::write_text;
 using ::testing::HasSubstr;
 
-const fs::path kSample40 = fs::path(TMLS_SHARED_DIR) / "samples/sample40/survey";
+const fs::path kSample40 = fs::path(TMLS_TEST_DATA_DIR) / "samples/sample40/survey";
 
 class RecordingFeedback : public Feedback {
  public:

@@ -1,4 +1,4 @@
-// Generic KF + RTS against the golden robot model (../shared/golden/rts-robot/README.md).
+// Generic KF + RTS against the golden robot model (tests/data/golden/rts-robot/README.md).
 #include "tmls/nav/kalman.hpp"
 
 #include <gtest/gtest.h>
@@ -12,7 +12,7 @@
 namespace tmls::nav {
 namespace {
 
-const std::string kGolden = std::string(TMLS_SHARED_DIR) + "/golden/rts-robot/";
+const std::string kGolden = std::string(TMLS_TEST_DATA_DIR) + "/golden/rts-robot/";
 
 // Rows of numbers; a first line that does not start with a number is a header.
 std::vector<std::vector<double>> read_rows(const std::string& name) {

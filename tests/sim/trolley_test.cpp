@@ -103,7 +103,7 @@ TEST(TrolleyWheel, TheWheelModelReproducesAnOutsideGeneratorsOdometer) {
   // sample40-rail: a survey by another writer with the wheel on the left rail and a
   // curve to the left. The model of odometer.cpp run over its exact trajectory gives its
   // odometer within its own slip noise, and ~49 mm less than the track centre.
-  const fs::path dir = fs::path(TMLS_SHARED_DIR) / "samples/sample40-rail";
+  const fs::path dir = fs::path(TMLS_TEST_DATA_DIR) / "samples/sample40-rail";
   const SurveyConfig survey = read_survey_config(dir / "survey");
   const Vec3 lever = survey.calibration.odometer_lever_arm_body;
   ASSERT_NEAR(lever.y(), 0.75, 1e-12);

@@ -3,7 +3,7 @@
 // 30-31), on dynamic Eigen matrices. Model, step t:
 //   x(t) = F x(t-1) + b + w,  w ~ N(0, Q)
 //   z(t) = H x(t) + d + v,    v ~ N(0, R)
-// Tested against ../shared/golden/rts-robot to 1e-7 (tests/nav/kalman_test.cpp).
+// Tested against tests/data/golden/rts-robot to 1e-7 (tests/nav/kalman_test.cpp).
 #include <vector>
 
 #include <Eigen/Dense>
