@@ -24,6 +24,8 @@ void add_process_command(CLI::App& app, Context& ctx);
 void add_calibrate_command(CLI::App& app, Context& ctx);
 void add_evaluate_command(CLI::App& app, Context& ctx);
 void add_demo_command(CLI::App& app, Context& ctx);
+void add_sections_command(CLI::App& app, Context& ctx);
+void add_compare_command(CLI::App& app, Context& ctx);
 
 // For subcommands that are not built yet: says so on stderr, exit code 1.
 int not_built_yet(const char* name, const char* issue);

@@ -32,6 +32,8 @@ int main(int argc, char** argv) {
   add_calibrate_command(app, ctx);
   add_evaluate_command(app, ctx);
   add_demo_command(app, ctx);
+  add_sections_command(app, ctx);
+  add_compare_command(app, ctx);
 
   try {
     app.parse(argc, argv);

@@ -15,6 +15,7 @@
 #include "tmls/report/figures.hpp"
 #include "tmls/report/gnuplot.hpp"
 #include "tmls/report/html_page.hpp"
+#include "tmls/report/sections_figures.hpp"
 #include "tmls/report/output_folder.hpp"
 
 namespace tmls::report {
@@ -474,6 +475,10 @@ TrackLine track_line(const CsvTable& t) {
 
 }  // namespace
 
+// Shared with the compare page (sections_figures.cpp).
+const char* report_css() { return kCss; }
+const char* report_error_hook() { return kErrorHook; }
+
 bool ReportOptions::validate(std::string* error) const {
   auto fail = [&](const char* m) {
     if (error) *error = m;
@@ -622,7 +627,7 @@ ReportStats write_html_report(const fs::path& out_dir, const ReportOptions& opti
       h += "<h3>Cross-sections</h3>\n";
       if (cloud.sections.empty()) h += "<p class=\"notice\">No points near the chosen chainages.</p>\n";
       for (const auto& s : cloud.sections) {
-        page.figure(section_figure(s), fmt::format("{}: slice {:.0f} mm thick, brightest return per cell.", format_chainage(s.chainage_m), 100.0), "small");
+        page.figure(section_figure(s), fmt::format("{}: slice {:.0f} mm thick, brightest return per cell.", format_chainage(s.chainage_m), CloudViewRequest{}.section_thickness_m * 1000.0), "small");
       }
       h += fmt::format("<p class=\"note\">Read {} points from {} tile(s) in {:.1f} s{}; chainage {}.</p>\n", thousands(static_cast<double>(cloud.points_read)),
                        cloud.tiles_read, cloud.seconds,
@@ -634,6 +639,15 @@ ReportStats write_html_report(const fs::path& out_dir, const ReportOptions& opti
   h += "<h2>9. Processing time</h2>\n";
   const double before_stage_table = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   stage_table(h, f, before_stage_table);
+
+  // OUT/sections, when `tmls sections` has been run (docs/report.md#tunnel-sections).
+  FigureCounter section_figures;
+  const std::string sections_html = sections_report_html(out_dir, gp, section_figures);
+  if (!sections_html.empty()) {
+    h += "<h2>10. Tunnel sections: convergence, design deviation, clearance</h2>\n" + sections_html;
+    stats.figures += section_figures.drawn;
+    stats.figures_missing += section_figures.missing;
+  }
 
   const json& warnings = jat(f.report, {"warnings"});
   if (warnings.is_array() && !warnings.empty()) {

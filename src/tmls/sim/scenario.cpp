@@ -380,6 +380,33 @@ void apply_scenario_file(ScenarioConfig& c, const std::filesystem::path& path) {
     s.number("joint_intensity", u.joint_intensity);
     s.number("target_intensity", u.target_intensity);
     s.number("intensity_noise", u.intensity_noise);
+    if (const toml::array* arr = s.array_of_tables("deformations")) {
+      u.deformations.clear();
+      for (std::size_t i = 0; i < arr->size(); ++i) {
+        Section e(*(*arr)[i].as_table(), fmt::format("tunnel.deformations[{}]", i + 1), path);
+        RingDeformation d;
+        e.number("from_chainage_m", d.from_chainage_m);
+        e.number("to_chainage_m", d.to_chainage_m);
+        e.number("amplitude_m", d.amplitude_m);
+        e.number("axis_angle_deg", d.axis_angle_rad, deg_to_rad(1.0));
+        e.finish();
+        u.deformations.push_back(d);
+      }
+    }
+    if (const toml::array* arr = s.array_of_tables("intrusions")) {
+      u.intrusions.clear();
+      for (std::size_t i = 0; i < arr->size(); ++i) {
+        Section e(*(*arr)[i].as_table(), fmt::format("tunnel.intrusions[{}]", i + 1), path);
+        Intrusion d;
+        e.number("from_chainage_m", d.from_chainage_m);
+        e.number("to_chainage_m", d.to_chainage_m);
+        e.number("from_angle_deg", d.from_angle_rad, deg_to_rad(1.0));
+        e.number("to_angle_deg", d.to_angle_rad, deg_to_rad(1.0));
+        e.number("depth_m", d.depth_m);
+        e.finish();
+        u.intrusions.push_back(d);
+      }
+    }
     s.finish();
   }
   if (const toml::array* arr = root.array_of_tables("targets")) {

@@ -233,7 +233,7 @@ SimulationSummary simulate_survey(const ScenarioConfig& config, const std::files
                               config.motion.static_start_s, config.motion.static_end_s));
   }
   const TruthModel truth(config);
-  const Tunnel tunnel(config.tunnel, truth.alignment());
+  const Tunnel tunnel(config.tunnel, truth.alignment(), [&truth](double s) { return truth.chainage_of_s(s); });
   const InjectedErrors errors = draw_errors(config);
 
   SimulationSummary summary;

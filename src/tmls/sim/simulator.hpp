@@ -58,6 +58,25 @@ struct AlignmentConfig {
 };
 
 // ---- Tunnel --------------------------------------------------
+// A ring deformation with known truth (docs/simulator.md#tunnel): over the chainage
+// range the wall is the ellipse of semi-axes R + amplitude along `axis_angle_rad`
+// (from the cross-section's left axis, counter-clockwise) and R - amplitude across
+// it. axis_angle 0 with amplitude > 0 = squat (wider, lower); pi/2 = tall.
+struct RingDeformation {
+  double from_chainage_m = 0.0, to_chainage_m = 0.0;
+  double amplitude_m = 0.0;
+  double axis_angle_rad = 0.0;
+};
+
+// A local intrusion into the tunnel: over the chainage range and the angle range
+// (from the left axis, counter-clockwise; 0 = left spring line, pi/2 = crown) the wall
+// stands `depth_m` further in, radially (e.g. a duct, a bracket, a spalled patch pushed in).
+struct Intrusion {
+  double from_chainage_m = 0.0, to_chainage_m = 0.0;
+  double from_angle_rad = 0.0, to_angle_rad = 0.0;
+  double depth_m = 0.0;
+};
+
 struct TunnelConfig {
   double inner_radius_m = 2.7;        // 5.4 m inner diameter
   double axis_height_m = 1.75;        // tunnel axis above the track centre, along n up
@@ -70,6 +89,8 @@ struct TunnelConfig {
   double joint_intensity = 12000.0;
   double target_intensity = 60000.0;  // retro-reflective: nearly independent of incidence
   double intensity_noise = 800.0;     // 1 sigma, intensity units
+  std::vector<RingDeformation> deformations;  // ranges must not overlap
+  std::vector<Intrusion> intrusions;
 };
 
 enum class TargetSide { Left, Right };

@@ -2,12 +2,23 @@
 
 #include <cmath>
 #include <limits>
+#include <numbers>
 
 #include "tmls/core/error.hpp"
 
 namespace tmls::sim {
 
-Tunnel::Tunnel(const TunnelConfig& config, const Alignment& alignment) : config_(config), alignment_(alignment) {
+Tunnel::Tunnel(const TunnelConfig& config, const Alignment& alignment, std::function<double(double)> chainage_of_s)
+    : config_(config), alignment_(alignment), chainage_of_s_(std::move(chainage_of_s)) {
+  for (const RingDeformation& d : config.deformations) {
+    if (!(d.to_chainage_m > d.from_chainage_m)) throw InputError("tunnel: a deformation's to_chainage_m must be after from_chainage_m");
+    if (!(std::abs(d.amplitude_m) < 0.2 * config.inner_radius_m)) throw InputError("tunnel: a deformation's amplitude must be below 0.2 R");
+  }
+  for (const Intrusion& i : config.intrusions) {
+    if (!(i.to_chainage_m > i.from_chainage_m)) throw InputError("tunnel: an intrusion's to_chainage_m must be after from_chainage_m");
+    if (!(i.to_angle_rad > i.from_angle_rad)) throw InputError("tunnel: an intrusion's to_angle_deg must be after from_angle_deg");
+    if (!(i.depth_m > 0.0 && i.depth_m < 0.5 * config.inner_radius_m)) throw InputError("tunnel: an intrusion's depth_m must be in (0, R/2)");
+  }
   if (!(config.inner_radius_m > 0.5)) throw InputError("tunnel: inner_radius_m must be > 0.5");
   const double bed_w = -(config.axis_height_m + config.bed_depth_m);
   if (!(std::abs(bed_w) < config.inner_radius_m)) {
@@ -32,6 +43,38 @@ TunnelFrame Tunnel::frame(double s) const {
   return f;
 }
 
+Eigen::Matrix2d Tunnel::wall_matrix(double s, double grow_m) const {
+  double a = config_.inner_radius_m + grow_m, b = a, angle = 0.0;
+  const double c = chainage(s);
+  for (const RingDeformation& d : config_.deformations) {
+    if (c >= std::min(d.from_chainage_m, d.to_chainage_m) && c <= std::max(d.from_chainage_m, d.to_chainage_m)) {
+      a += d.amplitude_m;
+      b -= d.amplitude_m;
+      angle = d.axis_angle_rad;
+      break;
+    }
+  }
+  // M = R(angle) diag(1/a^2, 1/b^2) R(angle)^T in (left, up).
+  const double ca = std::cos(angle), sa = std::sin(angle);
+  Eigen::Matrix2d Rot;
+  Rot << ca, -sa, sa, ca;
+  return Rot * Eigen::Vector2d(1.0 / (a * a), 1.0 / (b * b)).asDiagonal() * Rot.transpose();
+}
+
+const Intrusion* Tunnel::intrusion_at(double s, double angle_rad) const {
+  if (config_.intrusions.empty()) return nullptr;
+  const double c = chainage(s);
+  double a = std::fmod(angle_rad, 2.0 * std::numbers::pi);
+  if (a < 0.0) a += 2.0 * std::numbers::pi;
+  for (const Intrusion& i : config_.intrusions) {
+    if (c < std::min(i.from_chainage_m, i.to_chainage_m) || c > std::max(i.from_chainage_m, i.to_chainage_m)) continue;
+    for (double k : {-2.0 * std::numbers::pi, 0.0, 2.0 * std::numbers::pi}) {
+      if (a + k >= i.from_angle_rad && a + k <= i.to_angle_rad) return &i;
+    }
+  }
+  return nullptr;
+}
+
 WallTarget Tunnel::place_target(const TargetPlacement& placement, double s) const {
   const TunnelFrame f = frame(s);
   const double w = placement.height_m - config_.axis_height_m;
@@ -51,13 +94,19 @@ RayHit Tunnel::cast(const TunnelFrame& f, const Vec3& origin_nav, const Vec3& di
   Vec3 o = o_straight;
   const Vec3 d = f.to_local(direction_nav);
   RayHit hit;
-  // Cylinder v^2 + w^2 = R^2 around the (locally straight) axis; the origin is inside.
-  auto cylinder = [&](double R) {
-    const double a = d.y() * d.y() + d.z() * d.z();
-    const double b = o.y() * d.y() + o.z() * d.z();
-    const double c = o.y() * o.y() + o.z() * o.z() - R * R;
+  // Cylinder q^T M q = 1, q = (v, w), around the (locally straight) axis: M = I / R^2
+  // for a round ring, an ellipse where deformed; the origin is inside.
+  const Eigen::Matrix2d M_wall = wall_matrix(f.s);
+  auto elliptic = [&](const Eigen::Matrix2d& M) {
+    const Eigen::Vector2d oq(o.y(), o.z()), dq(d.y(), d.z());
+    const double a = dq.dot(M * dq);
+    const double b = dq.dot(M * oq);
+    const double c = oq.dot(M * oq) - 1.0;
     if (a < 1e-12) return std::numeric_limits<double>::infinity();
     return (-b + std::sqrt(b * b - a * c)) / a;
+  };
+  auto cylinder = [&](double R) {
+    return elliptic(R == config_.inner_radius_m ? M_wall : wall_matrix(f.s, R - config_.inner_radius_m));
   };
   double range = cylinder(config_.inner_radius_m);
   if (std::isfinite(range)) {
@@ -69,7 +118,23 @@ RayHit Tunnel::cast(const TunnelFrame& f, const Vec3& origin_nav, const Vec3& di
     range = cylinder(config_.inner_radius_m);
   }
   hit.surface = Surface::Wall;
-  if (config_.ring_length_m > 0.0 && std::isfinite(range)) {
+  bool intruded = false;
+  if (!config_.intrusions.empty() && std::isfinite(range)) {
+    // The intrusion's face: the wall moved in radially by depth_m (its sides are not
+    // modelled: a beam that would hit one passes to the face or the wall).
+    const Intrusion* hit_here = nullptr;
+    for (const Intrusion& in : config_.intrusions) {
+      const double r_in = elliptic(wall_matrix(f.s, -in.depth_m));
+      if (!std::isfinite(r_in)) continue;
+      const Vec3 q = o + r_in * d;
+      if (intrusion_at(f.s + q.x(), std::atan2(q.z(), q.y())) == &in && r_in < range) {
+        range = r_in;
+        hit_here = &in;
+      }
+    }
+    intruded = hit_here != nullptr;
+  }
+  if (!intruded && config_.ring_length_m > 0.0 && std::isfinite(range)) {
     const double along = f.s + o.x() + range * d.x();
     const double phase = along / config_.ring_length_m;
     const double from_joint = std::abs(phase - std::round(phase)) * config_.ring_length_m;

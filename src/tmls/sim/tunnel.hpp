@@ -1,7 +1,9 @@
 #pragma once
 // The circular shield tunnel around the alignment (issue 3 item 2): axis
 // `axis_height_m` above the track centre (along n up), a flat track bed, ring joints,
-// and the wall targets. Ray casting for the profile scanner.
+// and the wall targets; rings deformed into ellipses and local intrusions over chainage
+// ranges (known truth for the section analysis). Ray casting for the profile scanner.
+#include <functional>
 #include <vector>
 
 #include "tmls/sim/motion.hpp"
@@ -43,8 +45,15 @@ struct WallTarget {
 
 class Tunnel {
  public:
-  Tunnel(const TunnelConfig& config, const Alignment& alignment);
+  // `chainage_of_s` places the deformations and intrusions (given in chainage); none =
+  // chainage is s.
+  Tunnel(const TunnelConfig& config, const Alignment& alignment, std::function<double(double)> chainage_of_s = {});
   TunnelFrame frame(double s) const;
+  // The wall of the cross-section at s: (v, w)^T M (v, w) = 1 in (left, up) about the
+  // axis (M = I / R^2 for the round ring), and the deformation's semi-axes.
+  Eigen::Matrix2d wall_matrix(double s, double grow_m = 0.0) const;
+  // The intrusion over the cross-section at s and angle (from left, ccw), or nullptr.
+  const Intrusion* intrusion_at(double s, double angle_rad) const;
   WallTarget place_target(const TargetPlacement& placement, double s) const;
   // The first surface hit by the ray origin + range * direction (direction unit, n
   // frame). `frame` is the cross-section near the hit (within a few cm): the axis is
@@ -58,6 +67,8 @@ class Tunnel {
  private:
   TunnelConfig config_;
   const Alignment& alignment_;
+  std::function<double(double)> chainage_of_s_;
+  double chainage(double s) const { return chainage_of_s_ ? chainage_of_s_(s) : s; }
 };
 
 }  // namespace tmls::sim
