@@ -62,6 +62,30 @@ TEST(CircleFit, GeometricFitRecoversTruthOnAPartialArc) {
   EXPECT_FALSE(circle_through(Vec2(0, 0), Vec2(1, 1), Vec2(2, 2)));
 }
 
+TEST(EllipseFit, SampsonJacobianMatchesNumericalDerivative) {
+  Ellipse e;
+  e.centre = Vec2(0.02, 1.74);
+  e.M << 1.0 / (2.71 * 2.71), 0.0004, 0.0004, 1.0 / (2.69 * 2.69);
+  for (const Vec2 p : {Vec2(2.5, 2.9), Vec2(-1.0, 4.3), Vec2(0.3, -0.5)}) {
+    const Eigen::Matrix<double, 1, 5> J = sampson_jacobian(e, p);
+    for (int k = 0; k < 5; ++k) {
+      Ellipse a = e, b = e;
+      const double h = k < 2 ? 1e-6 : 1e-8;
+      auto bump = [&](Ellipse& x, double d) {
+        if (k == 0) x.centre.x() += d;
+        if (k == 1) x.centre.y() += d;
+        if (k == 2) x.M(0, 0) += d;
+        if (k == 3) { x.M(0, 1) += d; x.M(1, 0) += d; }
+        if (k == 4) x.M(1, 1) += d;
+      };
+      bump(a, h);
+      bump(b, -h);
+      const double numeric = (a.residual(p) - b.residual(p)) / (2 * h);
+      EXPECT_NEAR(J(k), numeric, 1e-6 * std::max(1.0, std::abs(numeric))) << k;
+    }
+  }
+}
+
 TEST(EllipseFit, RecoversSemiAxesAndAngle) {
   std::mt19937 rng(5);
   for (double angle_deg : {0.0, 30.0, 90.0, 150.0}) {

@@ -3,7 +3,10 @@
 #include <dxflib/dl_dxf.h>
 #include <dxflib/dl_writer_ascii.h>
 
+#include <fmt/format.h>
+
 #include <algorithm>
+#include <cstring>
 #include <cmath>
 #include <functional>
 #include <memory>
@@ -16,6 +19,25 @@
 namespace tmls::analysis {
 namespace {
 
+// dxflib's ASCII writer flushes the file after every real number (one write(2) per
+// coordinate); this one formats reals with fmt (micrometres, trailing zeros cut, as
+// dxflib does) and leaves the buffering to the stream.
+class BufferedWriter : public DL_WriterA {
+ public:
+  using DL_WriterA::DL_WriterA;
+  void dxfReal(int gc, double value) const override {
+    char buf[64];
+    auto end = fmt::format_to_n(buf, sizeof buf - 1, "{:.6f}", value).out;
+    *end = '\0';
+    char* dot = std::strchr(buf, '.');
+    if (dot) {
+      char* last = end - 1;
+      while (last > dot + 1 && *last == '0') *last-- = '\0';
+    }
+    dxfString(gc, buf);
+  }
+};
+
 constexpr int kRed = 1, kYellow = 2, kGreen = 3, kCyan = 4, kWhite = 7;
 
 void polyline(DL_Dxf& dxf, DL_WriterA& dw, const std::vector<Vec2>& v, bool closed, const std::string& layer, int color) {
@@ -25,7 +47,7 @@ void polyline(DL_Dxf& dxf, DL_WriterA& dw, const std::vector<Vec2>& v, bool clos
   dxf.writePolylineEnd(dw);
 }
 
-std::vector<Vec2> ring(const std::function<Vec2(double)>& at, int n = 360) {
+std::vector<Vec2> ring(const std::function<Vec2(double)>& at, int n = 180) {
   std::vector<Vec2> v;
   for (int i = 0; i < n; ++i) v.push_back(at(2.0 * std::numbers::pi * i / n));
   return v;
@@ -33,7 +55,7 @@ std::vector<Vec2> ring(const std::function<Vec2(double)>& at, int n = 360) {
 
 // The lining points in order round the centre, one per bin (the point of median distance).
 std::vector<Vec2> lining_outline(const SectionResult& s) {
-  constexpr int bins = 1440;
+  constexpr int bins = 720;
   std::vector<std::vector<std::pair<double, Vec2>>> bin(bins);
   const Vec2 c = s.fit.circle.centre;
   for (std::size_t i = 0; i < s.cut.points.size(); ++i) {
@@ -58,8 +80,8 @@ std::vector<Vec2> lining_outline(const SectionResult& s) {
 
 void write_sections_dxf(const std::filesystem::path& path, const SectionsRun& run) {
   DL_Dxf dxf;
-  std::unique_ptr<DL_WriterA> dw(dxf.out(path.string().c_str(), DL_Codes::AC1015));
-  if (!dw || dw->openFailed()) throw std::runtime_error("cannot write " + path.string());
+  auto dw = std::make_unique<BufferedWriter>(path.string().c_str(), DL_Codes::AC1015);
+  if (dw->openFailed()) throw std::runtime_error("cannot write " + path.string());
   dxf.writeHeader(*dw);
   dw->sectionEnd();
   dw->sectionTables();

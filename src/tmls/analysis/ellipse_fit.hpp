@@ -6,6 +6,7 @@
 // Minimised: the sum of squared Sampson distances d_i = F(p_i) / |grad F(p_i)|,
 // F = (p - c)^T M (p - c) - 1, the first-order geometric distance (its error is of
 // order d^2 / R: below 1e-6 m for residuals of a few mm on a 2.7 m lining).
+#include <Eigen/Core>
 #include <cmath>
 #include <optional>
 #include <span>
@@ -32,9 +33,13 @@ struct Ellipse {
 // Semi-axes and angle from centre and M; nullopt when M is not positive definite.
 std::optional<Ellipse> ellipse_from_matrix(const Vec2& centre, const Eigen::Matrix2d& M);
 
-// Gauss-Newton on the Sampson distances from the circle `start`; the Jacobian by
-// central differences of the residual. nullopt when fewer than 5 points or M leaves
-// the positive definite cone.
+// d (Sampson distance) / d (c_x, c_y, M_11, M_12, M_22) at p (derivation in the .cpp;
+// checked against central differences in the tests).
+Eigen::Matrix<double, 1, 5> sampson_jacobian(const Ellipse& ellipse, const Vec2& p);
+
+// Gauss-Newton on the Sampson distances from the circle `start` (or an ellipse).
+// nullopt when fewer than 5 points or M leaves the positive definite cone.
 std::optional<Ellipse> fit_ellipse(std::span<const Vec2> points, const Circle& start, int iterations = 20);
+std::optional<Ellipse> fit_ellipse(std::span<const Vec2> points, const Ellipse& start, int iterations = 20);
 
 }  // namespace tmls::analysis

@@ -34,8 +34,8 @@ std::optional<Circle> ransac_circle(const std::vector<Vec2>& cand, const LiningF
   std::uniform_int_distribution<std::size_t> any(0, cand.size() - 1);
   std::optional<Circle> best;
   std::size_t best_count = 0;
-  // Count on a subsample of at most 2000 candidates: enough to rank circles.
-  const std::size_t stride = std::max<std::size_t>(1, cand.size() / 2000);
+  // Count on a subsample of at most 1000 candidates: enough to rank circles.
+  const std::size_t stride = std::max<std::size_t>(1, cand.size() / 1000);
   for (int t = 0; t < o.ransac_trials; ++t) {
     const auto c = circle_through(cand[any(rng)], cand[any(rng)], cand[any(rng)]);
     if (!c || c->radius_m < o.min_radius_m || c->radius_m > o.max_radius_m) continue;
@@ -211,7 +211,7 @@ LiningFit fit_lining(std::span<const Vec2> points, const LiningFitOptions& o) {
     lining = pick(points, in);
     if (lining.size() < o.min_points) break;
     circle = fit_circle_geometric(lining, circle);
-    ellipse = fit_ellipse(lining, circle);
+    ellipse = fit_ellipse(lining, *ellipse);
     if (!ellipse) return refuse(SectionStatus::NoLining, "the ellipse fit did not converge");
   }
   fit.inliers = lining.size();

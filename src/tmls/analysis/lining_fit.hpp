@@ -19,7 +19,7 @@ struct LiningFitOptions {
   //    track bed, sleepers and rails).
   double min_up_m = 0.30;
   // 2. RANSAC start: circles through 3 candidates, fixed seed (same input => same output).
-  int ransac_trials = 200;
+  int ransac_trials = 100;
   double ransac_band_m = 0.03;
   double min_radius_m = 0.5, max_radius_m = 20.0;
   // 3. Rejection: |r - median(r)| > max(k * 1.4826 * MAD, floor), repeated to a fixed point.

@@ -1,5 +1,6 @@
 // Stage 5 of `tmls sections`: the files of OUT/sections (docs/formats.md#sections).
 #include <fmt/format.h>
+#include <tbb/parallel_for.h>
 
 #include <cmath>
 #include <map>
@@ -20,9 +21,36 @@ namespace {
 
 constexpr double kRadToDeg = 180.0 / std::numbers::pi;
 
+// A number with `decimals` (<= 9) by integer formatting, several times faster than
+// fmt's "{:.Nf}" on the millions of values of the points files; the same digits except
+// that a value rounding to zero has no minus sign.
+void fixed(fmt::memory_buffer& b, double v, int decimals) {
+  static constexpr long long kPow[] = {1, 10, 100, 1000, 10000, 100000, 1000000, 10000000, 100000000, 1000000000};
+  if (!(std::abs(v) < 1e9)) {
+    fmt::format_to(std::back_inserter(b), "{:.{}f}", v, decimals);
+    return;
+  }
+  long long scaled = std::llround(v * static_cast<double>(kPow[decimals]));
+  if (scaled < 0) {
+    b.push_back('-');
+    scaled = -scaled;
+  }
+  const fmt::format_int whole(scaled / kPow[decimals]);
+  b.append(whole.data(), whole.data() + whole.size());
+  if (decimals == 0) return;
+  b.push_back('.');
+  char digits[10];
+  long long frac = scaled % kPow[decimals];
+  for (int i = decimals - 1; i >= 0; --i) {
+    digits[i] = static_cast<char>('0' + frac % 10);
+    frac /= 10;
+  }
+  b.append(digits, digits + decimals);
+}
+
 // A number with `decimals`, or an empty field when not finite.
 void num(fmt::memory_buffer& b, double v, int decimals) {
-  if (std::isfinite(v)) fmt::format_to(std::back_inserter(b), "{:.{}f}", v, decimals);
+  if (std::isfinite(v)) fixed(b, v, decimals);
 }
 
 void sections_csv(const fs::path& dir, const SectionsRun& run) {
@@ -82,16 +110,23 @@ void status_csv(const fs::path& dir, const SectionsRun& run) {
 
 void points_files(const fs::path& dir, const SectionsRun& run) {
   fs::create_directories(dir / "points");
-  for (const SectionResult& s : run.sections) {
+  tbb::parallel_for(std::size_t{0}, run.sections.size(), [&](std::size_t k) {
+    const SectionResult& s = run.sections[k];
     fmt::memory_buffer b;
     const bool design = !s.design_deviation_m.empty();
     fmt::format_to(std::back_inserter(b), "across_m,up_m,along_m,residual_m,lining{}\n", design ? ",design_deviation_m" : "");
     const bool ok = s.fit.status == SectionStatus::Ok;
     for (std::size_t i = 0; i < s.cut.points.size(); ++i) {
       const Vec2& p = s.cut.points[i];
-      fmt::format_to(std::back_inserter(b), "{:.4f},{:.4f},{:.4f},", p.x(), p.y(), s.cut.along_m[i]);
+      fixed(b, p.x(), 4);
+      b.push_back(',');
+      fixed(b, p.y(), 4);
+      b.push_back(',');
+      fixed(b, s.cut.along_m[i], 4);
+      b.push_back(',');
       if (ok) num(b, s.fit.residual_m[i], 4);
-      fmt::format_to(std::back_inserter(b), ",{}", ok && s.fit.lining[i] ? 1 : 0);
+      b.push_back(',');
+      b.push_back(ok && s.fit.lining[i] ? '1' : '0');
       if (design) {
         b.push_back(',');
         num(b, s.design_deviation_m[i], 4);
@@ -99,7 +134,7 @@ void points_files(const fs::path& dir, const SectionsRun& run) {
       b.push_back('\n');
     }
     write_file_atomically(dir / "points" / (format_chainage(s.frame.chainage_m) + ".csv"), std::string_view(b.data(), b.size()));
-  }
+  });
 }
 
 void design_files(const fs::path& dir, const SectionsRun& run, std::size_t bins) {
