@@ -1,5 +1,5 @@
 #pragma once
-// The circular shield tunnel around the alignment (issue 3 item 2): axis
+// The circular shield tunnel around the alignment: axis
 // `axis_height_m` above the track centre (along n up), a flat track bed, ring joints,
 // and the wall targets; rings deformed into ellipses and local intrusions over chainage
 // ranges (known truth for the section analysis). Ray casting for the profile scanner.
