@@ -4,6 +4,8 @@
 # benchmark), twice: a Release tree, then a tree under AddressSanitizer + UBSan.
 BUILD      ?= build
 ASAN_BUILD ?= build-asan
+FUZZ_BUILD ?= build-fuzz
+FUZZ_SECONDS ?= 300
 JOBS       ?= $(shell nproc)
 DEMO_OUT   ?= demo-out
 
@@ -12,7 +14,7 @@ DEMO_OUT   ?= demo-out
 # sanitizer's stack trace needs; the checks themselves are the same at any level.
 ASAN_FLAGS ?= -O1 -g1 -DNDEBUG
 
-.PHONY: all deps build build-tests test test-release test-asan demo bench clean
+.PHONY: all deps build build-tests test test-release test-asan fuzz fuzz-build test-fuzz demo bench clean
 
 all: build
 
@@ -32,6 +34,7 @@ build-tests: deps $(BUILD)/CMakeCache.txt
 # Release suite, then the same unit suites under AddressSanitizer + UBSan.
 test: test-release
 	$(MAKE) --no-print-directory test-asan
+	$(MAKE) --no-print-directory test-fuzz
 
 test-release: build-tests
 	bash scripts/test-npm-deps
@@ -44,6 +47,19 @@ test-asan: deps
 	cd $(ASAN_BUILD) && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
 	  ctest --output-on-failure -j $(JOBS) -E 'Slow|Browser'
 
+# libFuzzer harnesses (fuzz/, clang, ASan + UBSan): `make fuzz` runs each for
+# FUZZ_SECONDS, `make test` for 20 s; each prints executions and edges covered.
+fuzz-build: deps
+	cmake -S . -B $(FUZZ_BUILD) -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=RelWithDebInfo -DTMLS_FUZZ=ON \
+	  -DTMLS_BUILD_BENCH=OFF
+	cmake --build $(FUZZ_BUILD) -j $(JOBS) --target tmls_fuzzers
+
+fuzz: fuzz-build
+	bash fuzz/run.sh $(FUZZ_BUILD)/bin $(FUZZ_SECONDS)
+
+test-fuzz: fuzz-build
+	bash fuzz/run.sh $(FUZZ_BUILD)/bin 20
+
 demo: deps $(BUILD)/CMakeCache.txt
 	cmake --build $(BUILD) -j $(JOBS) --target tmls
 	$(BUILD)/bin/tmls demo --out $(DEMO_OUT)
@@ -53,4 +69,4 @@ bench: deps $(BUILD)/CMakeCache.txt
 	bash bench/run-all
 
 clean:
-	rm -rf $(BUILD) $(ASAN_BUILD)
+	rm -rf $(BUILD) $(ASAN_BUILD) $(FUZZ_BUILD)

@@ -13,6 +13,8 @@
 #include <string>
 #include <utility>
 
+#include <unistd.h>
+
 #include "commands.hpp"
 #include "tmls/calib/calibration_files.hpp"
 #include "tmls/calib/imu_mounting.hpp"
@@ -155,8 +157,21 @@ void apply_to_survey(SurveyConfig config, Context& ctx, const std::optional<Scan
   std::strftime(stamp, sizeof stamp, "%Y%m%dT%H%M%SZ", &utc);
   fs::path backup = config.toml_path.string() + ".bak-" + stamp;
   for (int k = 2; fs::exists(backup); ++k) backup = config.toml_path.string() + ".bak-" + stamp + "-" + std::to_string(k);
+  // The new file is written beside the old one and read back with the survey reader
+  // (with its range checks) before it replaces it: --apply never writes a survey.toml
+  // that `tmls process` would refuse.
+  const fs::path candidate = config.toml_path.parent_path() / fmt::format(".{}.new-{}", config.toml_path.filename().string(), ::getpid());
+  write_survey_config(config, candidate);
+  try {
+    read_survey_config(candidate);
+  } catch (const InputError& e) {
+    std::error_code ec;
+    fs::remove(candidate, ec);
+    throw InputError(config.toml_path.string(), 0, "",
+                     fmt::format("not changed: the calibration determined is not plausible ({})", e.message()));
+  }
   fs::copy_file(config.toml_path, backup);
-  write_survey_config(config, config.toml_path);
+  fs::rename(candidate, config.toml_path);
   ctx.fb().info(fmt::format("calibration written into {} (the previous file is {})", config.toml_path.string(),
                             backup.string()));
 }

@@ -4,6 +4,7 @@
 // trajectory, every 25 m of chainage as Han 2022 Table 4, with mean |.|, max |.|, RMS.
 #include <fmt/format.h>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -29,7 +30,14 @@ void add_evaluate_command(CLI::App& app, Context& ctx) {
   auto* ref = cmd->add_option("--reference", args->reference, "Reference trajectory (SPEC 2 `reference` columns)");
   auto* truth = cmd->add_option("--truth", args->truth, "A simulator's truth folder (SPEC 4: truth/trajectory.csv)");
   ref->excludes(truth);
-  cmd->add_option("--step", args->step_m, "Table step in metres of chainage")->check(CLI::PositiveNumber);
+  cmd->add_option("--step", args->step_m, "Table step in metres of chainage")
+      ->check(CLI::Validator(
+          [](std::string& text) -> std::string {
+            double v = 0.0;
+            const bool ok = CLI::detail::lexical_cast(text, v) && v > 0.0 && std::isfinite(v);
+            return ok ? std::string() : text + " is not a positive number of metres";
+          },
+          "POSITIVE"));
   cmd->callback([&ctx, args] {
     namespace fs = std::filesystem;
     if (args->reference.empty() && args->truth.empty())

@@ -18,6 +18,7 @@ struct ProcessArgs {
   bool no_cloud = false;
   bool no_html = false;
   bool unrolled = false;
+  bool unreferenced = false;
   double tile_m = 50.0;
   int survey_number = 1;
 };
@@ -71,6 +72,9 @@ void add_process_command(CLI::App& app, Context& ctx) {
   cmd->add_flag("--unrolled", args->unrolled, "Also write the unrolled cloud (x = chainage)");
   cmd->add_flag("--no-cloud", args->no_cloud, "Trajectory and targets only");
   cmd->add_flag("--no-html", args->no_html, "Do not write report.html");
+  cmd->add_flag("--unreferenced", args->unreferenced,
+                "Accept fewer than 2 usable control targets: the output is then dead-reckoned from the first "
+                "pose, not tied to the grid (refused otherwise)");
   cmd->add_option("--survey-number", args->survey_number, "LAS point source id")
       ->check(CLI::Range(0, 65535))
       ->capture_default_str();
@@ -88,6 +92,7 @@ void add_process_command(CLI::App& app, Context& ctx) {
     o.unrolled = args->unrolled;
     o.write_cloud = !args->no_cloud;
     o.write_html = !args->no_html;
+    o.unreferenced = args->unreferenced;
     o.survey_number = static_cast<std::uint16_t>(args->survey_number);
     const pipeline::ProcessSummary s = pipeline::run_process(o, ctx.fb());
     if (!ctx.quiet) print_summary(s);

@@ -1,7 +1,8 @@
 #pragma once
 // The subcommands of `tmls`, one file each (cmd_<name>.cpp). Each adds itself to the
 // CLI11 app; its callback runs the work and sets ctx.exit_code.
-// Exit codes: 0 ok, 1 internal error, 2 bad input (tmls::InputError).
+// Exit codes: 0 ok, 1 internal error, 2 bad input (tmls::InputError) or an output that
+// cannot be written (tmls::OutputError, naming the path and the reason).
 #include <CLI/CLI.hpp>
 
 #include <memory>

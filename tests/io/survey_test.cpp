@@ -29,6 +29,13 @@ const char* kMinimalToml =
     "scan = [\"scan.las\"]\n"
     "targets = \"targets.csv\"\n";
 
+// survey.toml requires [calibration]; this one gives every key that is warned about.
+const std::string kCalibration =
+    "[calibration]\n"
+    "scanner_lever_arm_m = [0, 0, 0.9]\n"
+    "scanner_boresight_deg = [0, 0, 0]\n"
+    "imu_mounting_deg = [0, 0, 0]\n";
+
 TEST(SurveyConfig, ReadsSample40) {
   RecordingFeedback fb;
   const SurveyConfig c = read_survey_config(kSample40, fb);
@@ -124,7 +131,7 @@ TEST(SurveyConfig, IntegersAcceptedForFloatsAndDefaults) {
 
 TEST(SurveyConfig, WrongTypeNamesFileLineAndKey) {
   ScratchDir dir;
-  write_text(dir / "survey.toml", std::string(kMinimalToml) + "\n[sensors]\nodometer_scale = \"small\"\n");
+  write_text(dir / "survey.toml", std::string(kMinimalToml) + "\n[sensors]\nodometer_scale = \"small\"\n" + kCalibration);
   try {
     read_survey_config(dir.path());
     FAIL() << "no error";
@@ -139,7 +146,8 @@ TEST(SurveyConfig, WrongTypeNamesFileLineAndKey) {
 TEST(SurveyConfig, BadValuesAreErrors) {
   ScratchDir dir;
   auto expect_error = [&](const std::string& extra, const std::string& what) {
-    write_text(dir / "survey.toml", kMinimalToml + extra);
+    const bool has_calibration = extra.find("[calibration]") != std::string::npos;
+    write_text(dir / "survey.toml", kMinimalToml + extra + (has_calibration ? "" : kCalibration));
     EXPECT_INPUT_ERROR(read_survey_config(dir.path()), "survey.toml:", what);
   };
   expect_error("[calibration]\nscanner_lever_arm_m = [0, 1]\n", "expected an array of 3 numbers, found 2 elements");
@@ -161,6 +169,52 @@ TEST(SurveyConfig, BadValuesAreErrors) {
   EXPECT_INPUT_ERROR(read_survey_config(dir.path()), "survey.toml:4", "at least one LAS file");
 }
 
+TEST(SurveyConfig, ImplausibleValuesAreErrors) {
+  ScratchDir dir;
+  auto expect_error = [&](const std::string& survey, const std::string& calibration, const std::string& what) {
+    write_text(dir / "survey.toml", "[survey]\n" + survey + "\n" + kMinimalToml + "[calibration]\n" + calibration + "\n");
+    EXPECT_INPUT_ERROR(read_survey_config(dir.path()), "survey.toml:", what);
+  };
+  expect_error("start_chainage_m = 1e20", "", "'survey.start_chainage_m': 1e+20 is out of range");
+  expect_error("grid_scale_factor = 1.5", "", "'survey.grid_scale_factor'");
+  expect_error("", "scanner_lever_arm_m = [0, 0, 1e6]", "z 1e+06 m is out of the plausible range [-5, 5] m");
+  expect_error("", "prism_lever_arm_m = [0, 900, 1]", "'calibration.prism_lever_arm_m': y 900 m");
+  expect_error("", "imu_mounting_deg = [0, 0, 1e308]", "heading 1e+308 deg is out of the plausible range");
+  expect_error("", "scanner_boresight_deg = [181, 0, 0]", "'calibration.scanner_boresight_deg': roll 181 deg");
+  expect_error("", "inclinometer_zero_deg = [0, 12]", "pitch 12 deg");
+  expect_error("", "scanner_time_offset_s = 1e300", "'calibration.scanner_time_offset_s'");
+  write_text(dir / "survey.toml", std::string(kMinimalToml) + kCalibration + "[sensors]\ncontrol_point_m = 1000\n");
+  EXPECT_INPUT_ERROR(read_survey_config(dir.path()), "survey.toml:", "'sensors.control_point_m'");
+}
+
+TEST(SurveyConfig, MissingCalibrationIsAnErrorMissingKeysAWarning) {
+  ScratchDir dir;
+  write_text(dir / "survey.toml", kMinimalToml);
+  EXPECT_INPUT_ERROR(read_survey_config(dir.path()), "survey.toml", "section [calibration] is missing");
+  write_text(dir / "survey.toml", std::string(kMinimalToml) + "[calibration]\nscanner_lever_arm_m = [0, 0, 1]\n");
+  RecordingFeedback fb;
+  read_survey_config(dir.path(), fb);
+  ASSERT_EQ(fb.warnings.size(), 2u);
+  EXPECT_THAT(fb.warnings[0], HasSubstr("key 'calibration.scanner_boresight_deg' is missing; zero assumed"));
+}
+
+TEST(SurveyConfig, ScanListedTwiceIsAnError) {
+  ScratchDir dir;
+  write_text(dir / "survey.toml", "[files]\nimu = \"i\"\nodometer = \"o\"\nscan = [\"a.las\", \"b.las\", \"./a.las\"]\n"
+                                  "targets = \"t\"\n" + kCalibration);
+  EXPECT_INPUT_ERROR(read_survey_config(dir.path()), "survey.toml:4", "'./a.las' is listed twice");
+}
+
+TEST(SurveyConfig, NonRegularFilesAreRefused) {
+  EXPECT_INPUT_ERROR(read_survey_config("/dev/zero"), "/dev/zero", "not a regular file");
+  EXPECT_INPUT_ERROR(read_imu_csv("/dev/zero", 0.0), "/dev/zero", "not a regular file");
+  ScratchDir dir;
+  fs::create_symlink("b.csv", dir / "a.csv");
+  fs::create_symlink("a.csv", dir / "b.csv");
+  EXPECT_INPUT_ERROR(read_odometer_csv(dir / "a.csv"), "a.csv", "symbolic link loop");
+  EXPECT_INPUT_ERROR(read_odometer_csv(dir / (std::string(300, 'x') + ".csv")), "path too long");
+}
+
 TEST(SurveyConfig, MissingFileAndFolder) {
   ScratchDir dir;
   EXPECT_INPUT_ERROR(read_survey_config(dir.path()), "survey.toml", "not found");
@@ -169,7 +223,8 @@ TEST(SurveyConfig, MissingFileAndFolder) {
 
 TEST(SurveyConfig, UnknownKeyIsAWarning) {
   ScratchDir dir;
-  write_text(dir / "survey.toml", std::string(kMinimalToml) + "colour = \"red\"\n[sensors]\ngyro_bias = 1\n[extra]\n");
+  write_text(dir / "survey.toml",
+             std::string(kMinimalToml) + "colour = \"red\"\n[sensors]\ngyro_bias = 1\n[extra]\n" + kCalibration);
   RecordingFeedback fb;
   const SurveyConfig c = read_survey_config(dir.path(), fb);
   ASSERT_EQ(fb.warnings.size(), 3u);
@@ -182,7 +237,7 @@ TEST(SurveyConfig, AbsoluteAndParentPathsResolve) {
   ScratchDir dir;
   fs::create_directories(dir / "s");
   write_text(dir / "s/survey.toml", "[files]\nimu = \"../imu.csv\"\nodometer = \"" + (dir / "o.csv").string() +
-                                        "\"\nscan = \"one.las\"\ntargets = \"./t.csv\"\n");
+                                        "\"\nscan = \"one.las\"\ntargets = \"./t.csv\"\n" + kCalibration);
   const SurveyConfig c = read_survey_config(dir / "s");
   EXPECT_EQ(c.files.imu, fs::absolute(dir / "imu.csv").lexically_normal());
   EXPECT_EQ(c.files.odometer, dir / "o.csv");
@@ -234,6 +289,67 @@ TEST(SurveyCsv, OdometerAndInclinometer) {
   EXPECT_INPUT_ERROR(read_odometer_csv(write_text(dir / "p.csv", "time_s,distance_m\n0,0\n0,1\n")), "p.csv:3",
                      "not after 0 at line 2");
   EXPECT_INPUT_ERROR(read_odometer_csv(dir / "none.csv"), "none.csv", "not found");
+}
+
+// Rows "t,d" of an odometer file sampled at `rate_hz` moving at `speed` m/s.
+std::string odometer_rows(double rate_hz, double seconds, double speed, double jump_at_s = -1.0) {
+  std::string out = "time_s,distance_m\n";
+  for (int k = 0; k <= static_cast<int>(seconds * rate_hz); ++k) {
+    const double t = k / rate_hz;
+    const double d = speed * t + (jump_at_s >= 0.0 && t >= jump_at_s ? 1.0 : 0.0);
+    out += std::to_string(t) + "," + std::to_string(d) + "\n";
+  }
+  return out;
+}
+
+TEST(SurveyCsv, OdometerFasterThanATrolleyIsAnError) {
+  ScratchDir dir;
+  EXPECT_NO_THROW(read_odometer_csv(write_text(dir / "ok.csv", odometer_rows(100, 10, 1.5))));
+  // Encoder ticks at 1 kHz are no speed: 1 mm in 1 ms, but 1.5 m/s over 0.1 s.
+  EXPECT_NO_THROW(read_odometer_csv(write_text(dir / "ticks.csv", odometer_rows(1000, 2, 1.5))));
+  EXPECT_INPUT_ERROR(read_odometer_csv(write_text(dir / "mm.csv", odometer_rows(100, 10, 1500))), "mm.csv:",
+                     "distance_m", "faster than a trolley");
+  EXPECT_INPUT_ERROR(read_odometer_csv(write_text(dir / "jump.csv", odometer_rows(100, 10, 1, 5.0))), "jump.csv:5",
+                     "the distance changes by 1.");
+  EXPECT_INPUT_ERROR(read_odometer_csv(write_text(dir / "neg.csv", odometer_rows(100, 10, -1))), "neg.csv",
+                     "falls by 10", "negated");
+  // Backing up for a while is normal.
+  EXPECT_NO_THROW(read_odometer_csv(write_text(dir / "back.csv", "time_s,distance_m\n0,0\n1,1\n2,0.5\n3,1.5\n")));
+}
+
+TEST(SurveyCsv, AnglesOutOfRangeAreErrors) {
+  ScratchDir dir;
+  const std::string h = "time_s,heading_deg,pitch_deg,roll_deg\n";
+  EXPECT_INPUT_ERROR(read_imu_csv(write_text(dir / "a.csv", h + "0,1e308,0,0\n")), "a.csv:2", "heading_deg",
+                     "1e+308 deg is outside [-360, 360]");
+  EXPECT_INPUT_ERROR(read_imu_csv(write_text(dir / "b.csv", h + "0,0,0,-181\n")), "b.csv:2", "roll_deg");
+  EXPECT_NO_THROW(read_imu_csv(write_text(dir / "c.csv", h + "0,-179,0,179\n")));
+  EXPECT_INPUT_ERROR(read_inclinometer_csv(write_text(dir / "i.csv", "time_s,roll_deg,pitch_deg\n0,91,0\n")),
+                     "i.csv:2", "roll_deg");
+}
+
+TEST(SurveyCsv, TimeColumnsInMillisecondsOrNanosecondsAreErrors) {
+  ScratchDir dir;
+  const std::string h = "time_s,heading_deg,pitch_deg,roll_deg\n";
+  std::string ms = h, ns = h;
+  for (int k = 0; k < 50; ++k) {
+    ms += std::to_string(5 * k) + ",0,0,0\n";                       // 200 Hz in ms
+    ns += std::to_string(5000000LL * k + 1700000000000000000LL) + ",0,0,0\n";  // in ns
+  }
+  EXPECT_INPUT_ERROR(read_imu_csv(write_text(dir / "ms.csv", ms)), "ms.csv", "time_s", "milliseconds");
+  EXPECT_INPUT_ERROR(read_imu_csv(write_text(dir / "ns.csv", ns)), "ns.csv", "time_s", "days");
+}
+
+TEST(SurveyCsv, TextThatIsNotUtf8AndOtherSeparatorsAreNamed) {
+  ScratchDir dir;
+  const std::string header = "id,east_m,north_m,height_m,role\n";
+  EXPECT_INPUT_ERROR(read_targets_csv(write_text(dir / "a.csv", header + "C\xff1,1,2,3,control\n")), "a.csv:2", "id",
+                     "'C\\xFF1' is not UTF-8");
+  EXPECT_INPUT_ERROR(read_targets_csv(write_text(dir / "b.csv", header + "C\xc3\x281,1,2,3,control\n")), "b.csv:2",
+                     "not UTF-8");
+  EXPECT_NO_THROW(read_targets_csv(write_text(dir / "c.csv", header + "K\xc3\xa41,1,2,3,control\n")));  // Kä1
+  EXPECT_INPUT_ERROR(read_odometer_csv(write_text(dir / "d.csv", "time_s;distance_m\n0;0\n")), "d.csv:1",
+                     "this file seems to use ';' between fields");
 }
 
 TEST(SurveyCsv, TargetsRolesIdsAndSigma) {
@@ -294,7 +410,7 @@ TEST(SurveyData, ReadsSample40) {
 
 TEST(SurveyData, InclinometerOptionalAndConvergenceApplied) {
   ScratchDir dir;
-  write_text(dir / "survey.toml", std::string("[survey]\ngrid_convergence_deg = 0.5\n") + kMinimalToml);
+  write_text(dir / "survey.toml", std::string("[survey]\ngrid_convergence_deg = 0.5\n") + kMinimalToml + kCalibration);
   write_text(dir / "imu.csv", "time_s,heading_deg,pitch_deg,roll_deg\n0,10,0,0\n");
   write_text(dir / "odometer.csv", "time_s,distance_m\n0,0\n");
   write_text(dir / "targets.csv", "id,east_m,north_m,height_m,role\nA,1,2,3,control\n");
@@ -304,6 +420,19 @@ TEST(SurveyData, InclinometerOptionalAndConvergenceApplied) {
   EXPECT_NEAR(d.imu.attitude_nav_imu[0].heading, deg_to_rad(9.5), 1e-12);
   fs::remove(dir / "odometer.csv");
   EXPECT_INPUT_ERROR(read_survey_data(read_survey_config(dir.path())), "odometer.csv", "not found");
+}
+
+TEST(SurveyData, FilesOfOneSurveyShareATimeBase) {
+  ScratchDir dir;
+  write_text(dir / "survey.toml", std::string(kMinimalToml) + kCalibration);
+  std::string imu = "time_s,heading_deg,pitch_deg,roll_deg\n";
+  for (int k = 0; k <= 1000; ++k) imu += std::to_string(0.01 * k) + ",0,0,0\n";
+  write_text(dir / "imu.csv", imu);
+  write_text(dir / "targets.csv", "id,east_m,north_m,height_m,role\nA,1,2,3,control\n");
+  write_text(dir / "odometer.csv", "time_s,distance_m\n0,0\n5,1\n10,2\n");
+  EXPECT_NO_THROW(read_survey_data(read_survey_config(dir.path())));
+  write_text(dir / "odometer.csv", "time_s,distance_m\n0,0\n5000,1\n10000,2\n");  // ms
+  EXPECT_INPUT_ERROR(read_survey_data(read_survey_config(dir.path())), "odometer.csv", "hardly overlap", "imu.csv");
 }
 
 }  // namespace

@@ -68,9 +68,10 @@ std::vector<ImuSetup> read_imu_calibration_csv(const std::filesystem::path& path
     s.a_nav = read_point(csv, ae, an, ah);
     s.b_nav = read_point(csv, be, bn, bh);
     s.c_nav = read_point(csv, ce, cn, ch);
-    s.attitude_nav_imu.heading = wrap_two_pi(deg_to_rad(csv.number(heading)) - grid_convergence_rad);
-    s.attitude_nav_imu.pitch = deg_to_rad(csv.number(pitch));
-    s.attitude_nav_imu.roll = deg_to_rad(csv.number(roll));
+    s.attitude_nav_imu.heading =
+        wrap_two_pi(deg_to_rad(csv.number_in(heading, -360.0, 360.0, "deg")) - grid_convergence_rad);
+    s.attitude_nav_imu.pitch = deg_to_rad(csv.number_in(pitch, -90.0, 90.0, "deg"));
+    s.attitude_nav_imu.roll = deg_to_rad(csv.number_in(roll, -180.0, 180.0, "deg"));
     if (std::abs(s.attitude_nav_imu.pitch) >= 0.5 * kPi) csv.fail(pitch, "pitch must be within (-90, 90) degrees");
     s.line = csv.line();
     setups.push_back(std::move(s));
@@ -88,8 +89,9 @@ std::vector<InclinometerReading> read_inclinometer_calibration_csv(const std::fi
     if (f == "forward") r.face = Face::forward;
     else if (f == "reverse") r.face = Face::reverse;
     else csv.fail(face, fmt::format("face '{}' is neither forward nor reverse (SPEC 5)", f));
-    r.roll_rad = deg_to_rad(csv.number(roll));
-    r.pitch_rad = deg_to_rad(csv.number(pitch));
+    // An inclinometer reads a few degrees of tilt; beyond 90 deg it is no reading.
+    r.roll_rad = deg_to_rad(csv.number_in(roll, -90.0, 90.0, "deg"));
+    r.pitch_rad = deg_to_rad(csv.number_in(pitch, -90.0, 90.0, "deg"));
     r.line = csv.line();
     readings.push_back(r);
   }

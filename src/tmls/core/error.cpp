@@ -23,4 +23,7 @@ InputError::InputError(std::string file, std::size_t line, std::string column,
 
 InputError::InputError(const std::string& message) : std::runtime_error(message), message_(message) {}
 
+OutputError::OutputError(std::string path, const std::string& reason)
+    : std::runtime_error(fmt::format("cannot write {}: {}", path, reason)), path_(std::move(path)), reason_(reason) {}
+
 }  // namespace tmls

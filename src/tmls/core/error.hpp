@@ -1,6 +1,7 @@
 #pragma once
 // One exception type for bad input (STYLE 6): thrown at the io and CLI edges with
-// the file, line and column concerned. The CLI maps it to exit code 2.
+// the file, line and column concerned. The CLI maps it to exit code 2, and
+// OutputError (an output path that cannot be written) too.
 #include <cstddef>
 #include <stdexcept>
 #include <string>
@@ -23,6 +24,20 @@ class InputError : public std::runtime_error {
   std::size_t line_ = 0;
   std::string column_;
   std::string message_;
+};
+
+// An output that cannot be written: the path and the reason (read-only, a file in the
+// way of a folder, disk full, ...). Not an internal error: the user can fix it.
+class OutputError : public std::runtime_error {
+ public:
+  OutputError(std::string path, const std::string& reason);
+
+  const std::string& path() const { return path_; }
+  const std::string& reason() const { return reason_; }
+
+ private:
+  std::string path_;
+  std::string reason_;
 };
 
 }  // namespace tmls

@@ -9,6 +9,8 @@
 #include <stdexcept>
 #include <system_error>
 
+#include "tmls/core/error.hpp"
+
 namespace tmls {
 namespace {
 std::filesystem::path make_temp_name(const std::filesystem::path& final_path) {
@@ -27,8 +29,7 @@ AtomicFile::AtomicFile(const std::filesystem::path& final_path)
   }
   file_ = std::fopen(temp_path_.c_str(), "wb+");
   if (!file_) {
-    throw std::runtime_error(
-        fmt::format("cannot create {}: {}", final_path_.string(), std::strerror(errno)));
+    throw OutputError(final_path_.string(), std::strerror(errno));
   }
   std::setvbuf(file_, nullptr, _IOFBF, kBufferBytes);
 }
@@ -44,14 +45,13 @@ AtomicFile::~AtomicFile() {
 void AtomicFile::write(const void* data, std::size_t size) {
   if (size == 0) return;
   if (!file_ || std::fwrite(data, 1, size, file_) != size) {
-    throw std::runtime_error(
-        fmt::format("cannot write {}: {}", final_path_.string(), std::strerror(errno)));
+    throw OutputError(final_path_.string(), std::strerror(errno));
   }
 }
 
 void AtomicFile::seek(std::uint64_t offset) {
   if (!file_ || std::fseek(file_, static_cast<long>(offset), SEEK_SET) != 0) {
-    throw std::runtime_error(fmt::format("cannot seek in {}", final_path_.string()));
+    throw OutputError(final_path_.string(), "cannot seek");
   }
 }
 
@@ -66,14 +66,12 @@ void AtomicFile::commit() {
   const bool closed = std::fclose(file_) == 0;
   file_ = nullptr;
   if (!ok || !closed) {
-    throw std::runtime_error(
-        fmt::format("cannot write {}: {}", final_path_.string(), std::strerror(errno)));
+    throw OutputError(final_path_.string(), std::strerror(errno));
   }
   std::error_code ec;
   std::filesystem::rename(temp_path_, final_path_, ec);
   if (ec) {
-    throw std::runtime_error(fmt::format("cannot rename {} to {}: {}", temp_path_.string(),
-                                         final_path_.string(), ec.message()));
+    throw OutputError(final_path_.string(), fmt::format("cannot rename {} onto it: {}", temp_path_.string(), ec.message()));
   }
   committed_ = true;
 }

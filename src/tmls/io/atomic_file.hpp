@@ -21,7 +21,7 @@ class AtomicFile {
   void write(std::string_view text) { write(text.data(), text.size()); }
   void seek(std::uint64_t offset);
   std::uint64_t tell() const;
-  // Flush, close and rename onto the final path. Throws std::runtime_error on I/O failure.
+  // Flush, close and rename onto the final path. Throws OutputError (path, reason) on I/O failure.
   void commit();
 
   const std::filesystem::path& final_path() const { return final_path_; }

@@ -10,6 +10,7 @@
 #include <system_error>
 
 #include "tmls/core/error.hpp"
+#include "tmls/io/input_file.hpp"
 
 namespace tmls {
 namespace {
@@ -24,12 +25,55 @@ std::string_view trim(std::string_view s) {
   return s;
 }
 
-// A field as it would be quoted in a message: short, and non-printable bytes hidden.
+bool is_valid_utf8(std::string_view s);
+
+// A field as it would be quoted in a message: short, non-printable bytes hidden, and
+// bytes that are not UTF-8 written as \xNN (a message is UTF-8 text).
 std::string quote_field(std::string_view s) {
+  const std::string_view head = s.substr(0, 40);
+  const bool utf8 = is_valid_utf8(head);
   std::string out;
-  for (char c : s.substr(0, 40)) out += (static_cast<unsigned char>(c) < 0x20) ? '?' : c;
+  for (char c : head) {
+    const auto u = static_cast<unsigned char>(c);
+    if (u < 0x20) {
+      out += '?';
+    } else if (u >= 0x80 && !utf8) {
+      out += fmt::format("\\x{:02X}", u);
+    } else {
+      out += c;
+    }
+  }
   if (s.size() > 40) out += "...";
   return "'" + out + "'";
+}
+
+// RFC 3629: no overlong forms, no surrogates, nothing above U+10FFFF.
+bool is_valid_utf8(std::string_view s) {
+  const auto* p = reinterpret_cast<const unsigned char*>(s.data());
+  const auto* const end = p + s.size();
+  while (p < end) {
+    const unsigned c = *p;
+    if (c < 0x80) {
+      ++p;
+      continue;
+    }
+    std::size_t n = 0;
+    unsigned cp = 0;
+    if (c >= 0xC2 && c <= 0xDF) n = 1, cp = c & 0x1F;
+    else if (c >= 0xE0 && c <= 0xEF) n = 2, cp = c & 0x0F;
+    else if (c >= 0xF0 && c <= 0xF4) n = 3, cp = c & 0x07;
+    else return false;
+    if (static_cast<std::size_t>(end - p) <= n) return false;
+    for (std::size_t k = 1; k <= n; ++k) {
+      if ((p[k] & 0xC0) != 0x80) return false;
+      cp = (cp << 6) | (p[k] & 0x3F);
+    }
+    if ((n == 2 && cp < 0x800) || (n == 3 && (cp < 0x10000 || cp > 0x10FFFF)) || (cp >= 0xD800 && cp <= 0xDFFF)) {
+      return false;
+    }
+    p += n + 1;
+  }
+  return true;
 }
 
 }  // namespace
@@ -119,11 +163,7 @@ CsvReader::CsvReader(const std::filesystem::path& path, std::vector<std::string>
   m.column_to_header.assign(m.names.size(), -1);
   m.fields.assign(m.names.size(), std::string_view());
 
-  std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) throw InputError(m.file, 0, "", "file not found");
-  if (std::filesystem::is_directory(path, ec)) {
-    throw InputError(m.file, 0, "", "is a folder, expected a CSV file");
-  }
+  check_input_file(path, "a CSV file");
   m.fp = std::fopen(m.file.c_str(), "rb");
   if (!m.fp) throw InputError(m.file, 0, "", fmt::format("cannot open: {}", std::strerror(errno)));
   m.buf.resize(kChunkBytes);
@@ -166,8 +206,17 @@ CsvReader::CsvReader(const std::filesystem::path& path, std::vector<std::string>
     std::string has;
     for (const auto& h : m.header) has += (has.empty() ? "" : ", ") + h;
     if (has.size() > 300) has = quote_field(has.substr(0, 300)) + " (not a CSV header?)";
+    std::string hint;
+    if (m.header.size() == 1) {
+      for (const char sep : {';', '\t', '|'}) {
+        if (line.find(sep) == std::string_view::npos) continue;
+        hint = fmt::format("; this file seems to use '{}' between fields, CSV files here are comma separated",
+                           sep == '\t' ? std::string("tab") : std::string(1, sep));
+        break;
+      }
+    }
     throw InputError(m.file, header_line, m.names[k],
-                     fmt::format("missing required column '{}'; the header has: {}", m.names[k], has));
+                     fmt::format("missing required column '{}'; the header has: {}{}", m.names[k], has, hint));
   }
 }
 
@@ -230,8 +279,17 @@ double CsvReader::number(std::size_t k) const {
   return value;
 }
 
+double CsvReader::number_in(std::size_t k, double lo, double hi, const char* unit) const {
+  const double v = number(k);
+  if (!(v >= lo && v <= hi)) fail(k, fmt::format("{} {} is outside [{}, {}] {}", v, unit, lo, hi, unit));
+  return v;
+}
+
 std::string_view CsvReader::text(std::size_t k) const {
-  return has_column(k) ? impl_->fields[k] : std::string_view();
+  if (!has_column(k)) return {};
+  const std::string_view s = impl_->fields[k];
+  if (!is_valid_utf8(s)) fail(k, fmt::format("{} is not UTF-8 text (SPEC 2: CSV files are UTF-8)", quote_field(s)));
+  return s;
 }
 
 std::size_t CsvReader::line() const { return impl_->row_line; }

@@ -30,6 +30,9 @@ class CsvReader {
   bool is_empty(std::size_t k) const;
   // A finite number; NaN, inf, empty or text throw InputError naming line and column.
   double number(std::size_t k) const;
+  // number(k) within [lo, hi]; outside it the InputError names the value, the range
+  // and `unit` ("deg", "m").
+  double number_in(std::size_t k, double lo, double hi, const char* unit) const;
   // The raw field text, surrounding white space removed.
   std::string_view text(std::size_t k) const;
 

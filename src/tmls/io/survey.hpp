@@ -85,6 +85,10 @@ struct SurveyConfig {
 // value out of range throws InputError (file, line, key).
 SurveyConfig read_survey_config(const fs::path& folder_or_toml, Feedback& feedback = null_feedback());
 
+// survey.toml and every file it names (those given), for the checks that no output
+// overwrites or removes an input.
+std::vector<fs::path> survey_input_files(const SurveyConfig& config);
+
 // Writes survey.toml (atomically) in the SPEC 2 layout, degrees at the edge; paths
 // are written relative to the toml's folder.
 void write_survey_config(const SurveyConfig& config, const fs::path& toml_path);

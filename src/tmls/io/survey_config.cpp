@@ -11,6 +11,7 @@
 #include "tmls/core/angles.hpp"
 #include "tmls/core/error.hpp"
 #include "tmls/io/atomic_file.hpp"
+#include "tmls/io/input_file.hpp"
 #include "tmls/io/survey.hpp"
 
 namespace tmls {
@@ -122,6 +123,28 @@ class Section {
     }
   }
 
+  // numbers() with element k checked against [lo[k], hi[k]] (unit in the message).
+  template <std::size_t N>
+  void numbers_in(const char* key, std::array<double, N>& out, const std::array<double, N>& lo,
+                  const std::array<double, N>& hi, const char* unit, const char* const* names = nullptr) {
+    numbers(key, out);
+    for (std::size_t k = 0; k < N; ++k) {
+      if (out[k] >= lo[k] && out[k] <= hi[k]) continue;
+      const toml::node* node = table_->get(key)->as_array()->get(k);
+      const std::string label = names ? std::string(names[k]) : fmt::format("element {}", k + 1);
+      fail_key(*node, key,
+               fmt::format("{} {} {} is out of the plausible range [{}, {}] {}", label, out[k], unit, lo[k], hi[k],
+                           unit));
+    }
+  }
+
+  // A key that should be given: its absence is warned about (the default is used).
+  void expect(const char* key, Feedback& feedback, const char* default_text) {
+    if (table_ && !table_->get(key)) {
+      feedback.warn(fmt::format("{}:{}: key '{}.{}' is missing; {} assumed", file_, line(), name_, key, default_text));
+    }
+  }
+
   // An array of strings (a single string is accepted too).
   void strings(const char* key, std::vector<std::string>& out) {
     const toml::node* node = find(key);
@@ -161,6 +184,18 @@ class Section {
   std::set<std::string> known_;
 };
 
+// Plausible ranges (docs/formats.md#survey-toml): beyond them a value is a typing or
+// unit slip (mm for m, a radian for a degree), never a trolley.
+constexpr double kMaxChainage_m = 1e7;          // 10,000 km
+constexpr double kMaxLeverArm_m = 5.0;          // per component; a trolley is ~2 m
+constexpr double kMaxInclinometerZero_deg = 10.0;
+constexpr double kMaxTimeOffset_s = 1e10;       // GPS seconds are ~1e9
+constexpr double kMaxOdometerTimeOffset_s = 60.0;  // a latency, not a time base
+constexpr std::array<double, 3> kMountingLo_deg = {-180.0, -90.0, -360.0};  // roll, pitch, heading
+constexpr std::array<double, 3> kMountingHi_deg = {180.0, 90.0, 360.0};
+constexpr const char* kMountingNames[] = {"roll", "pitch", "heading"};
+constexpr const char* kAxisNames[] = {"x", "y", "z"};
+
 fs::path resolve(const fs::path& folder, const std::string& name) {
   if (name.empty()) return {};
   const fs::path p(name);
@@ -182,11 +217,10 @@ SurveyConfig read_survey_config(const fs::path& folder_or_toml, Feedback& feedba
   std::error_code ec;
   fs::path toml_path = folder_or_toml;
   if (fs::is_directory(folder_or_toml, ec)) toml_path = folder_or_toml / "survey.toml";
-  if (!fs::exists(toml_path, ec)) {
-    throw InputError(toml_path.string(), 0, "",
-                     fs::is_directory(folder_or_toml, ec) ? "file not found (a survey folder holds survey.toml)"
-                                                           : "file not found");
+  if (!fs::exists(toml_path, ec) && !ec && fs::is_directory(folder_or_toml, ec)) {
+    throw InputError(toml_path.string(), 0, "", "file not found (a survey folder holds survey.toml)");
   }
+  check_input_file(toml_path, "survey.toml");
   toml_path = fs::absolute(toml_path, ec).lexically_normal();
   const std::string file = toml_path.string();
 
@@ -209,7 +243,7 @@ SurveyConfig read_survey_config(const fs::path& folder_or_toml, Feedback& feedba
     if (!looks_like_crs(config.survey.crs)) {
       s.fail_key(*s.find("crs"), "crs", "expected \"\", \"EPSG:NNNN\" or an OGC WKT text");
     }
-    s.number("start_chainage_m", config.survey.start_chainage_m);
+    s.number_in("start_chainage_m", config.survey.start_chainage_m, -kMaxChainage_m, kMaxChainage_m);
     long long direction = 1;
     s.integer("chainage_direction", direction);
     if (direction != 1 && direction != -1) {
@@ -219,7 +253,7 @@ SurveyConfig read_survey_config(const fs::path& folder_or_toml, Feedback& feedba
     double convergence_deg = 0.0;
     s.number_in("grid_convergence_deg", convergence_deg, -90.0, 90.0);
     config.survey.grid_convergence_rad = deg_to_rad(convergence_deg);
-    s.number_in("grid_scale_factor", config.survey.grid_scale_factor, 0.0, 2.0, true);
+    s.number_in("grid_scale_factor", config.survey.grid_scale_factor, 0.9, 1.1);
     s.warn_unknown(feedback);
   }
   {  // [files]
@@ -244,7 +278,14 @@ SurveyConfig read_survey_config(const fs::path& folder_or_toml, Feedback& feedba
     }
     for (const auto& name : scans) {
       if (name.empty()) s.fail_key(*s.find("scan"), "scan", "empty file name");
-      config.files.scan.push_back(resolve(config.folder, name));
+      const fs::path scan = resolve(config.folder, name);
+      for (const auto& earlier : config.files.scan) {
+        std::error_code same_ec;
+        if (scan == earlier || fs::equivalent(scan, earlier, same_ec)) {
+          s.fail_key(*s.find("scan"), "scan", fmt::format("'{}' is listed twice (its points would be placed twice)", name));
+        }
+      }
+      config.files.scan.push_back(scan);
     }
     path_key("targets", config.files.targets, true);
     path_key("target_observations", config.files.target_observations, false);
@@ -253,59 +294,66 @@ SurveyConfig read_survey_config(const fs::path& folder_or_toml, Feedback& feedba
     s.warn_unknown(feedback);
   }
   {  // [calibration]
-    Section s(root, "calibration", file, false);
+    // Required: without it every lever arm and angle would silently be zero.
+    Section s(root, "calibration", file, true);
     Calibration& c = config.calibration;
+    for (const char* key : {"scanner_lever_arm_m", "scanner_boresight_deg", "imu_mounting_deg"}) {
+      s.expect(key, feedback, "zero");
+    }
+    const std::array<double, 3> arm_lo = {-kMaxLeverArm_m, -kMaxLeverArm_m, -kMaxLeverArm_m};
+    const std::array<double, 3> arm_hi = {kMaxLeverArm_m, kMaxLeverArm_m, kMaxLeverArm_m};
     std::array<double, 3> v3{};
     v3 = {c.scanner_lever_arm_body.x(), c.scanner_lever_arm_body.y(), c.scanner_lever_arm_body.z()};
-    s.numbers("scanner_lever_arm_m", v3);
+    s.numbers_in("scanner_lever_arm_m", v3, arm_lo, arm_hi, "m", kAxisNames);
     c.scanner_lever_arm_body = Vec3(v3[0], v3[1], v3[2]);
     auto angles = [&](const char* key, MountingAngles& a) {
       std::array<double, 3> deg = {rad_to_deg(a.roll), rad_to_deg(a.pitch), rad_to_deg(a.heading)};
-      s.numbers(key, deg);  // [roll, pitch, heading], SPEC 2
+      s.numbers_in(key, deg, kMountingLo_deg, kMountingHi_deg, "deg", kMountingNames);  // [roll, pitch, heading], SPEC 2
       a = MountingAngles{deg_to_rad(deg[0]), deg_to_rad(deg[1]), deg_to_rad(deg[2])};
     };
     angles("scanner_boresight_deg", c.scanner_boresight);
     angles("imu_mounting_deg", c.imu_mounting);
     std::array<double, 2> zero = {rad_to_deg(c.inclinometer_zero_roll_rad), rad_to_deg(c.inclinometer_zero_pitch_rad)};
-    s.numbers("inclinometer_zero_deg", zero);
+    s.numbers_in("inclinometer_zero_deg", zero, {-kMaxInclinometerZero_deg, -kMaxInclinometerZero_deg},
+                 {kMaxInclinometerZero_deg, kMaxInclinometerZero_deg}, "deg", kMountingNames);
     c.inclinometer_zero_roll_rad = deg_to_rad(zero[0]);
     c.inclinometer_zero_pitch_rad = deg_to_rad(zero[1]);
-    s.number("scanner_time_offset_s", c.scanner_time_offset_s);
+    s.number_in("scanner_time_offset_s", c.scanner_time_offset_s, -kMaxTimeOffset_s, kMaxTimeOffset_s);
     v3 = {c.prism_lever_arm_body.x(), c.prism_lever_arm_body.y(), c.prism_lever_arm_body.z()};
-    s.numbers("prism_lever_arm_m", v3);
+    s.numbers_in("prism_lever_arm_m", v3, arm_lo, arm_hi, "m", kAxisNames);
     c.prism_lever_arm_body = Vec3(v3[0], v3[1], v3[2]);
     v3 = {c.odometer_lever_arm_body.x(), c.odometer_lever_arm_body.y(), c.odometer_lever_arm_body.z()};
-    s.numbers("odometer_lever_arm_m", v3);
+    s.numbers_in("odometer_lever_arm_m", v3, arm_lo, arm_hi, "m", kAxisNames);
     c.odometer_lever_arm_body = Vec3(v3[0], v3[1], v3[2]);
-    s.number("odometer_time_offset_s", c.odometer_time_offset_s);
+    s.number_in("odometer_time_offset_s", c.odometer_time_offset_s, -kMaxOdometerTimeOffset_s,
+                kMaxOdometerTimeOffset_s);
     s.warn_unknown(feedback);
   }
   {  // [sensors], 1 sigma
     Section s(root, "sensors", file, false);
     SensorAccuracy& a = config.sensors;
-    const double inf = std::numeric_limits<double>::max();
     double v = rad_to_deg(a.gyro_bias_rad_per_s) * 3600.0;
-    s.number_in("gyro_bias_deg_per_h", v, 0.0, inf);
+    s.number_in("gyro_bias_deg_per_h", v, 0.0, 1000.0);
     a.gyro_bias_rad_per_s = deg_to_rad(v) / 3600.0;
     v = rad_to_deg(a.angle_random_walk_rad_per_sqrt_s) * 60.0;
-    s.number_in("angle_random_walk_deg_per_sqrt_h", v, 0.0, inf);
+    s.number_in("angle_random_walk_deg_per_sqrt_h", v, 0.0, 100.0);
     a.angle_random_walk_rad_per_sqrt_s = deg_to_rad(v) / 60.0;  // sqrt(3600 s) = 60
     v = rad_to_deg(a.heading_alignment_rad);
-    s.number_in("heading_alignment_deg", v, 0.0, inf);
+    s.number_in("heading_alignment_deg", v, 0.0, 180.0);
     a.heading_alignment_rad = deg_to_rad(v);
     v = rad_to_deg(a.level_alignment_rad);
-    s.number_in("level_alignment_deg", v, 0.0, inf);
+    s.number_in("level_alignment_deg", v, 0.0, 90.0);
     a.level_alignment_rad = deg_to_rad(v);
-    s.number_in("odometer_scale", a.odometer_scale, 0.0, inf);
+    s.number_in("odometer_scale", a.odometer_scale, 0.0, 0.5);
     v = rad_to_deg(a.inclinometer_static_rad);
-    s.number_in("inclinometer_static_deg", v, 0.0, inf);
+    s.number_in("inclinometer_static_deg", v, 0.0, 90.0);
     a.inclinometer_static_rad = deg_to_rad(v);
-    s.number_in("control_point_m", a.control_point_m, 0.0, inf);
+    s.number_in("control_point_m", a.control_point_m, 0.0, 10.0);
     s.warn_unknown(feedback);
   }
   {  // [targets]
     Section s(root, "targets", file, false);
-    s.number_in("diameter_m", config.targets.diameter_m, 0.0, 100.0, true);
+    s.number_in("diameter_m", config.targets.diameter_m, 0.0, 2.0, true);
     s.number_in("min_intensity", config.targets.min_intensity, 0.0, 65535.0);
     s.warn_unknown(feedback);
   }
@@ -316,6 +364,15 @@ SurveyConfig read_survey_config(const fs::path& folder_or_toml, Feedback& feedba
     }
   }
   return config;
+}
+
+std::vector<fs::path> survey_input_files(const SurveyConfig& config) {
+  const SurveyFiles& f = config.files;
+  std::vector<fs::path> files = {config.toml_path, f.imu,     f.odometer,       f.inclinometer,
+                                 f.targets,        f.target_observations, f.position_fixes, f.reference};
+  files.insert(files.end(), f.scan.begin(), f.scan.end());
+  std::erase_if(files, [](const fs::path& p) { return p.empty(); });
+  return files;
 }
 
 namespace {

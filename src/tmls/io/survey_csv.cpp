@@ -25,12 +25,58 @@ std::size_t row_estimate(const fs::path& path, std::size_t min_row_bytes) {
   return ec ? 0 : static_cast<std::size_t>(std::min<std::uintmax_t>(size / min_row_bytes, std::uintmax_t{1} << 28));
 }
 
-double pitch_rad_checked(const CsvReader& csv, std::size_t column) {
-  const double pitch_deg = csv.number(column);
-  if (std::abs(pitch_deg) > 90.0) {
-    csv.fail(column, fmt::format("pitch {} deg is outside [-90, 90]", pitch_deg));
+// Angles in degrees, in radians (SPEC 1: heading [0, 360); a signed [-180, 180) or
+// [-360, 360] heading is accepted too; pitch [-90, 90]).
+double pitch_rad_checked(const CsvReader& csv, std::size_t k) { return deg_to_rad(csv.number_in(k, -90.0, 90.0, "deg")); }
+double roll_rad_checked(const CsvReader& csv, std::size_t k) { return deg_to_rad(csv.number_in(k, -180.0, 180.0, "deg")); }
+double heading_rad_checked(const CsvReader& csv, std::size_t k) {
+  return deg_to_rad(csv.number_in(k, -360.0, 360.0, "deg"));
+}
+
+// Faster than any rail trolley runs (pushed ~1.5 m/s, motorised ~3 m/s); the speed is
+// taken over at least kSpeedWindow_s so that encoder ticks do not count as speed.
+constexpr double kMaxTrolleySpeed_m_per_s = 5.0;
+constexpr double kSpeedWindow_s = 0.1;
+
+// A survey lasts hours, not days: a longer span is a time column in ms or ns.
+constexpr double kMaxSurveySpan_s = 7.0 * 86400.0;
+// SPEC 2: an INS gives 100 to 2000 Hz; below 10 Hz the time column is not seconds.
+constexpr double kMinImuRate_hz = 10.0;
+
+double median_step(const std::vector<double>& t) {
+  if (t.size() < 2) return 0.0;
+  std::vector<double> dt(t.size() - 1);
+  for (std::size_t k = 1; k < t.size(); ++k) dt[k - 1] = t[k] - t[k - 1];
+  auto mid = dt.begin() + static_cast<std::ptrdiff_t>(dt.size() / 2);
+  std::nth_element(dt.begin(), mid, dt.end());
+  return *mid;
+}
+
+void check_span(const fs::path& path, const std::vector<double>& t) {
+  if (t.size() < 2) return;
+  const double span = t.back() - t.front();
+  if (span > kMaxSurveySpan_s) {
+    throw InputError(path.string(), 0, "time_s",
+                     fmt::format("the times span {:.6g} s ({:.1f} days): a survey lasts hours; time_s must be in "
+                                 "seconds (milliseconds or nanoseconds?)",
+                                 span, span / 86400.0));
   }
-  return deg_to_rad(pitch_deg);
+}
+
+// Two series of one survey share its time base (SPEC 2) and are logged over the same
+// survey: their overlap covers at least half of each (a file in ms beside one in s
+// spans 1000 times longer).
+void check_overlap(const fs::path& a_path, const std::vector<double>& a, const fs::path& b_path,
+                   const std::vector<double>& b) {
+  if (a.size() < 2 || b.size() < 2) return;
+  const double inside = std::min(a.back(), b.back()) - std::max(a.front(), b.front());
+  const double longer = std::max(a.back() - a.front(), b.back() - b.front());
+  if (inside < 0.5 * longer) {
+    throw InputError(b_path.string(), 0, "time_s",
+                     fmt::format("its times [{:.6g}, {:.6g}] s hardly overlap those of {} [{:.6g}, {:.6g}] s; the "
+                                 "files of a survey share one time base in seconds",
+                                 b.front(), b.back(), a_path.string(), a.front(), a.back()));
+  }
 }
 
 }  // namespace
@@ -55,12 +101,19 @@ ImuSeries read_imu_csv(const fs::path& path, double grid_convergence_rad) {
     imu.time_s.push_back(rising.check(csv, Time));
     Attitude a;
     // SPEC 1: grid heading = true heading - convergence.
-    a.heading = wrap_two_pi(deg_to_rad(csv.number(Heading)) - grid_convergence_rad);
+    a.heading = wrap_two_pi(heading_rad_checked(csv, Heading) - grid_convergence_rad);
     a.pitch = pitch_rad_checked(csv, Pitch);
-    a.roll = deg_to_rad(csv.number(Roll));
+    a.roll = roll_rad_checked(csv, Roll);
     imu.attitude_nav_imu.push_back(a);
   }
   require_rows(csv, imu.size());
+  check_span(path, imu.time_s);
+  if (const double step = median_step(imu.time_s); step > 1.0 / kMinImuRate_hz) {
+    throw InputError(path.string(), 0, "time_s",
+                     fmt::format("the times rise by {:.6g} per sample ({:.3g} Hz); an INS gives 100 to 2000 "
+                                 "samples a second: time_s must be in seconds (milliseconds?)",
+                                 step, 1.0 / step));
+  }
   return imu;
 }
 
@@ -72,11 +125,36 @@ OdometerSeries read_odometer_csv(const fs::path& path) {
   odo.time_s.reserve(rows);
   odo.distance_m.reserve(rows);
   RisingTimeCheck rising;
+  double anchor_t = 0.0, anchor_d = 0.0;
+  std::size_t anchor_line = 0;
   while (csv.next()) {
-    odo.time_s.push_back(rising.check(csv, Time));
-    odo.distance_m.push_back(csv.number(Distance));
+    const double t = rising.check(csv, Time);
+    const double d = csv.number(Distance);
+    if (anchor_line == 0) {
+      anchor_t = t, anchor_d = d, anchor_line = csv.line();
+    } else if (t - anchor_t >= kSpeedWindow_s) {
+      const double speed = std::fabs(d - anchor_d) / (t - anchor_t);
+      if (speed > kMaxTrolleySpeed_m_per_s) {
+        csv.fail(Distance, fmt::format("the distance changes by {:.6g} m in {:.6g} s since line {} ({:.3g} m/s), "
+                                       "faster than a trolley runs (at most {} m/s): a jump, or not metres?",
+                                       d - anchor_d, t - anchor_t, anchor_line, speed, kMaxTrolleySpeed_m_per_s));
+      }
+      anchor_t = t, anchor_d = d, anchor_line = csv.line();
+    }
+    odo.time_s.push_back(t);
+    odo.distance_m.push_back(d);
   }
   require_rows(csv, odo.size());
+  check_span(path, odo.time_s);
+  // SPEC 1: b's x axis points in the direction of travel, so the distance rises over a
+  // survey (it falls only while backing up). Falling overall = a negated odometer.
+  if (const double net = odo.distance_m.back() - odo.distance_m.front(); net < -1.0) {
+    throw InputError(path.string(), 0, "distance_m",
+                     fmt::format("the distance falls by {:.3f} m over the survey: the trolley's x axis points in "
+                                 "its direction of travel (docs/conventions.md), so the odometer's sign is "
+                                 "negated (wiring or setup); negate distance_m",
+                                 -net));
+  }
   return odo;
 }
 
@@ -91,10 +169,11 @@ InclinometerSeries read_inclinometer_csv(const fs::path& path) {
   RisingTimeCheck rising;
   while (csv.next()) {
     inc.time_s.push_back(rising.check(csv, Time));
-    inc.roll_rad.push_back(deg_to_rad(csv.number(Roll)));
+    inc.roll_rad.push_back(deg_to_rad(csv.number_in(Roll, -90.0, 90.0, "deg")));
     inc.pitch_rad.push_back(pitch_rad_checked(csv, Pitch));
   }
   require_rows(csv, inc.size());
+  check_span(path, inc.time_s);
   return inc;
 }
 
@@ -171,9 +250,9 @@ Trajectory read_reference_csv(const fs::path& path) {
     traj.time_s.push_back(rising.check(csv, Time));
     traj.position_nav.emplace_back(csv.number(East), csv.number(North), csv.number(Height));
     Attitude a;
-    a.heading = wrap_two_pi(deg_to_rad(csv.number(Heading)));
+    a.heading = wrap_two_pi(heading_rad_checked(csv, Heading));
     a.pitch = pitch_rad_checked(csv, Pitch);
-    a.roll = deg_to_rad(csv.number(Roll));
+    a.roll = roll_rad_checked(csv, Roll);
     traj.attitude.push_back(a);
   }
   require_rows(csv, traj.size());
@@ -193,7 +272,11 @@ SurveyData read_survey_data(const SurveyConfig& config, Feedback& feedback) {
   need(f.targets, "targets");
   data.imu = read_imu_csv(f.imu, config.survey.grid_convergence_rad);
   data.odometer = read_odometer_csv(f.odometer);
-  if (!f.inclinometer.empty()) data.inclinometer = read_inclinometer_csv(f.inclinometer);
+  check_overlap(f.imu, data.imu.time_s, f.odometer, data.odometer.time_s);
+  if (!f.inclinometer.empty()) {
+    data.inclinometer = read_inclinometer_csv(f.inclinometer);
+    check_overlap(f.imu, data.imu.time_s, f.inclinometer, data.inclinometer->time_s);
+  }
   data.targets = read_targets_csv(f.targets);
   if (!f.target_observations.empty()) {
     data.target_observations = read_target_observations_csv(f.target_observations);

@@ -11,6 +11,8 @@
 #include "tmls/core/chainage.hpp"
 #include "tmls/core/error.hpp"
 #include "tmls/io/atomic_file.hpp"
+#include "tmls/io/scan_time_span.hpp"
+#include "tmls/io/staged_folder.hpp"
 #include "tmls/io/survey.hpp"
 #include "tmls/io/trajectory_csv.hpp"
 #include "tmls/nav/dead_reckoning.hpp"
@@ -31,8 +33,10 @@ bool ProcessOptions::validate(std::string* error) const {
   };
   if (survey.empty()) return fail("no survey given");
   if (out_dir.empty()) return fail("no output folder given (--out)");
-  if (!(tile_length_m > 0.0) || !std::isfinite(tile_length_m)) {
-    return fail(fmt::format("tile length must be a positive number of metres, not {}", tile_length_m));
+  // Bounded: the tile count sizes the work (one open file per tile).
+  if (!(tile_length_m >= kMinTileLength_m && tile_length_m <= kMaxTileLength_m)) {
+    return fail(fmt::format("tile length {} m is out of range [{}, {}] m", tile_length_m, kMinTileLength_m,
+                            kMaxTileLength_m));
   }
   std::string solver_error;
   if (!solver.validate(&solver_error)) return fail(solver_error);
@@ -77,6 +81,47 @@ class CollectingFeedback : public Feedback {
   std::vector<std::string>& warnings_;
 };
 
+// Why fewer than 2 control targets could be used, target by target.
+std::string unusable_controls_message(const std::vector<Target>& targets,
+                                      const std::vector<TargetObservation>& observations,
+                                      const nav::SolverResult& result) {
+  std::string out = fmt::format("{} usable control target(s), at least 2 are needed to georeference (give "
+                                "--unreferenced for a cloud that is not tied to the grid):",
+                                result.used_controls.size());
+  std::map<std::string, std::string> rejected;
+  for (const auto& r : result.rejected_controls) rejected.emplace(r.id, r.reason);
+  std::map<std::string, int> observed;
+  for (const auto& o : observations) ++observed[o.id];
+  std::size_t controls = 0;
+  for (const Target& t : targets) {
+    if (t.role != TargetRole::Control) continue;
+    ++controls;
+    std::string why = "used";
+    if (const auto it = rejected.find(t.id); it != rejected.end()) {
+      why = "rejected: " + it->second;
+    } else if (!observed.contains(t.id)) {
+      why = "not found in the scan (no observation)";
+    }
+    out += fmt::format(" {} {};", t.id, why);
+  }
+  if (controls == 0) out += " the targets file lists no target with role 'control';";
+  out.back() = '.';
+  return out;
+}
+
+// Points whose time lies outside the trajectory are dropped and counted; a scan mostly
+// outside it is an error (a wrong scanner_time_offset_s or time base).
+void check_points_inside_trajectory(const SurveyConfig& config, const scan::CloudResult& cloud) {
+  const auto it = cloud.filtered.find("outside_trajectory");
+  if (it == cloud.filtered.end() || cloud.points_in == 0) return;
+  if (2 * it->second > cloud.points_in) {
+    throw InputError(config.files.scan.front().string(), 0, "",
+                     fmt::format("{} of {} scan points lie outside the trajectory's time span (check "
+                                 "calibration.scanner_time_offset_s and the time base)",
+                                 it->second, cloud.points_in));
+  }
+}
+
 }  // namespace
 
 ProcessSummary run_process(const ProcessOptions& options, Feedback& outer_feedback) {
@@ -92,8 +137,14 @@ ProcessSummary run_process(const ProcessOptions& options, Feedback& outer_feedba
   StageClock read_clock(stages, "read survey");
   const SurveyConfig config = read_survey_config(options.survey, feedback);
   const SurveyData data = read_survey_data(config, feedback);
+  check_scan_files(config, data);
   read_clock.done(static_cast<double>(data.imu.size() + data.odometer.size()));
-  std::filesystem::create_directories(options.out_dir);
+
+  // Everything is written into a staging folder beside out_dir and swapped in at the
+  // end (io/staged_folder.hpp): out_dir holds one run's complete output, old or new.
+  check_output_folder_against_inputs(options.out_dir, config.folder, survey_input_files(config));
+  StagedFolder staged(options.out_dir);
+  const std::filesystem::path& out = staged.path();
 
   // 2.-3. Target observations: manual picks, or extracted from the scan with a
   // first (dead-reckoned) trajectory.
@@ -120,6 +171,12 @@ ProcessSummary run_process(const ProcessOptions& options, Feedback& outer_feedba
   nav_clock.done(static_cast<double>(nav_result.trajectory.size()));
   const Trajectory& trajectory = nav_result.trajectory;
   if (trajectory.empty()) throw InputError(config.files.imu.string(), 0, "", "no trajectory could be computed");
+  if (nav_result.used_controls.size() < 2) {
+    const std::string why = unusable_controls_message(data.targets, observations, nav_result);
+    if (!options.unreferenced) throw InputError(config.files.targets.string(), 0, "", why);
+    feedback.warn("unreferenced output (--unreferenced): the trajectory and cloud are dead-reckoned from the "
+                  "survey's first pose, not tied to the grid; " + why);
+  }
 
   summary.controls_used = nav_result.used_controls;
   summary.controls_rejected = nav_result.rejected_controls;
@@ -132,7 +189,7 @@ ProcessSummary run_process(const ProcessOptions& options, Feedback& outer_feedba
   StageClock tg_clock(stages, "target check");
   const TargetTable targets =
       build_target_table(config, data, observations, extraction, nav_result, trajectory);
-  write_targets_csv(options.out_dir / "targets.csv", targets);
+  write_targets_csv(out / "targets.csv", targets);
   summary.checks_found = targets.checks_found;
   summary.checks_total = targets.checks_total;
   summary.check_horizontal_mean_m = targets.check_horizontal_mean_m;
@@ -141,8 +198,8 @@ ProcessSummary run_process(const ProcessOptions& options, Feedback& outer_feedba
 
   // trajectory.csv and the diagnostics the report reads (docs/architecture.md).
   StageClock wr_clock(stages, "write trajectory");
-  write_trajectory_csv(options.out_dir / "trajectory.csv", trajectory);
-  write_diagnostics(options.out_dir / "diagnostics", nav_result);
+  write_trajectory_csv(out / "trajectory.csv", trajectory);
+  write_diagnostics(out / "diagnostics", nav_result);
   wr_clock.done(static_cast<double>(trajectory.size()));
 
   // 6. The point cloud.
@@ -150,7 +207,8 @@ ProcessSummary run_process(const ProcessOptions& options, Feedback& outer_feedba
   if (options.write_cloud && !config.files.scan.empty()) {
     StageClock cl_clock(stages, "point cloud");
     scan::CloudOptions cloud_options;
-    cloud_options.out_dir = options.out_dir;
+    cloud_options.out_dir = out;
+    cloud_options.drop_outside_trajectory = true;  // counted under "outside_trajectory", never placed
     cloud_options.tile_length_m = options.tile_length_m;
     cloud_options.unrolled = options.unrolled;
     cloud_options.point_source_id = options.survey_number;
@@ -158,6 +216,7 @@ ProcessSummary run_process(const ProcessOptions& options, Feedback& outer_feedba
     cl_clock.done(static_cast<double>(cloud.points_in));
     summary.points_in = cloud.points_in;
     summary.points_out = cloud.points_out;
+    check_points_inside_trajectory(config, cloud);
     if (cloud.points_out != cloud.points_in && cloud.filtered.empty()) {
       throw std::runtime_error(fmt::format("point cloud lost {} points without a reason",
                                            cloud.points_in - cloud.points_out));
@@ -169,7 +228,7 @@ ProcessSummary run_process(const ProcessOptions& options, Feedback& outer_feedba
   if (data.reference && !data.reference->empty()) {
     StageClock ev_clock(stages, "evaluation");
     evaluation = evaluate(trajectory, nav_result.dead_reckoning, *data.reference);
-    write_deviations_csv(options.out_dir / "diagnostics" / "deviations.csv", evaluation);
+    write_deviations_csv(out / "diagnostics" / "deviations.csv", evaluation);
     summary.has_reference = true;
     summary.lateral_mean_abs_m = evaluation.after.lateral.mean_abs;
     summary.lateral_max_abs_m = evaluation.after.lateral.max_abs;
@@ -180,15 +239,18 @@ ProcessSummary run_process(const ProcessOptions& options, Feedback& outer_feedba
 
   // 8. report.json, then report.html from the folder.
   ReportInputs inputs{config, data, nav_result, targets, extraction, cloud, evaluation, summary};
-  write_report_json(options.out_dir / "report.json", inputs, options);
+  write_report_json(out / "report.json", inputs, options);
   if (options.write_html) {
     const auto t0 = Clock::now();
-    report::write_html_report(options.out_dir, feedback);
-    summary.report_html = options.out_dir / "report.html";
+    report::ReportOptions report_options;
+    report_options.shown_out_dir = staged.final_path();
+    report::write_html_report(out, report_options, feedback);
+    summary.report_html = staged.final_path() / "report.html";
     stages.push_back({"report", std::chrono::duration<double>(Clock::now() - t0).count(), 0.0});
     // The stage list in report.json is final except for the report's own time.
-    write_report_json(options.out_dir / "report.json", inputs, options);
+    write_report_json(out / "report.json", inputs, options);
   }
+  staged.commit();
   return summary;
 }
 

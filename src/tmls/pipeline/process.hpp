@@ -11,6 +11,10 @@
 
 namespace tmls::pipeline {
 
+// Tile length bounds: the tile count sizes the work (one LAS file per tile).
+inline constexpr double kMinTileLength_m = 1.0;
+inline constexpr double kMaxTileLength_m = 100000.0;
+
 struct ProcessOptions {
   std::filesystem::path survey;        // folder or survey.toml
   std::filesystem::path out_dir;
@@ -20,6 +24,10 @@ struct ProcessOptions {
   bool write_cloud = true;             // false: trajectory and targets only
   bool write_html = true;
   std::uint16_t survey_number = 1;     // LAS point source id
+  // With fewer than 2 usable control targets the run is refused (InputError naming
+  // each target and why), unless this is set: then the output is dead-reckoned from
+  // the first pose and says so.
+  bool unreferenced = false;
   bool validate(std::string* error) const;
 };
 

@@ -555,14 +555,15 @@ ReportStats write_html_report(const fs::path& out_dir, const ReportOptions& opti
 
   Page page(gp, stats);
   std::string& h = page.html;
-  const std::string name = jstr(f.report, {"survey", "name"}).empty() ? out_dir.filename().string() : jstr(f.report, {"survey", "name"});
+  const fs::path shown_dir = options.shown_out_dir.empty() ? out_dir : options.shown_out_dir;
+  const std::string name = jstr(f.report, {"survey", "name"}).empty() ? shown_dir.filename().string() : jstr(f.report, {"survey", "name"});
   h += "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n"
        "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n";
   h += fmt::format("<title>TMLS survey report: {}</title>\n", html_escape(name));
   h += kErrorHook;
   h += fmt::format("<style>{}</style>\n</head><body><main>\n", kCss);
   h += fmt::format("<h1>Survey report: {}</h1>\n", html_escape(name));
-  h += fmt::format("<p class=\"sub\">Output folder <code>{}</code> &middot; TMLS {}</p>\n", html_escape(out_dir.string()),
+  h += fmt::format("<p class=\"sub\">Output folder <code>{}</code> &middot; TMLS {}</p>\n", html_escape(shown_dir.string()),
                    html_escape(jstr(f.report, {"tmls_version"}).empty() ? "0.1.0" : jstr(f.report, {"tmls_version"})));
   if (!f.problems.empty()) {
     h += "<div class=\"notice\"><b>Incomplete output folder.</b> The page shows what is there; missing:<ul>";

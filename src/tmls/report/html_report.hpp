@@ -20,6 +20,9 @@ struct ReportOptions {
   double tolerance_vertical_m = 0.020;
   std::string gnuplot = "gnuplot";   // program name or path; missing = page without plots
   bool read_cloud = true;            // false: no cross-sections or lining image
+  // The folder named on the page when the report is written into a staging folder
+  // that is renamed afterwards (io/staged_folder.hpp); empty = the folder read.
+  std::filesystem::path shown_out_dir;
   bool validate(std::string* error) const;
 };
 

@@ -223,8 +223,11 @@ OutputFolder read_output_folder(const fs::path& dir, std::size_t max_rows) {
   }
 
   const fs::path cloud = dir / "cloud";
+  // No cloud and no point read (`tmls process --no-cloud`): nothing is missing.
+  const bool cloud_skipped = out.report.is_object() && out.report.contains("points") &&
+                             out.report["points"].is_object() && out.report["points"].value("in", -1) == 0;
   if (!fs::is_directory(cloud, ec)) {
-    problem("cloud/", "missing");
+    if (!cloud_skipped) problem("cloud/", "missing");
   } else {
     for (const auto& entry : fs::directory_iterator(cloud, ec)) {
       const auto ext = entry.path().extension().string();

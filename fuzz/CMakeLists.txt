@@ -1,0 +1,26 @@
+# libFuzzer harnesses (docs/testing.md#fuzzing), built when TMLS_FUZZ=ON with clang.
+# Every library is compiled with -fsanitize=fuzzer-no-link,address,undefined (set in
+# the top CMakeLists.txt); each harness links -fsanitize=fuzzer.
+#
+# One harness = one NAME_fuzz.cpp here, one seed folder corpus/NAME/ and one line:
+#   tmls_add_fuzzer(NAME DEPS tmls_<module> ...)
+# It builds fuzz_NAME and registers the ctest `fuzz.NAME` (label "fuzz"), which runs it
+# for TMLS_FUZZ_SECONDS on a copy of its seeds (fuzz/run.sh).
+set(TMLS_FUZZ_SECONDS 20 CACHE STRING "Seconds each harness runs under ctest")
+add_custom_target(tmls_fuzzers)
+
+function(tmls_add_fuzzer name)
+  cmake_parse_arguments(ARG "" "" "DEPS" ${ARGN})
+  add_executable(fuzz_${name} ${CMAKE_CURRENT_SOURCE_DIR}/${name}_fuzz.cpp)
+  target_link_libraries(fuzz_${name} PRIVATE ${ARG_DEPS})
+  target_link_options(fuzz_${name} PRIVATE -fsanitize=fuzzer)
+  add_dependencies(tmls_fuzzers fuzz_${name})
+  add_test(NAME fuzz.${name}
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run.sh $<TARGET_FILE_DIR:fuzz_${name}> ${TMLS_FUZZ_SECONDS} ${name})
+  set_tests_properties(fuzz.${name} PROPERTIES LABELS "fuzz" TIMEOUT 3600)
+endfunction()
+
+tmls_add_fuzzer(csv DEPS tmls_io)
+tmls_add_fuzzer(survey_toml DEPS tmls_io)
+tmls_add_fuzzer(las DEPS tmls_io)
+tmls_add_fuzzer(calibration DEPS tmls_calib)
