@@ -35,8 +35,18 @@ expect_refusal() {
   local name=$1 regex=$2
   shift 3
   local err rc
-  err=$("$@" 2>&1 >/dev/null)
+  if [ -n "${TMLS_HOSTILE_TABLE:-}" ]; then
+    err=$( (ulimit -v 4000000; timeout 30 "$@") 2>&1 >/dev/null)  # bounded: another binary may hang
+  else
+    err=$("$@" 2>&1 >/dev/null)
+  fi
   rc=$?
+  if [ -n "${TMLS_HOSTILE_TABLE:-}" ]; then  # a table of what happens, for another binary
+    printf '%s\t%s\t%s\t%s\n' "$name" "$rc" "$([ -e "$work/out" ] && echo "output written" || echo "-")" \
+      "$(grep -m1 -E 'error|warning' <<<"$err" | head -c 200)"
+    rm -rf "$work/out"
+    return
+  fi
   if [ "$rc" -ne 2 ]; then
     fail "$name: exit $rc, expected 2 ($err)"
   elif ! grep -qE -- "$regex" <<<"$err"; then
