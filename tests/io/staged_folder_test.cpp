@@ -11,6 +11,7 @@
 namespace tmls {
 namespace {
 
+namespace fs = std::filesystem;
 using test::ScratchDir;
 using test::read_text;
 using test::write_text;
