@@ -35,19 +35,21 @@ start=$(date +%s.%N)
 duration=$(echo "$(date +%s.%N) - $start" | bc)
 echo "one run: $duration s"
 listing "$out" >"$work/full.list"
-tiles50=$(ls "$out/cloud" | wc -l)
 points=$(points_out "$out")
 
-# Rerun with longer tiles: no tile of the first run is left, the points are not doubled.
-"$tmls" -q process "$sample" --out "$out" --tile-length 200 || fail "rerun exited $?"
-tiles200=$(ls "$out/cloud" | wc -l)
-[ "$tiles200" -lt "$tiles50" ] || fail "rerun with 200 m tiles: $tiles200 tiles, the 50 m run had $tiles50"
+# Rerun with other tiles: no tile of the earlier run is left, the points are not doubled.
+"$tmls" -q process "$sample" --out "$out" --tile-length 10 || fail "run with 10 m tiles exited $?"
+tiles10=$(ls "$out/cloud" | wc -l)
+"$tmls" -q process "$sample" --out "$out" || fail "rerun exited $?"
+tiles50=$(ls "$out/cloud" | wc -l)
+[ "$tiles50" -lt "$tiles10" ] || fail "rerun with 50 m tiles: $tiles50 tiles, the 10 m run had $tiles10"
 sum=0
 for f in "$out"/cloud/*.las; do
   n=$(od -An -t u8 -j 247 -N 8 "$f" | tr -d ' ')
   sum=$((sum + n))
 done
 [ "$sum" = "$points" ] || fail "rerun: the tiles hold $sum points, one run writes $points"
+echo "rerun: $tiles10 tiles of 10 m, then $tiles50 of 50 m holding $sum points (one run: $points)"
 # --no-cloud --no-html: no cloud and no report.html of the earlier run remain.
 "$tmls" -q process "$sample" --out "$out" --no-cloud --no-html || fail "rerun --no-cloud exited $?"
 [ -e "$out/cloud" ] && fail "rerun --no-cloud: the earlier cloud is still there"

@@ -177,7 +177,7 @@ TEST(SurveyConfig, ImplausibleValuesAreErrors) {
   };
   expect_error("start_chainage_m = 1e20", "", "'survey.start_chainage_m': 1e+20 is out of range");
   expect_error("grid_scale_factor = 1.5", "", "'survey.grid_scale_factor'");
-  expect_error("", "scanner_lever_arm_m = [0, 0, 1e6]", "z 1e+06 m is out of the plausible range [-5, 5] m");
+  expect_error("", "scanner_lever_arm_m = [0, 0, 1e6]", "z 1000000 m is out of the plausible range [-5, 5] m");
   expect_error("", "prism_lever_arm_m = [0, 900, 1]", "'calibration.prism_lever_arm_m': y 900 m");
   expect_error("", "imu_mounting_deg = [0, 0, 1e308]", "heading 1e+308 deg is out of the plausible range");
   expect_error("", "scanner_boresight_deg = [181, 0, 0]", "'calibration.scanner_boresight_deg': roll 181 deg");
@@ -343,11 +343,11 @@ TEST(SurveyCsv, TimeColumnsInMillisecondsOrNanosecondsAreErrors) {
 TEST(SurveyCsv, TextThatIsNotUtf8AndOtherSeparatorsAreNamed) {
   ScratchDir dir;
   const std::string header = "id,east_m,north_m,height_m,role\n";
-  EXPECT_INPUT_ERROR(read_targets_csv(write_text(dir / "a.csv", header + "C\xff1,1,2,3,control\n")), "a.csv:2", "id",
+  EXPECT_INPUT_ERROR(read_targets_csv(write_text(dir / "a.csv", header + "C\xff" "1,1,2,3,control\n")), "a.csv:2", "id",
                      "'C\\xFF1' is not UTF-8");
-  EXPECT_INPUT_ERROR(read_targets_csv(write_text(dir / "b.csv", header + "C\xc3\x281,1,2,3,control\n")), "b.csv:2",
+  EXPECT_INPUT_ERROR(read_targets_csv(write_text(dir / "b.csv", header + "C\xc3\x28" "1,1,2,3,control\n")), "b.csv:2",
                      "not UTF-8");
-  EXPECT_NO_THROW(read_targets_csv(write_text(dir / "c.csv", header + "K\xc3\xa41,1,2,3,control\n")));  // Kä1
+  EXPECT_NO_THROW(read_targets_csv(write_text(dir / "c.csv", header + "K\xc3\xa4" "1,1,2,3,control\n")));  // Kä1
   EXPECT_INPUT_ERROR(read_odometer_csv(write_text(dir / "d.csv", "time_s;distance_m\n0;0\n")), "d.csv:1",
                      "this file seems to use ';' between fields");
 }

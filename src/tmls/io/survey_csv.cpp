@@ -40,8 +40,8 @@ constexpr double kSpeedWindow_s = 0.1;
 
 // A survey lasts hours, not days: a longer span is a time column in ms or ns.
 constexpr double kMaxSurveySpan_s = 7.0 * 86400.0;
-// SPEC 2: an INS gives 100 to 2000 Hz; below 10 Hz the time column is not seconds.
-constexpr double kMinImuRate_hz = 10.0;
+// SPEC 2: an INS gives 100 to 2000 Hz; below 5 Hz the time column is not seconds.
+constexpr double kMinImuRate_hz = 5.0;
 
 double median_step(const std::vector<double>& t) {
   if (t.size() < 2) return 0.0;
