@@ -38,11 +38,8 @@ double read_gps_time(std::FILE* fp, const std::string& file, std::uint64_t offse
 
 ScanTimeSpan read_scan_time_span(const std::filesystem::path& las_path) {
   const std::string file = las_path.string();
-  LasHeaderInfo header;
-  {
-    const LasReader reader(las_path);  // validates the header against the file size
-    header = reader.header();
-  }
+  LasReader reader(las_path);  // validates the header against the file size
+  const LasHeaderInfo header = reader.header();
   const std::size_t gps = gps_time_offset(header.point_format);
   if (gps == 0) {
     throw InputError(file, 0, "",
@@ -54,17 +51,28 @@ ScanTimeSpan read_scan_time_span(const std::filesystem::path& las_path) {
   span.file = las_path;
   span.points = header.point_count;
   if (span.points == 0) return span;
-  std::FILE* fp = std::fopen(file.c_str(), "rb");
-  if (!fp) throw InputError(file, 0, "", fmt::format("cannot open: {}", std::strerror(errno)));
-  try {
-    const std::uint64_t first = header.offset_to_point_data;
-    span.first_s = read_gps_time(fp, file, first + gps);
-    span.last_s = read_gps_time(fp, file, first + (span.points - 1) * header.point_record_length + gps);
-  } catch (...) {
+  if (header.compressed) {
+    // LAZ records cannot be read in place: decode them (one extra pass).
+    std::vector<LasPoint> points;
+    bool first = true;
+    while (reader.read(points) > 0) {
+      if (first) span.first_s = points.front().gps_time;
+      first = false;
+      span.last_s = points.back().gps_time;
+    }
+  } else {
+    std::FILE* fp = std::fopen(file.c_str(), "rb");
+    if (!fp) throw InputError(file, 0, "", fmt::format("cannot open: {}", std::strerror(errno)));
+    try {
+      const std::uint64_t first = header.offset_to_point_data;
+      span.first_s = read_gps_time(fp, file, first + gps);
+      span.last_s = read_gps_time(fp, file, first + (span.points - 1) * header.point_record_length + gps);
+    } catch (...) {
+      std::fclose(fp);
+      throw;
+    }
     std::fclose(fp);
-    throw;
   }
-  std::fclose(fp);
   if (!std::isfinite(span.first_s) || !std::isfinite(span.last_s)) {
     throw InputError(file, 0, "", "the GPS time of the first or last point is not a finite number");
   }
