@@ -1,4 +1,4 @@
-// The accuracy table of issue 4 item 10: simulated surveys (write_scan = false)
+// The accuracy table: simulated surveys (write_scan = false)
 // against their truth, several seeds, dead reckoning alone and both methods.
 //
 //   nav_accuracy_bench [--scenario paper-260m|metro-2km] [--seeds 1,2,3] [--controls-every K]
@@ -9,6 +9,7 @@
 // --controls-every K keeps every K-th control target position (K = 3 on metro-2km:
 // pairs every 450 m instead of 150 m). Prints a Markdown table in millimetres.
 // Uses $TMPDIR/tmls_nav_accuracy/ as scratch for the simulator's output (removed after reading).
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -69,10 +70,52 @@ std::vector<TargetObservation> thin_controls(const Survey& s, int k) {
   return out;
 }
 
-void row(const char* scenario, std::uint64_t seed, const char* method, const nav::DeviationStats& d) {
-  std::printf("| %s | %llu | %s | %.2f | %.2f | %.2f | %.2f |\n", scenario, static_cast<unsigned long long>(seed),
-              method, d.lateral.mean_abs * 1e3, d.lateral.max_abs * 1e3, d.vertical.mean_abs * 1e3,
-              d.vertical.max_abs * 1e3);
+// What one run gives beside the deviations: rms of error / sigma on the lateral and
+// vertical axes at the filter nodes (sigma from the smoothed position covariance on
+// the truth's axes), rejected controls, the variance factor.
+struct Extra {
+  double z_lateral = 0.0, z_vertical = 0.0;
+  int rejected = 0;
+  double variance_factor = 0.0;
+};
+
+Extra extra(const nav::SolverResult& r, const Trajectory& truth) {
+  Extra x;
+  x.rejected = static_cast<int>(r.rejected_controls.size());
+  x.variance_factor = r.statistics.variance_factor;
+  double sl = 0.0, sv = 0.0;
+  int n = 0;
+  std::size_t h1 = 0, h2 = 0;
+  for (std::size_t k = 0; k < r.state_time_s.size() && k < r.position_covariance_nav.size(); ++k) {
+    const double t = r.state_time_s[k];
+    const Pose est = interpolate_pose(r.trajectory, t, &h1);
+    const Pose tru = interpolate_pose(truth, t, &h2);
+    const double h = tru.attitude.heading;
+    const Vec3 left(-std::cos(h), std::sin(h), 0.0);
+    const Vec3 e = est.position_nav - tru.position_nav;
+    const Mat3& P = r.position_covariance_nav[k];  // scaled with the trajectory sigmas
+    const double vl = left.dot(P * left), vv = P(2, 2);
+    if (!(vl > 0.0) || !(vv > 0.0)) continue;
+    sl += e.dot(left) * e.dot(left) / vl;
+    sv += e.z() * e.z() / vv;
+    ++n;
+  }
+  if (n > 0) {
+    x.z_lateral = std::sqrt(sl / n);
+    x.z_vertical = std::sqrt(sv / n);
+  }
+  return x;
+}
+
+void row(const char* scenario, std::uint64_t seed, const char* method, const nav::DeviationStats& d,
+         const Extra* x = nullptr) {
+  std::printf("| %s | %llu | %s | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f |", scenario,
+              static_cast<unsigned long long>(seed), method, d.lateral.mean_abs * 1e3, d.lateral.max_abs * 1e3,
+              d.vertical.mean_abs * 1e3, d.vertical.max_abs * 1e3, d.along.mean_abs * 1e3, d.along.max_abs * 1e3);
+  if (x)
+    std::printf(" %.2f | %.2f | %d | %.2f |\n", x->z_lateral, x->z_vertical, x->rejected, x->variance_factor);
+  else
+    std::printf(" | | | |\n");
 }
 
 }  // namespace
@@ -100,11 +143,15 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
-  std::printf("| scenario | seed | method | lateral mean mm | lateral max mm | vertical mean mm | vertical max mm |\n");
-  std::printf("|---|---|---|---|---|---|---|\n");
+  std::printf("| scenario | seed | method | lateral mean mm | lateral max mm | vertical mean mm | vertical max mm | "
+              "along mean mm | along max mm | rms lat/sigma | rms vert/sigma | rejected | s0^2 |
+");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|
+");
   std::string label = every > 1 ? scenario + " (controls every " + std::to_string(every) + ")" : scenario;
   if (!config_file.empty()) label += " + " + fs::path(config_file).stem().string();
   std::map<std::string, std::vector<nav::DeviationStats>> all;
+  std::map<std::string, std::vector<Extra>> extras;
   for (std::uint64_t seed : seeds) {
     const Survey s = simulate(scenario, seed, config_file);
     const std::vector<TargetObservation> obs = every > 1 ? thin_controls(s, every) : s.data.target_observations;
@@ -118,8 +165,10 @@ int main(int argc, char** argv) {
         all["dead reckoning"].push_back(d);
       }
       const auto d = nav::summarize(nav::compute_deviations(r.trajectory, s.truth));
-      row(label.c_str(), seed, nav::to_string(m), d);
+      const Extra x = extra(r, s.truth);
+      row(label.c_str(), seed, nav::to_string(m), d, &x);
       all[nav::to_string(m)].push_back(d);
+      extras[nav::to_string(m)].push_back(x);
     }
   }
   for (const auto& [method, v] : all) {
@@ -129,8 +178,19 @@ int main(int argc, char** argv) {
       mean.vertical.mean_abs += d.vertical.mean_abs / static_cast<double>(v.size());
       mean.lateral.max_abs = std::max(mean.lateral.max_abs, d.lateral.max_abs);
       mean.vertical.max_abs = std::max(mean.vertical.max_abs, d.vertical.max_abs);
+      mean.along.mean_abs += d.along.mean_abs / static_cast<double>(v.size());
+      mean.along.max_abs = std::max(mean.along.max_abs, d.along.max_abs);
     }
-    row(label.c_str(), 0, (method + " (all seeds: mean of means, max of max)").c_str(), mean);
+    Extra mx;
+    const auto& xs = extras[method];
+    for (const Extra& x : xs) {
+      mx.z_lateral += x.z_lateral / static_cast<double>(xs.size());
+      mx.z_vertical += x.z_vertical / static_cast<double>(xs.size());
+      mx.rejected += x.rejected;
+      mx.variance_factor += x.variance_factor / static_cast<double>(xs.size());
+    }
+    row(label.c_str(), 0, (method + " (all seeds: mean of means, max of max, total rejected)").c_str(), mean,
+        xs.empty() ? nullptr : &mx);
   }
   return 0;
 }

@@ -1,4 +1,4 @@
-// Speed and memory of the trajectory estimator (issue 4 item 11).
+// Speed and memory of the trajectory estimator.
 //
 //   nav_bench --benchmark_filter=Solve2km200Hz          2 km at 200 Hz, target < 0.5 s
 //   /usr/bin/time -v nav_bench --benchmark_filter=Solve10km2000Hz

@@ -1,4 +1,4 @@
-// Accuracy against the simulator's truth (issue 4 item 10): several seeds, both
+// Accuracy against the simulator's truth: several seeds, both
 // methods and the dead reckoning alone. Slow: the AddressSanitizer run skips it.
 #include <gtest/gtest.h>
 

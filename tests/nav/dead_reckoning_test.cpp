@@ -121,3 +121,31 @@ TEST(DeadReckoning, StreamsAreBitIdentical) {
 
 }  // namespace
 }  // namespace tmls::nav
+
+namespace tmls::nav {
+namespace {
+
+// SPEC 2: ds = ds_wheel - y d(heading). A wheel on the left rail (y = +0.75 m) of a
+// right-hand arc runs on the outer rail and counts y * (heading change) more.
+TEST(DeadReckoning, WheelOnTheLeftRailIsBroughtToTheTrackCentre) {
+  SyntheticOptions o = error_free();
+  o.arc_curvature_per_m = 1.0 / 200.0;   // 100 m of arc: 0.5 rad
+  o.odometer_lever_arm_y_m = 0.75;
+  const SyntheticSurvey s = make_synthetic_survey(o);
+  const double wheel_extra = s.data.odometer.distance_m.back() - s.data.odometer.distance_m.front() -
+                             (s.truth.chainage_m.back() - s.truth.chainage_m.front());
+  EXPECT_NEAR(wheel_extra, 0.75 * 0.5 * std::cos(std::atan(o.grade)), 0.002);  // the wheel's extra distance
+  const Trajectory dr = dead_reckon(s.config, s.data);
+  ASSERT_EQ(dr.size(), s.truth.size());
+  for (std::size_t j = 0; j < dr.size(); j += 97)
+    ASSERT_NEAR(dr.chainage_m[j] - dr.chainage_m[0], s.truth.chainage_m[j] - s.truth.chainage_m[0], 2e-4) << j;
+  EXPECT_LT(max_position_error(dr, s.truth), 3e-4);
+  // Without the lever arm the along-track error is the full 0.37 m.
+  SurveyConfig centre = s.config;
+  centre.calibration.odometer_lever_arm_body = Vec3::Zero();
+  const Trajectory wrong = dead_reckon(centre, s.data);
+  EXPECT_GT(max_position_error(wrong, s.truth), 0.3);
+}
+
+}  // namespace
+}  // namespace tmls::nav

@@ -15,9 +15,12 @@ namespace {
 
 using E = ErrorState;
 
+// A wheel on the left rail (SPEC 2), so that the lever-arm terms are exercised.
+const Vec3 kWheel(0.3, 0.75, 0.02);
+
 std::vector<DeadReckoningEpoch> epochs(const SyntheticSurvey& s, std::size_t first, std::size_t last) {
   std::vector<DeadReckoningEpoch> out;
-  DeadReckoningStream dr(s.data.imu, s.data.odometer, Mat3::Identity(), 1.0);
+  DeadReckoningStream dr(s.data.imu, s.data.odometer, Mat3::Identity(), 1.0, kWheel);
   while (dr.next())
     if (dr.current().index >= first && dr.current().index <= last) out.push_back(dr.current());
   return out;
@@ -28,7 +31,7 @@ Vec3 forward(double h, double p) { return Vec3(std::sin(h) * std::cos(p), std::c
 // The nonlinear model: the truth implied by the measured epochs and the error state
 // x at the first epoch, integrated with the dead reckoning's trapezoid; returns the
 // error state at the last epoch (dead reckoning - truth).
-Vec9 error_at_end(const std::vector<DeadReckoningEpoch>& ep, const Vec9& x) {
+VecE error_at_end(const std::vector<DeadReckoningEpoch>& ep, const VecE& x) {
   const DeadReckoningEpoch& a = ep.front();
   auto heading_err = [&](const DeadReckoningEpoch& e) {
     return x(idx(E::heading)) - x(idx(E::gyro_z_bias)) * (e.time_s - a.time_s) +
@@ -40,10 +43,20 @@ Vec9 error_at_end(const std::vector<DeadReckoningEpoch>& ep, const Vec9& x) {
   auto f_true = [&](const DeadReckoningEpoch& e) {
     return forward(e.attitude.heading - heading_err(e), e.attitude.pitch - pitch_err(e));
   };
+  // The true track-centre step from the wheel's (SPEC 2): the true wheel step
+  // (1 + k) ds_w, less the true lever arm's rotation, y_true = y_declared - dy. The
+  // rotation vector is taken from the epochs' body attitudes, independently of the stream.
+  auto true_step = [&](const DeadReckoningEpoch& p, const DeadReckoningEpoch& c) {
+    const Mat3 dR = R_nav_from_attitude(p.attitude).transpose() * R_nav_from_attitude(c.attitude);
+    const Eigen::AngleAxisd aa(dR);
+    const Vec3 theta = aa.angle() * aa.axis();
+    const Vec3 lever_true = kWheel - Vec3(0.0, x(idx(E::lever_arm_y)), 0.0);
+    return (1.0 + x(idx(E::odometer_scale))) * c.wheel_step_m - theta.cross(lever_true).x();
+  };
   Vec3 r_true = a.position_nav - x.head<3>();
   for (std::size_t j = 1; j < ep.size(); ++j)
-    r_true += 0.5 * (1.0 + x(idx(E::odometer_scale))) * ep[j].step_m * (f_true(ep[j - 1]) + f_true(ep[j]));
-  Vec9 out = x;
+    r_true += 0.5 * true_step(ep[j - 1], ep[j]) * (f_true(ep[j - 1]) + f_true(ep[j]));
+  VecE out = x;
   out.head<3>() = ep.back().position_nav - r_true;
   out(idx(E::heading)) = heading_err(ep.back());
   out(idx(E::pitch)) = pitch_err(ep.back());
@@ -65,20 +78,20 @@ TEST(ErrorModel, TransitionMatchesNumericalDifferentiationOfTheDeadReckoning) {
     BlockIntegrator block;
     block.reset(ep.front());
     for (std::size_t j = 1; j < ep.size(); ++j) block.step(ep[j - 1], ep[j]);
-    const Mat9 F = transition_matrix(block.sums());
+    const MatE F = transition_matrix(block.sums());
     // Steps large enough that rounding over 4000 epochs stays below 1e-9 relative;
     // central differences cancel the second-order terms.
-    const Vec9 steps = (Vec9() << 1e-3, 1e-3, 1e-3, 1e-4, 1e-4, 1e-6, 1e-4, 1e-4, 1e-6).finished();
+    const VecE steps = (VecE() << 1e-3, 1e-3, 1e-3, 1e-4, 1e-4, 1e-6, 1e-4, 1e-4, 1e-6, 1e-3).finished();
     for (int c = 0; c < kErrorStates; ++c) {
-      Vec9 xp = Vec9::Zero(), xm = Vec9::Zero();
+      VecE xp = VecE::Zero(), xm = VecE::Zero();
       xp(c) = steps(c);
       xm(c) = -steps(c);
-      const Vec9 col = (error_at_end(ep, xp) - error_at_end(ep, xm)) / (2.0 * steps(c));
+      const VecE col = (error_at_end(ep, xp) - error_at_end(ep, xm)) / (2.0 * steps(c));
       for (int r = 0; r < kErrorStates; ++r)
         EXPECT_NEAR(F(r, c), col(r), 1e-7 * (1.0 + std::abs(col(r)))) << "F(" << r << "," << c << ")";
     }
     // propagate_mean is F x without forming F.
-    const Vec9 x = (Vec9() << 0.01, -0.02, 0.005, 3e-4, 1e-3, 5e-8, 2e-5, -3e-4, 2e-8).finished();
+    const VecE x = (VecE() << 0.01, -0.02, 0.005, 3e-4, 1e-3, 5e-8, 2e-5, -3e-4, 2e-8, 0.05).finished();
     EXPECT_LT((propagate_mean(block.sums(), x) - F * x).norm(), 1e-15);
   }
 }
@@ -99,7 +112,7 @@ TEST(ErrorModel, PaperEquations26And27CorrectedInSpecConventions) {
   BlockIntegrator block;
   block.reset(ep.front());
   for (std::size_t j = 1; j < ep.size(); ++j) block.step(ep[j - 1], ep[j]);
-  const Mat9 F = transition_matrix(block.sums());
+  const MatE F = transition_matrix(block.sums());
   const double h = ep.front().attitude.heading, p = ep.front().attitude.pitch;
   const double D = ep.back().distance_m - ep.front().distance_m;  // v T
   const double T = ep.back().time_s - ep.front().time_s;
@@ -126,25 +139,25 @@ TEST(ErrorModel, ProcessNoiseComposesAcrossSubBlocks) {
   BlockIntegrator whole, part;
   whole.reset(ep.front());
   part.reset(ep.front());
-  Mat9 F = Mat9::Identity(), Q = Mat9::Zero();
+  MatE F = MatE::Identity(), Q = MatE::Zero();
   for (std::size_t j = 1; j < ep.size(); ++j) {
     whole.step(ep[j - 1], ep[j]);
     part.step(ep[j - 1], ep[j]);
     if (j % 2 == 0) {
-      const Mat9 Fk = transition_matrix(part.sums());
+      const MatE Fk = transition_matrix(part.sums());
       Q = Fk * Q * Fk.transpose() + process_noise(part.sums(), q);
       F = Fk * F;
       part.reset(ep[j]);
     }
   }
-  const Mat9 Qw = process_noise(whole.sums(), q);
+  const MatE Qw = process_noise(whole.sums(), q);
   EXPECT_LT((transition_matrix(whole.sums()) - F).norm(), 1e-9);
   EXPECT_LT((Qw - Qw.transpose()).norm(), 1e-20);
   for (int a : {idx(E::east), idx(E::north), idx(E::up), idx(E::heading), idx(E::pitch), idx(E::odometer_scale)})
     EXPECT_NEAR(Qw(a, a), Q(a, a), 0.02 * Q(a, a)) << a;
   EXPECT_NEAR(Qw(idx(E::east), idx(E::heading)), Q(idx(E::east), idx(E::heading)),
               0.02 * std::abs(Q(idx(E::east), idx(E::heading))));
-  Eigen::SelfAdjointEigenSolver<Mat9> eig(Qw);
+  Eigen::SelfAdjointEigenSolver<MatE> eig(Qw);
   EXPECT_GE(eig.eigenvalues().minCoeff(), -1e-25);
 }
 

@@ -242,5 +242,78 @@ TEST(Solver, PositionCovarianceIsConsistent) {
   RecordProperty("mean_nees_per_dof", std::to_string(mean));
 }
 
+// A wheel on the left rail declared as on the track centre: where the track turns by
+// 20 degrees or more the controls expose the lever arm; the estimate is within 3 sigma
+// of the truth, far from the declared value, and named in the warnings.
+TEST(Solver, WrongOdometerLeverArmIsEstimatedWhereTheTrackTurns) {
+  SyntheticOptions o = fast();
+  o.arc_curvature_per_m = 1.0 / 200.0;   // 100 m of arc: 29 degrees
+  o.odometer_lever_arm_y_m = 0.75;
+  o.declared_lever_arm_y_m = 0.0;
+  o.target_pick_noise_m = 0.0005;
+  o.control_at_m = {20.0, 70.0, 110.0, 150.0, 200.0, 240.0};
+  const SyntheticSurvey s = make_synthetic_survey(o);
+  testing::RecordingFeedback fb;
+  const SolverResult r = solve_trajectory(s.config, s.data, s.observations, SolverOptions{}, fb);
+  const EstimatedQuantity& y = r.statistics.odometer_lever_arm_y_m;
+  ASSERT_TRUE(y.estimated);
+  EXPECT_EQ(y.declared, 0.0);
+  EXPECT_GT(y.sigma, 0.0);
+  EXPECT_LT(y.sigma, 0.05);
+  EXPECT_NEAR(y.value, 0.75, 3.0 * y.sigma);
+  EXPECT_TRUE(y.significant());
+  EXPECT_TRUE(fb.warned("odometer lever arm"));
+  EXPECT_TRUE(r.rejected_controls.empty());
+  EXPECT_LT(after(r, s).along.mean_abs, 0.005);
+  // On a straight survey it is not observable and not estimated.
+  o.arc_curvature_per_m = 0.0;
+  const SyntheticSurvey straight = make_synthetic_survey(o);
+  EXPECT_FALSE(solve_trajectory(straight.config, straight.data, straight.observations, SolverOptions{})
+                   .statistics.odometer_lever_arm_y_m.estimated);
+}
+
+// The variance factor of a survey whose noise matches its declared sigmas lies in its
+// chi-square bounds; every control has a normalised residual; the verdict is good.
+TEST(Solver, AdjustmentStatisticsOfAConsistentSurvey) {
+  SyntheticOptions o = fast();
+  o.target_pick_noise_m = 0.001;
+  o.control_at_m = {20.0, 70.0, 110.0, 150.0, 200.0, 240.0};
+  const SyntheticSurvey s = make_synthetic_survey(o);
+  const SolverResult r = solve_trajectory(s.config, s.data, s.observations, SolverOptions{});
+  const AdjustmentStatistics& st = r.statistics;
+  ASSERT_TRUE(st.available);
+  EXPECT_GT(st.degrees_of_freedom, 10);
+  EXPECT_LT(st.chi_square_lower, st.degrees_of_freedom);
+  EXPECT_GT(st.chi_square_upper, st.degrees_of_freedom);
+  EXPECT_GT(st.variance_factor, 0.0);
+  EXPECT_LT(st.variance_factor, st.chi_square_upper / st.degrees_of_freedom);
+  ASSERT_EQ(st.controls.size(), 6u);
+  for (const ControlResidual& c : st.controls) {
+    EXPECT_FALSE(c.rejected);
+    EXPECT_LT(c.normalised, 4.0) << c.id;
+    EXPECT_GT(c.dof, 0);
+  }
+  EXPECT_TRUE(st.good());
+}
+
+// Two bad controls are not two gross errors: the verdict is NOT GOOD, with a cause.
+TEST(Solver, SeveralRejectedControlsMakeTheVerdictNotGood) {
+  SyntheticOptions o = fast();
+  o.arc_curvature_per_m = 1.0 / 200.0;
+  o.odometer_lever_arm_y_m = 0.75;
+  o.declared_lever_arm_y_m = 0.0;
+  o.control_at_m = {20.0, 70.0, 110.0, 150.0, 200.0, 240.0};
+  const SyntheticSurvey s = make_synthetic_survey(o);
+  SolverOptions paper = with(Method::Paper);   // no lever-arm state: the model is wrong
+  const SolverResult r = solve_trajectory(s.config, s.data, s.observations, paper);
+  if (r.rejected_controls.size() > 1) {
+    EXPECT_FALSE(r.statistics.good());
+    ASSERT_FALSE(r.statistics.findings.empty());
+    EXPECT_TRUE(r.statistics.findings.back().bad);
+  }
+  // Either way the variance factor shows the wrong model.
+  EXPECT_FALSE(r.statistics.good());
+}
+
 }  // namespace
 }  // namespace tmls::nav

@@ -34,6 +34,14 @@ std::size_t find_interval(const std::vector<double>& time_s, double t, std::size
   return static_cast<std::size_t>(it - time_s.begin()) - 1;
 }
 
+Attitude interpolate_attitude(const Attitude& a0, const Attitude& a1, double w) {
+  Attitude a;
+  a.heading = wrap_two_pi(a0.heading + w * wrap_pi(a1.heading - a0.heading));
+  a.pitch = a0.pitch + w * (a1.pitch - a0.pitch);
+  a.roll = a0.roll + w * wrap_pi(a1.roll - a0.roll);
+  return a;
+}
+
 Pose interpolate_pose(const Trajectory& tr, double t, std::size_t* hint) {
   Pose pose;
   pose.time_s = t;
@@ -55,11 +63,7 @@ Pose interpolate_pose(const Trajectory& tr, double t, std::size_t* hint) {
   pose.chainage_m = has_ch ? tr.chainage_m[i] + w * (tr.chainage_m[i + 1] - tr.chainage_m[i])
                            : std::numeric_limits<double>::quiet_NaN();
   pose.position_nav = tr.position_nav[i] + w * (tr.position_nav[i + 1] - tr.position_nav[i]);
-  const Attitude& a0 = tr.attitude[i];
-  const Attitude& a1 = tr.attitude[i + 1];
-  pose.attitude.heading = wrap_two_pi(a0.heading + w * wrap_pi(a1.heading - a0.heading));
-  pose.attitude.pitch = a0.pitch + w * (a1.pitch - a0.pitch);
-  pose.attitude.roll = a0.roll + w * wrap_pi(a1.roll - a0.roll);
+  pose.attitude = interpolate_attitude(tr.attitude[i], tr.attitude[i + 1], w);
   pose.R_nav_body = R_nav_from_attitude(pose.attitude);
   return pose;
 }

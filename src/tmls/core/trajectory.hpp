@@ -36,6 +36,10 @@ struct Pose {
 // index found last time, so that walking through time-ordered queries is O(1) each.
 std::size_t find_interval(const std::vector<double>& time_s, double t, std::size_t hint = 0);
 
+// Attitude a fraction w of the way from a0 to a1, angle by angle (heading across the
+// 0/360 wrap, roll across +-180).
+Attitude interpolate_attitude(const Attitude& a0, const Attitude& a1, double w);
+
 // Pose at time t, linear between epochs (attitude angle by angle, heading across the
 // 0/360 wrap). Outside the span the end epoch is returned. Requires size() >= 1.
 Pose interpolate_pose(const Trajectory& trajectory, double t, std::size_t* hint = nullptr);

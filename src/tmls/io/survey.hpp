@@ -61,6 +61,7 @@ struct SensorAccuracy {
   double level_alignment_rad = deg_to_rad(0.02);
   double odometer_scale = 0.00045;                                     // relative
   double inclinometer_static_rad = deg_to_rad(0.01);
+  double odometer_slip_m_per_sqrt_m = 0.01 / 31.622776601683793;       // from odometer_slip_m_per_sqrt_km
   double control_point_m = 0.002;
 };
 

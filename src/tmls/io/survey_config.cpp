@@ -324,6 +324,10 @@ SurveyConfig read_survey_config(const fs::path& folder_or_toml, Feedback& feedba
     c.prism_lever_arm_body = Vec3(v3[0], v3[1], v3[2]);
     v3 = {c.odometer_lever_arm_body.x(), c.odometer_lever_arm_body.y(), c.odometer_lever_arm_body.z()};
     s.numbers_in("odometer_lever_arm_m", v3, arm_lo, arm_hi, "m", kAxisNames);
+    for (std::size_t k = 0; k < 3; ++k)
+      if (std::abs(v3[k]) > 2.0)  // a wheel on a rail: |y| = half the gauge, well inside 2 m
+        s.fail_key(*s.find("odometer_lever_arm_m"), "odometer_lever_arm_m",
+                   fmt::format("element {} is {} m: out of range [-2, 2]", k + 1, v3[k]));
     c.odometer_lever_arm_body = Vec3(v3[0], v3[1], v3[2]);
     s.number_in("odometer_time_offset_s", c.odometer_time_offset_s, -kMaxOdometerTimeOffset_s,
                 kMaxOdometerTimeOffset_s);
@@ -349,6 +353,9 @@ SurveyConfig read_survey_config(const fs::path& folder_or_toml, Feedback& feedba
     s.number_in("inclinometer_static_deg", v, 0.0, 90.0);
     a.inclinometer_static_rad = deg_to_rad(v);
     s.number_in("control_point_m", a.control_point_m, 0.0, 10.0);
+    v = a.odometer_slip_m_per_sqrt_m * std::sqrt(1000.0);
+    s.number_in("odometer_slip_m_per_sqrt_km", v, 0.0, 1.0);
+    a.odometer_slip_m_per_sqrt_m = v / std::sqrt(1000.0);
     s.warn_unknown(feedback);
   }
   {  // [targets]
@@ -467,6 +474,7 @@ void write_survey_config(const SurveyConfig& config, const fs::path& toml_path) 
   out += fmt::format("odometer_scale = {}\n", num(a.odometer_scale));
   out += fmt::format("inclinometer_static_deg = {}\n", num(rad_to_deg(a.inclinometer_static_rad)));
   out += fmt::format("control_point_m = {}\n", num(a.control_point_m));
+  out += fmt::format("odometer_slip_m_per_sqrt_km = {}\n", num(a.odometer_slip_m_per_sqrt_m * std::sqrt(1000.0)));
   out += "\n[targets]\n";
   out += fmt::format("diameter_m = {}\n", num(config.targets.diameter_m));
   out += fmt::format("min_intensity = {}\n", num(config.targets.min_intensity));

@@ -15,13 +15,20 @@ Attitude body_attitude(const Attitude& attitude_nav_imu, const Mat3& R_body_imu)
 }
 
 DeadReckoningStream::DeadReckoningStream(const ImuSeries& imu, const OdometerSeries& odometer,
-                                         const Mat3& R_body_imu, double grid_scale_factor)
-    : imu_(imu), odometer_(odometer), R_imu_body_(R_body_imu.transpose()), scale_(grid_scale_factor) {
+                                         const Mat3& R_body_imu, double grid_scale_factor,
+                                         const Vec3& odometer_lever_arm_body, double odometer_time_offset_s)
+    : imu_(imu),
+      odometer_(odometer),
+      R_imu_body_(R_body_imu.transpose()),
+      scale_(grid_scale_factor),
+      lever_(odometer_lever_arm_body),
+      odometer_offset_s_(odometer_time_offset_s) {
   if (!imu_.time_s.empty() && odometer_.size() > 0) distance0_ = odometer_at(imu_.time_s.front());
   odo_hint_ = 0;
 }
 
-double DeadReckoningStream::odometer_at(double t) {
+double DeadReckoningStream::odometer_at(double t_survey) {
+  const double t = t_survey - odometer_offset_s_;  // odometer time
   const auto& ot = odometer_.time_s;
   const auto& od = odometer_.distance_m;
   if (ot.empty()) return 0.0;
@@ -49,17 +56,27 @@ bool DeadReckoningStream::next() {
     e.J_forward_heading = Vec3(ch * cp, -sh * cp, 0.0);
     e.J_forward_pitch = Vec3(-sh * sp, -ch * sp, cp);
   }
-  e.distance_m = scale_ * (odometer_at(e.time_s) - distance0_);
+  const double wheel_distance = scale_ * (odometer_at(e.time_s) - distance0_);
   if (j == 0) {
+    e.distance_m = 0.0;
     e.step_m = 0.0;
+    e.wheel_step_m = 0.0;
+    e.step_per_lever_arm_y = 0.0;
     e.position_nav = Vec3::Zero();
     e.heading_unwrapped = e.attitude.heading;
   } else {
-    e.step_m = e.distance_m - previous_.distance_m;
+    // Body rotation over the step (small angle: the skew part of R(j-1)' R(j)).
+    const Mat3 dR = previous_.R_nav_body.transpose() * e.R_nav_body;
+    const double theta_y = 0.5 * (dR(0, 2) - dR(2, 0)), theta_z = 0.5 * (dR(1, 0) - dR(0, 1));
+    e.wheel_step_m = wheel_distance - wheel_distance_;
+    e.step_per_lever_arm_y = scale_ * theta_z;
+    e.step_m = e.wheel_step_m - scale_ * (theta_y * lever_.z() - theta_z * lever_.y());
+    e.distance_m = previous_.distance_m + e.step_m;
     // Trapezoid on the forward axis (Han 2022 eq. 5, 22, second order).
     e.position_nav = previous_.position_nav + 0.5 * e.step_m * (previous_.forward_nav + e.forward_nav);
     e.heading_unwrapped = previous_.heading_unwrapped + wrap_pi(e.attitude.heading - previous_.attitude.heading);
   }
+  wheel_distance_ = wheel_distance;
   return true;
 }
 
@@ -89,7 +106,8 @@ Trajectory dead_reckon(const SurveyConfig& config, const SurveyData& data, Feedb
   const std::size_t n = data.imu.size();
   tr.reserve(n / decimation + 2);
   DeadReckoningStream dr(data.imu, data.odometer, R_parent_from_mounting(config.calibration.imu_mounting),
-                         config.survey.grid_scale_factor);
+                         config.survey.grid_scale_factor, config.calibration.odometer_lever_arm_body,
+                         config.calibration.odometer_time_offset_s);
   const double dir = config.survey.chainage_direction < 0 ? -1.0 : 1.0;
   while (dr.next()) {
     const DeadReckoningEpoch& e = dr.current();

@@ -6,6 +6,14 @@
 //
 //   r(j) = r(j-1) + ds(j) * (f(j-1) + f(j)) / 2,   f = C_b^n [1,0,0]' = (sin h cos p, cos h cos p, sin p)
 //
+// The odometer wheel touches its rail at l = odometer_lever_arm_m in b (SPEC 2): the
+// track centre's step is the wheel's less the lever arm's rotation,
+//
+//   ds = ds_wheel - (theta x l)_x = ds_wheel - theta_y l_z + theta_z l_y,
+//
+// theta the body rotation vector over the step (R_nav_body(j-1)' R_nav_body(j) = exp[theta x]);
+// on the level theta_z = -d(heading), so ds = ds_wheel - y d(heading) (a wheel on the
+// left rail, y > 0, counts less in a left-hand curve).
 // Backing up: ds < 0 moves r backwards along f (f stays the trolley's front).
 // Heading wrap: the integration uses f, never heading differences; the unwrapped
 // heading is carried for the error model (heading scale factor).
@@ -24,8 +32,10 @@ namespace tmls::nav {
 struct DeadReckoningEpoch {
   std::size_t index = 0;
   double time_s = 0.0;
-  double distance_m = 0.0;        // odometer distance since the first epoch, grid scale applied (signed)
-  double step_m = 0.0;            // distance since the previous epoch (0 at the first)
+  double distance_m = 0.0;        // track-centre distance since the first epoch, grid scale applied (signed)
+  double step_m = 0.0;            // track-centre distance since the previous epoch (0 at the first)
+  double wheel_step_m = 0.0;      // the wheel's distance over the same step, grid scale applied
+  double step_per_lever_arm_y = 0.0;  // d(step_m)/d(l_y) = grid scale * theta_z (error model)
   Vec3 position_nav = Vec3::Zero();   // integrated from 0 at the first epoch
   Attitude attitude;              // b in n
   Mat3 R_nav_body = Mat3::Identity();
@@ -48,8 +58,11 @@ struct SensorGap {
 class DeadReckoningStream {
  public:
   // R_body_imu = C_i^b from the IMU mounting (SPEC 1); the stream applies C_b^i = R_body_imu'.
+  // odometer_lever_arm_body: where the wheel touches its rail, in b; odometer_time_offset_s:
+  // odometer time + offset = survey time (SPEC 2).
   DeadReckoningStream(const ImuSeries& imu, const OdometerSeries& odometer, const Mat3& R_body_imu,
-                      double grid_scale_factor);
+                      double grid_scale_factor, const Vec3& odometer_lever_arm_body = Vec3::Zero(),
+                      double odometer_time_offset_s = 0.0);
   // Advances to the next epoch (the first call gives epoch 0); false after the last.
   bool next();
   const DeadReckoningEpoch& current() const { return current_; }
@@ -62,6 +75,9 @@ class DeadReckoningStream {
   const OdometerSeries& odometer_;
   Mat3 R_imu_body_;
   double scale_;
+  Vec3 lever_;
+  double odometer_offset_s_ = 0.0;
+  double wheel_distance_ = 0.0;   // the wheel's distance since the first epoch (grid scale applied)
   std::size_t next_index_ = 0;
   std::size_t odo_hint_ = 0;
   double distance0_ = 0.0;

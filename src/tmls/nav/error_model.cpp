@@ -29,7 +29,8 @@ void BlockIntegrator::step(const DeadReckoningEpoch& prev, const DeadReckoningEp
   const double tau0 = prev.time_s - t_a_, tau1 = cur.time_s - t_a_;
   const double dh0 = prev.heading_unwrapped - heading_a_, dh1 = cur.heading_unwrapped - heading_a_;
   BlockSums& s = sums_;
-  s.J_pos_scale -= w * (prev.forward_nav + cur.forward_nav);
+  s.J_pos_scale -= 0.5 * cur.wheel_step_m * (prev.forward_nav + cur.forward_nav);
+  s.J_pos_lever_arm_y += 0.5 * cur.step_per_lever_arm_y * (prev.forward_nav + cur.forward_nav);
   s.J_pos_heading += w * (g0 + g1);
   s.J_pos_gyro_z -= w * (tau0 * g0 + tau1 * g1);      // dh(t) = dh_a - b_z tau
   s.J_pos_heading_scale += w * (dh0 * g0 + dh1 * g1);  // dh(t) = dh_a + s_h (h_m(t) - h_m(a))
@@ -40,35 +41,37 @@ void BlockIntegrator::step(const DeadReckoningEpoch& prev, const DeadReckoningEp
   s.heading_change_rad = dh1;
 }
 
-Mat9 transition_matrix(const BlockSums& s) {
+MatE transition_matrix(const BlockSums& s) {
   using E = ErrorState;
-  Mat9 F = Mat9::Identity();
+  MatE F = MatE::Identity();
   F.block<3, 1>(0, idx(E::odometer_scale)) = s.J_pos_scale;
   F.block<3, 1>(0, idx(E::heading)) = s.J_pos_heading;
   F.block<3, 1>(0, idx(E::gyro_z_bias)) = s.J_pos_gyro_z;
   F.block<3, 1>(0, idx(E::heading_scale)) = s.J_pos_heading_scale;
   F.block<3, 1>(0, idx(E::pitch)) = s.J_pos_pitch;
   F.block<3, 1>(0, idx(E::gyro_y_bias)) = s.J_pos_gyro_y;
+  F.block<3, 1>(0, idx(E::lever_arm_y)) = s.J_pos_lever_arm_y;
   F(idx(E::heading), idx(E::gyro_z_bias)) = -s.duration_s;
   F(idx(E::heading), idx(E::heading_scale)) = s.heading_change_rad;
   F(idx(E::pitch), idx(E::gyro_y_bias)) = -s.duration_s;
   return F;
 }
 
-Vec9 propagate_mean(const BlockSums& s, const Vec9& x) {
+VecE propagate_mean(const BlockSums& s, const VecE& x) {
   using E = ErrorState;
-  Vec9 y = x;
+  VecE y = x;
   y.head<3>() += s.J_pos_scale * x(idx(E::odometer_scale)) + s.J_pos_heading * x(idx(E::heading)) +
                  s.J_pos_gyro_z * x(idx(E::gyro_z_bias)) + s.J_pos_heading_scale * x(idx(E::heading_scale)) +
-                 s.J_pos_pitch * x(idx(E::pitch)) + s.J_pos_gyro_y * x(idx(E::gyro_y_bias));
+                 s.J_pos_pitch * x(idx(E::pitch)) + s.J_pos_gyro_y * x(idx(E::gyro_y_bias)) +
+                 s.J_pos_lever_arm_y * x(idx(E::lever_arm_y));
   y(idx(E::heading)) += -s.duration_s * x(idx(E::gyro_z_bias)) + s.heading_change_rad * x(idx(E::heading_scale));
   y(idx(E::pitch)) += -s.duration_s * x(idx(E::gyro_y_bias));
   return y;
 }
 
-Mat9 process_noise(const BlockSums& s, const NoiseDensities& q) {
+MatE process_noise(const BlockSums& s, const NoiseDensities& q) {
   using E = ErrorState;
-  Mat9 Q = Mat9::Zero();
+  MatE Q = MatE::Zero();
   const double T = s.duration_s;
   const double S = s.distance_abs_m;
   // Angle random walk on an attitude error a with position coefficient J (J ~ v g T):
@@ -90,7 +93,13 @@ Mat9 process_noise(const BlockSums& s, const NoiseDensities& q) {
     Q.block<1, 3>(k, 0) += s.J_pos_scale.transpose() * (qk * S / 2.0);
     Q.block<3, 3>(0, 0) += s.J_pos_scale * s.J_pos_scale.transpose() * (qk * S / 3.0);
   }
-  // Bias random walk b with a(t) = a - b t: var(b) = q T, cov(a, b) = -q T^2/2, var(a) += q T^3/3.
+  // Wheel slip: a random walk of the position along the block's direction of travel
+  // u = -J_pos_scale / |J_pos_scale| (the odometer's steps), var = q S (docs/estimator.md 3).
+  if (q.along_track_m2_per_m > 0.0 && s.J_pos_scale.norm() > 0.0) {
+    const Vec3 u = s.J_pos_scale.normalized();
+    Q.block<3, 3>(0, 0) += u * u.transpose() * (q.along_track_m2_per_m * S);
+  }
+    // Bias random walk b with a(t) = a - b t: var(b) = q T, cov(a, b) = -q T^2/2, var(a) += q T^3/3.
   auto add_bias_walk = [&](int b, int a) {
     const double qb = q.gyro_bias_rad2_per_s3;
     Q(b, b) += qb * T;

@@ -2,12 +2,14 @@
 // Error states of the dead reckoning and their linear dynamics (docs/estimator.md).
 //
 // Error = dead reckoning minus truth. With the measured body heading h_m = h + dh,
-// pitch p_m = p + dp and odometer step ds_m = ds / (1 + k) (true step = (1 + k) ds_m,
-// Han 2022 eq. 7), one trapezoid step of the dead reckoning (dead_reckoning.hpp) has
-// the error, to first order,
+// pitch p_m = p + dp, wheel step ds_w,m = ds_w / (1 + k) (true wheel step = (1 + k)
+// ds_w,m, Han 2022 eq. 7) and the declared wheel lever arm y_m = y + dy (SPEC 2:
+// track-centre step ds = ds_w + theta_z y, theta_z the body's rotation about its up
+// axis over the step, = -d(heading) on the level), one trapezoid step of the dead
+// reckoning (dead_reckoning.hpp) has the error, to first order,
 //
-//   dr(j) = dr(j-1) + ds/2 * [ -k (f(j-1) + f(j)) + g(j-1) dh(j-1) + g(j) dh(j)
-//                                                 + q(j-1) dp(j-1) + q(j) dp(j) ]
+//   dr(j) = dr(j-1) + 1/2 * [ (-k ds_w + theta_z dy) (f(j-1) + f(j))
+//                             + ds (g(j-1) dh(j-1) + g(j) dh(j) + q(j-1) dp(j-1) + q(j) dp(j)) ]
 //
 // with f = (sin h cos p, cos h cos p, sin p) the forward axis (SPEC 1),
 // g = df/dh = (cos h cos p, -sin h cos p, 0), q = df/dp = (-sin h sin p, -cos h sin p, cos p).
@@ -15,7 +17,7 @@
 //   d(dh)/dt = -b_z + s_h dh_m/dt      (a z-gyro bias b_z about body up turns the
 //                                       clockwise heading back; s_h: heading scale factor)
 //   d(dp)/dt = -b_y                    (a y-gyro bias about body left lowers the nose)
-// and the odometer scale k is driven by distance. Between two nodes a, b the
+// and the odometer scale k is driven by distance; the lever-arm error dy is constant. Between two nodes a, b the
 // transition is composed exactly from the per-epoch steps (BlockIntegrator).
 #include <Eigen/Dense>
 
@@ -36,19 +38,21 @@ enum class ErrorState : int {
   heading_scale,   // heading error per heading change
   pitch,           // rad, measured - true
   gyro_y_bias,     // rad/s, about body left
+  lever_arm_y,     // m, declared - true y of odometer_lever_arm_m
   count
 };
 constexpr int kErrorStates = static_cast<int>(ErrorState::count);
 constexpr int idx(ErrorState s) { return static_cast<int>(s); }
 
-using Mat9 = Eigen::Matrix<double, kErrorStates, kErrorStates>;
-using Vec9 = Eigen::Matrix<double, kErrorStates, 1>;
+using MatE = Eigen::Matrix<double, kErrorStates, kErrorStates>;
+using VecE = Eigen::Matrix<double, kErrorStates, 1>;
 
 // The paper's decoupled filters (Han 2022 eq. 24): state indices of each.
 enum class Horizontal : int { dN = 0, dE, scale, heading, gyro_z, count };
 enum class Vertical : int { dH = 0, pitch, gyro_y, count };
 // The default joint filter: the full error state in ErrorState order.
 enum class Joint : int { dE = 0, dN, dU, scale, heading, gyro_z, heading_scale, pitch, gyro_y, count };
+// ... and with the odometer lever arm where the curves make it observable.
 
 // Partial derivatives of a block of dead-reckoning steps from node a to the current
 // epoch, with respect to the error states at a (Jacobians named output-wrt-input).
@@ -62,6 +66,7 @@ struct BlockSums {
   Vec3 J_pos_heading_scale = Vec3::Zero();
   Vec3 J_pos_pitch = Vec3::Zero();
   Vec3 J_pos_gyro_y = Vec3::Zero();
+  Vec3 J_pos_lever_arm_y = Vec3::Zero();
 };
 
 class BlockIntegrator {
@@ -81,9 +86,9 @@ Vec3 J_forward_heading(const Attitude& a);
 Vec3 J_forward_pitch(const Attitude& a);
 
 // Transition of the full error state over a block: x(b) = Phi x(a).
-Mat9 transition_matrix(const BlockSums& s);
+MatE transition_matrix(const BlockSums& s);
 // The same applied to a vector without forming Phi.
-Vec9 propagate_mean(const BlockSums& s, const Vec9& x_a);
+VecE propagate_mean(const BlockSums& s, const VecE& x_a);
 
 // Continuous noise densities (docs/estimator.md, from survey.toml [sensors]).
 struct NoiseDensities {
@@ -91,9 +96,10 @@ struct NoiseDensities {
   double pitch_rad2_per_s = 0.0;       // angle random walk^2
   double gyro_bias_rad2_per_s3 = 0.0;  // bias random walk
   double odometer_scale_per_m = 0.0;   // scale random walk per metre travelled
+  double along_track_m2_per_m = 0.0;   // along-track position random walk (wheel slip) per metre travelled
 };
 // Discrete process noise of a block (leading terms in its length, docs/estimator.md).
-Mat9 process_noise(const BlockSums& s, const NoiseDensities& q);
+MatE process_noise(const BlockSums& s, const NoiseDensities& q);
 
 // Observation Jacobians of R_nav_body(h, p, r) * v with respect to heading and pitch.
 Vec3 J_rotated_heading(const Attitude& a, const Vec3& v_body);

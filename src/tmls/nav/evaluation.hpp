@@ -1,6 +1,5 @@
 #pragma once
-// CONTRACT (lead): used by the pipeline, `tmls evaluate` and the report. The nav
-// engineer owns this file.
+// Used by the pipeline, `tmls evaluate` and the report.
 //
 // Deviations of an estimated trajectory from a reference (SPEC 1: lateral positive to
 // the reference's left, vertical = height difference, along-track on its forward axis).
@@ -38,7 +37,7 @@ DeviationStats summarize(const std::vector<DeviationSample>& samples);
 std::vector<DeviationSample> every_chainage_step(const std::vector<DeviationSample>& samples,
                                                  double step_m = 25.0);
 
-// `tmls evaluate` (issue 4 item 9): deviations after correction and, when the dead
+// `tmls evaluate`: deviations after correction and, when the dead
 // reckoning is given, before it, at the reference epochs; the Table 4 rows every
 // step_m of chainage (of the corrected trajectory) with both.
 struct EvaluationRow {

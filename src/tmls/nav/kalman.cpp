@@ -43,34 +43,94 @@ void rts_step(const VecX& x_filt, const MatX& P_filt, const MatX& F, const VecX&
   P_smooth = 0.5 * (P_smooth + P_smooth.transpose());
 }
 
-KalmanPass run_kalman_rts(const VecX& x0, const MatX& P0, const std::vector<KalmanStep>& steps) {
-  KalmanPass pass;
-  const std::size_t n = steps.size();
-  pass.x_pred.resize(n);
-  pass.P_pred.resize(n);
-  pass.x_filt.resize(n);
-  pass.P_filt.resize(n);
-  pass.x_smooth.resize(n);
-  pass.P_smooth.resize(n);
-  pass.innovation.resize(n);
-  if (n == 0) return pass;
+KalmanSmoothed kalman_rts(const VecX& x0, const MatX& P0, KalmanChain& chain, KalmanRecord* record) {
+  const std::size_t n = chain.size();
+  KalmanSmoothed out;
+  if (n == 0) return out;
+  std::vector<VecX> x_pred(n), x_filt(n);
+  std::vector<MatX> P_pred(n), P_filt(n);
+  if (record) record->innovation.assign(n, Innovation{});
   VecX x = x0;
   MatX P = P0;
+  MatX F, Q, H, R;
+  VecX b, z, d;
   for (std::size_t t = 0; t < n; ++t) {
-    const KalmanStep& s = steps[t];
-    if (t > 0) kf_predict(x, P, s.F, s.Q, s.b);
-    pass.x_pred[t] = x;
-    pass.P_pred[t] = P;
-    if (s.has_observation) pass.innovation[t] = kf_update(x, P, s.H, s.z, s.R, s.d);
-    pass.x_filt[t] = x;
-    pass.P_filt[t] = P;
+    if (t > 0) {
+      chain.transition(t, F, Q, b);
+      kf_predict(x, P, F, Q, b);
+    }
+    x_pred[t] = x;
+    P_pred[t] = P;
+    if (chain.observation(t, H, z, R, d) && H.rows() > 0) {
+      const Innovation in = kf_update(x, P, H, z, R, d);
+      chain.innovation(t, in);
+      if (record) record->innovation[t] = in;
+    }
+    x_filt[t] = x;
+    P_filt[t] = P;
   }
-  pass.x_smooth[n - 1] = pass.x_filt[n - 1];
-  pass.P_smooth[n - 1] = pass.P_filt[n - 1];
+  if (record) {
+    record->x_pred = x_pred;
+    record->P_pred = P_pred;
+    record->x_filt = x_filt;
+    record->P_filt = P_filt;
+  }
+  // Backward pass in place: x_filt, P_filt become the smoothed values.
   for (std::size_t t = n - 1; t-- > 0;) {
-    rts_step(pass.x_filt[t], pass.P_filt[t], steps[t + 1].F, pass.x_pred[t + 1], pass.P_pred[t + 1],
-             pass.x_smooth[t + 1], pass.P_smooth[t + 1], pass.x_smooth[t], pass.P_smooth[t]);
+    chain.transition(t + 1, F, Q, b);
+    VecX xs;
+    MatX Ps;
+    rts_step(x_filt[t], P_filt[t], F, x_pred[t + 1], P_pred[t + 1], x_filt[t + 1], P_filt[t + 1], xs, Ps);
+    x_filt[t] = std::move(xs);
+    P_filt[t] = std::move(Ps);
+    x_pred[t + 1] = VecX();
+    P_pred[t + 1] = MatX();
   }
+  out.x = std::move(x_filt);
+  out.P = std::move(P_filt);
+  return out;
+}
+
+namespace {
+
+// Stored steps as a chain.
+class StoredChain : public KalmanChain {
+ public:
+  explicit StoredChain(const std::vector<KalmanStep>& steps) : steps_(steps) {}
+  std::size_t size() const override { return steps_.size(); }
+  void transition(std::size_t t, MatX& F, MatX& Q, VecX& b) const override {
+    F = steps_[t].F;
+    Q = steps_[t].Q;
+    b = steps_[t].b;
+  }
+  bool observation(std::size_t t, MatX& H, VecX& z, MatX& R, VecX& d) const override {
+    const KalmanStep& s = steps_[t];
+    if (!s.has_observation) return false;
+    H = s.H;
+    z = s.z;
+    R = s.R;
+    d = s.d;
+    return true;
+  }
+
+ private:
+  const std::vector<KalmanStep>& steps_;
+};
+
+}  // namespace
+
+KalmanPass run_kalman_rts(const VecX& x0, const MatX& P0, const std::vector<KalmanStep>& steps) {
+  StoredChain chain(steps);
+  KalmanRecord rec;
+  KalmanSmoothed sm = kalman_rts(x0, P0, chain, &rec);
+  KalmanPass pass;
+  pass.x_pred = std::move(rec.x_pred);
+  pass.P_pred = std::move(rec.P_pred);
+  pass.x_filt = std::move(rec.x_filt);
+  pass.P_filt = std::move(rec.P_filt);
+  pass.innovation = std::move(rec.innovation);
+  pass.x_smooth = std::move(sm.x);
+  pass.P_smooth = std::move(sm.P);
   return pass;
 }
 

@@ -36,9 +36,39 @@ void rts_step(const VecX& x_filt, const MatX& P_filt, const MatX& F, const VecX&
               const MatX& P_pred_next, const VecX& x_smooth_next, const MatX& P_smooth_next,
               VecX& x_smooth, MatX& P_smooth);
 
-// A whole forward-backward pass over a chain of steps. Step 0 starts from (x0, P0)
-// without prediction; step t >= 1 predicts with F[t], Q[t] (b[t] when given) and
-// updates when step t has an observation.
+// A chain of steps produced on demand (a long chain needs no stored matrices). Step 0
+// starts from (x0, P0) without prediction; step t >= 1 predicts with transition(t)
+// and updates when observation(t) gives rows.
+class KalmanChain {
+ public:
+  virtual ~KalmanChain() = default;
+  virtual std::size_t size() const = 0;
+  // Transition into step t >= 1: x(t) = F x(t-1) + b + w, w ~ N(0, Q); b empty = none.
+  virtual void transition(std::size_t t, MatX& F, MatX& Q, VecX& b) const = 0;
+  // Observation at step t: z = H x + d + v, v ~ N(0, R); false when none (d empty = none).
+  virtual bool observation(std::size_t t, MatX& H, VecX& z, MatX& R, VecX& d) const = 0;
+  // What the update of step t saw (the forward innovation test).
+  virtual void innovation(std::size_t /*t*/, const Innovation& /*in*/) {}
+};
+
+// What a pass keeps besides the smoothed states (for tests and diagnostics).
+struct KalmanRecord {
+  std::vector<VecX> x_pred, x_filt;
+  std::vector<MatX> P_pred, P_filt;
+  std::vector<Innovation> innovation;   // empty Innovation where no observation
+};
+
+struct KalmanSmoothed {
+  std::vector<VecX> x;
+  std::vector<MatX> P;
+};
+
+// The forward Kalman filter and the backward RTS pass (eq. 14-15, 30-31). The
+// predicted and filtered values are freed as the backward pass consumes them unless
+// `record` asks for them.
+KalmanSmoothed kalman_rts(const VecX& x0, const MatX& P0, KalmanChain& chain, KalmanRecord* record = nullptr);
+
+// The same over stored steps (the golden-test form).
 struct KalmanStep {
   MatX F, Q;          // transition into this step (unused at step 0)
   VecX b;             // optional offset (size 0 = none)

@@ -1,8 +1,6 @@
 #pragma once
-// CONTRACT (lead): what the pipeline calls. The nav engineer owns this file and may
-// extend it; keep these names working (the pipeline is changed with it).
-//
-// Trajectory of the track centre without GNSS (issue 4; Han 2022 sections 2-3).
+// Trajectory of the track centre without GNSS (Han 2022 sections 2-3; docs/estimator.md):
+// what the pipeline calls.
 #include <string>
 #include <vector>
 
@@ -11,6 +9,7 @@
 #include "tmls/core/feedback.hpp"
 #include "tmls/core/trajectory.hpp"
 #include "tmls/io/survey.hpp"
+#include "tmls/nav/adjustment_statistics.hpp"
 
 namespace tmls::nav {
 
@@ -21,7 +20,7 @@ struct SolverOptions {
   bool correct_roll = true;           // Han 2022 eq. 32
   enum class Smoothing { None, Causal, ZeroPhase } smoothing = Smoothing::ZeroPhase;  // sec. 3.3
   int smoothing_window = 0;           // samples; 0 = chosen from the IMU rate
-  // Extensions (nav engineer; defaults as documented in docs/estimator.md):
+  // Defaults as documented in docs/estimator.md:
   double output_rate_hz = 0.0;        // trajectory rate; 0 = every IMU epoch
   double node_interval_s = 0.25;      // filter grid; exact interpolation between nodes
   double max_gap_s = 1.0;             // longer sensor gaps are warned about
@@ -29,8 +28,13 @@ struct SolverOptions {
   double heading_scale_sigma = 1.0e-4;  // default method: prior of the heading scale factor
   double odometer_scale_walk_m = 1000.0;  // the scale may wander by its sigma over this distance
   double gyro_bias_walk_s = 3600.0;   // the biases may wander by their sigma over this time
+  double lever_arm_prior_sigma_m = 0.5;   // default method: prior of the odometer lever arm's y correction
+  double lever_arm_min_heading_change_rad = 0.349066;  // 20 deg: estimate the lever arm's y from this turn on
   double gross_error_probability = 0.999;  // chi-square bound of the innovation and leave-one-out tests
   double secondary_threshold_m = 1.0e-4;   // secondary filtering stops below this change
+  // The trajectory sigmas are scaled by sqrt(variance factor) when the adjustment has
+  // at least this redundancy and the factor lies outside its chi-square bounds.
+  int min_dof_sigma_scaling = 8;
   int max_iterations = 10;
   bool validate(std::string* error) const;
 };
@@ -73,12 +77,12 @@ struct SolverResult {
   std::vector<NamedSeries> states;    // smoothed error states
   std::vector<std::string> warnings;  // also sent to Feedback
   int iterations = 0;                 // secondary filtering passes
-  // Extensions (nav engineer):
-  std::vector<Eigen::Matrix3d> position_covariance_nav;  // at state_time_s, smoothed, E/N/U
+  std::vector<Eigen::Matrix3d> position_covariance_nav;  // at state_time_s, smoothed, E/N/U (scaled as the sigmas)
   RollDiagnostics roll;
   SmoothingWindow attitude_smoothing;
   int smoothing_window = 0;           // samples actually used
   Vec3 anchor_nav = Vec3::Zero();     // translation applied to the dead reckoning (docs/estimator.md)
+  AdjustmentStatistics statistics;    // variance factor, control residuals, findings (docs/estimator.md)
 };
 
 const char* to_string(Method method);

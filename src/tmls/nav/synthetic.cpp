@@ -100,6 +100,8 @@ SyntheticSurvey make_synthetic_survey(const SyntheticOptions& o) {
   cfg.calibration.inclinometer_zero_roll_rad = o.inclinometer_zero_roll_rad;
   cfg.calibration.inclinometer_zero_pitch_rad = o.inclinometer_zero_pitch_rad;
   cfg.calibration.scanner_lever_arm_body = Vec3(0.0, 0.0, 0.9);
+  cfg.calibration.odometer_lever_arm_body =
+      Vec3(0.0, std::isnan(o.declared_lever_arm_y_m) ? o.odometer_lever_arm_y_m : o.declared_lever_arm_y_m, 0.0);
   cfg.sensors.gyro_bias_rad_per_s = deg_to_rad(0.01) / 3600.0;
   cfg.sensors.angle_random_walk_rad_per_sqrt_s = deg_to_rad(0.02) / 60.0;
   cfg.sensors.heading_alignment_rad = deg_to_rad(0.06);
@@ -139,11 +141,25 @@ SyntheticSurvey make_synthetic_survey(const SyntheticOptions& o) {
     out.data.imu.time_s.push_back(t);
     out.data.imu.attitude_nav_imu.push_back(attitude_from_R_nav(R_nav_from_attitude(meas) * R_body_imu));
   }
+  // The wheel touches its rail at l = (0, y, 0) in b: its distance grows by the track
+  // centre's step plus (omega x l)_x dt (SPEC 2), the body rotation taken exactly
+  // between odometer epochs from the true attitude.
   const auto n_odo = static_cast<std::size_t>(std::floor(duration * o.odometer_rate_hz)) + 1;
+  const Vec3 wheel(0.0, o.odometer_lever_arm_y_m, 0.0);
+  double wheel_s = 0.0, s_prev = 0.0;
+  Mat3 R_prev = R_nav_from_attitude(path_at(o, 0.0).attitude);
   for (std::size_t j = 0; j < n_odo; ++j) {
     const double t = 100.0 + static_cast<double>(j) / o.odometer_rate_hz;
+    const double s_now = s_at(t - 100.0);
+    const Mat3 R_now = R_nav_from_attitude(path_at(o, s_now).attitude);
+    if (j > 0) {
+      const Eigen::AngleAxisd aa(R_prev.transpose() * R_now);
+      wheel_s += (s_now - s_prev) + (aa.angle() * aa.axis()).cross(wheel).x();
+    }
+    s_prev = s_now;
+    R_prev = R_now;
     out.data.odometer.time_s.push_back(t);
-    out.data.odometer.distance_m.push_back(s_at(t - 100.0) / (1.0 + o.odometer_scale) + o.odometer_noise_m * gauss(rng));
+    out.data.odometer.distance_m.push_back(wheel_s / (1.0 + o.odometer_scale) + o.odometer_noise_m * gauss(rng));
   }
   InclinometerSeries inc;
   const auto n_inc = static_cast<std::size_t>(std::floor(duration * o.inclinometer_rate_hz)) + 1;

@@ -2,8 +2,9 @@
 // A small in-memory survey with exact truth (GTSAM's `Scenario` idea): straight,
 // constant-curvature arc, straight, on a constant grade, with known attitude and
 // odometer errors. For the nav unit tests and benchmarks; the full simulator is
-// tmls::sim (issue 3).
+// tmls::sim.
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include "tmls/core/trajectory.hpp"
@@ -35,6 +36,8 @@ struct SyntheticOptions {
   double roll_error_rad = 2.0e-4;
   double roll_drift_rad_s = 1.0e-7;
   double odometer_scale = 4.5e-4;    // true = (1 + k) measured
+  double odometer_lever_arm_y_m = 0.0;   // the wheel on a rail: +0.75 left (SPEC 2)
+  double declared_lever_arm_y_m = std::numeric_limits<double>::quiet_NaN();  // in survey.toml; NaN = the true one
   double arw_rad_sqrt_s = 0.0;       // angle random walk on heading and pitch
   double attitude_noise_rad = 0.0;   // white noise on the INS angles
   double odometer_noise_m = 0.0;

@@ -11,30 +11,16 @@
 
 namespace tmls::pipeline {
 
-Evaluation evaluate(const Trajectory& corrected, const Trajectory& dead_reckoning, const Trajectory& reference) {
-  Evaluation e;
-  e.after_samples = nav::compute_deviations(corrected, reference);
-  e.after = nav::summarize(e.after_samples);
-  e.after_table = nav::every_chainage_step(e.after_samples, 25.0);
-  if (!dead_reckoning.empty()) {
-    e.before_samples = nav::compute_deviations(dead_reckoning, reference);
-    e.before = nav::summarize(e.before_samples);
-    e.before_table = nav::every_chainage_step(e.before_samples, 25.0);
-  }
-  e.available = !e.after_samples.empty();
-  return e;
-}
-
 void write_deviations_csv(const std::filesystem::path& path, const Evaluation& e) {
   std::string out =
       "time_s,chainage_m,lateral_before_m,vertical_before_m,along_before_m,lateral_m,vertical_m,along_m\n";
   // Both series are at the reference epochs inside each trajectory's span; pair by time.
   std::size_t j = 0;
-  for (const nav::DeviationSample& a : e.after_samples) {
-    while (j < e.before_samples.size() && e.before_samples[j].time_s < a.time_s - 1e-9) ++j;
-    const bool has_before = j < e.before_samples.size() && std::fabs(e.before_samples[j].time_s - a.time_s) < 1e-9;
+  for (const nav::DeviationSample& a : e.after) {
+    while (j < e.before.size() && e.before[j].time_s < a.time_s - 1e-9) ++j;
+    const bool has_before = j < e.before.size() && std::fabs(e.before[j].time_s - a.time_s) < 1e-9;
     if (has_before) {
-      const nav::DeviationSample& b = e.before_samples[j];
+      const nav::DeviationSample& b = e.before[j];
       out += fmt::format("{:.4f},{:.4f},{:.5f},{:.5f},{:.5f},{:.5f},{:.5f},{:.5f}\n", a.time_s, a.chainage_m,
                          b.lateral_m, b.vertical_m, b.along_m, a.lateral_m, a.vertical_m, a.along_m);
     } else {

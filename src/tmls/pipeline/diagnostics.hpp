@@ -10,18 +10,10 @@
 
 namespace tmls::pipeline {
 
-// Deviations from the reference before (dead reckoning) and after correction.
-struct Evaluation {
-  bool available = false;
-  std::vector<nav::DeviationSample> before_samples;
-  std::vector<nav::DeviationSample> after_samples;
-  nav::DeviationStats before;
-  nav::DeviationStats after;
-  std::vector<nav::DeviationSample> before_table;  // every 25 m (Han 2022 Table 4)
-  std::vector<nav::DeviationSample> after_table;
-};
-
-Evaluation evaluate(const Trajectory& corrected, const Trajectory& dead_reckoning, const Trajectory& reference);
+// Deviations from the reference before (dead reckoning) and after correction, and the
+// rows every 25 m (Han 2022 Table 4): nav::evaluate_trajectory.
+using nav::Evaluation;
+inline constexpr double kEvaluationStepM = 25.0;
 
 // diagnostics/deviations.csv
 void write_deviations_csv(const std::filesystem::path& path, const Evaluation& evaluation);

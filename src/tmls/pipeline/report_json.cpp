@@ -26,24 +26,19 @@ json stats_json(const nav::DeviationStats& s, bool known) {
 }
 
 json trajectory_json(const Evaluation& e) {
-  json j = stats_json(e.after, e.available);
-  j["reference"] = e.available;
-  j["before"] = stats_json(e.before, e.available && !e.before_samples.empty());
+  const bool known = !e.after.empty();
+  json j = stats_json(e.after_stats, known);
+  j["reference"] = known;
+  j["before"] = stats_json(e.before_stats, known && !e.before.empty());
   json table = json::array();
-  for (std::size_t k = 0; k < e.after_table.size(); ++k) {
-    const nav::DeviationSample& a = e.after_table[k];
-    json row = {{"chainage_m", a.chainage_m}, {"time_s", a.time_s}, {"lateral_m", a.lateral_m},
-                {"vertical_m", a.vertical_m}, {"along_m", a.along_m}};
-    // The before table is taken at the same 25 m steps of its own chainage.
-    if (k < e.before_table.size()) {
-      row["lateral_before_m"] = e.before_table[k].lateral_m;
-      row["vertical_before_m"] = e.before_table[k].vertical_m;
-      row["along_before_m"] = e.before_table[k].along_m;
-    } else {
-      row["lateral_before_m"] = nullptr;
-      row["vertical_before_m"] = nullptr;
-      row["along_before_m"] = nullptr;
-    }
+  for (const nav::EvaluationRow& r : e.table) {
+    json row = {{"chainage_m", r.chainage_m}, {"time_s", r.time_s}, {"lateral_m", r.lateral_m},
+                {"vertical_m", r.vertical_m}, {"along_m", r.along_m}};
+    // The dead reckoning at the same epoch.
+    const bool before = e.has_before && !e.before.empty();
+    row["lateral_before_m"] = before ? json(r.lateral_before_m) : json(nullptr);
+    row["vertical_before_m"] = before ? json(r.vertical_before_m) : json(nullptr);
+    row["along_before_m"] = before ? json(r.along_before_m) : json(nullptr);
     table.push_back(row);
   }
   j["table"] = table;

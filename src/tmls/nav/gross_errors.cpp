@@ -1,0 +1,109 @@
+#include "tmls/nav/gross_errors.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include <fmt/format.h>
+
+#include "tmls/nav/chi_square.hpp"
+
+namespace tmls::nav {
+
+ControlResidual control_residual(const std::string& label, const LeaveOneOut& l, const Site& s,
+                                 const SurveyConfig& config) {
+  ControlResidual c;
+  c.id = label;
+  c.time_s = s.time_s;
+  const double dir = config.survey.chainage_direction < 0 ? -1.0 : 1.0;
+  c.chainage_m = config.survey.start_chainage_m + dir * s.distance_dr;
+  c.distance_m = s.distance_dr;
+  c.heading_change_rad = s.heading_unwrapped_dr;
+  c.residual_nav = l.residual_nav;
+  const double h = s.attitude_dr.heading;  // SPEC 1: forward (sin h, cos h), left (-cos h, sin h)
+  c.along_m = l.residual_nav.dot(Vec3(std::sin(h), std::cos(h), 0.0));
+  c.lateral_m = l.residual_nav.dot(Vec3(-std::cos(h), std::sin(h), 0.0));
+  c.vertical_m = l.residual_nav.z();
+  c.chi_square = l.chi_square;
+  c.dof = l.dof;
+  c.normalised = std::sqrt(l.chi_square / std::max(l.dof, 1));
+  return c;
+}
+
+int reject_gross_errors(ChainAdjustment& adj, const std::vector<Site>& sites, const SurveyConfig& config,
+                        const SolverOptions& options, std::vector<RejectedControl>& rejected,
+                        AdjustmentStatistics& statistics, const WarnFn& warn) {
+  int iterations = 0;
+  while (adj.control_labels().size() >= 3) {
+    std::string worst_label;
+    double worst_ratio = 1.0;
+    LeaveOneOut worst;
+    for (const std::string& label : adj.control_labels()) {
+      const LeaveOneOut l = adj.leave_one_out(label);
+      if (l.dof == 0) continue;
+      const double ratio = l.chi_square / chi_square_quantile(l.dof, options.gross_error_probability);
+      if (ratio > worst_ratio) {
+        worst_ratio = ratio;
+        worst_label = label;
+        worst = l;
+      }
+    }
+    if (worst_label.empty()) break;
+    const double bound = chi_square_quantile(worst.dof, options.gross_error_probability);
+    const double nis_bound =
+        worst.forward_dof > 0 ? chi_square_quantile(worst.forward_dof, options.gross_error_probability) : 0.0;
+    const Vec3& r = worst.residual_nav;
+    const std::string reason = fmt::format(
+        "gross error: leave-one-out residual {:.1f} mm (E {:.1f}, N {:.1f}, H {:.1f}), chi-square {:.1f} > {:.1f}; "
+        "forward innovation chi-square {:.1f} (bound {:.1f})",
+        r.norm() * 1e3, r(0) * 1e3, r(1) * 1e3, r(2) * 1e3, worst.chi_square, bound, worst.forward_nis, nis_bound);
+    rejected.push_back({worst_label, reason});
+    warn(fmt::format("control {} rejected: {}", worst_label, reason));
+    ControlResidual c = control_residual(worst_label, worst, sites[worst.site], config);
+    c.rejected = true;
+    statistics.controls.push_back(c);
+    adj.deactivate(worst_label);
+    adj.set_anchor();
+    iterations = adj.iterate();
+  }
+  return iterations;
+}
+
+void fill_statistics(const ChainAdjustment& adj, const std::vector<Site>& sites, const SurveyConfig& config,
+                     AdjustmentStatistics& st, const WarnFn& warn) {
+  // The variance factor from the forward innovations of every active site; the
+  // redundancy is their rows less the position states the first control fixes.
+  double nis_sum = 0.0;
+  int rows = 0;
+  for (std::size_t i = 0; i < sites.size(); ++i) {
+    if (!adj.active()[i]) continue;
+    for (const SmoothedSites& s : adj.current())
+      if (!std::isnan(s.site_nis[i])) {
+        nis_sum += s.site_nis[i];
+        rows += s.site_dof[i];
+      }
+  }
+  int diffuse = 0;
+  for (const FilterModel& m : adj.models()) diffuse += m.position_rows(nullptr);
+  st.degrees_of_freedom = std::max(0, rows - diffuse);
+  st.available = st.degrees_of_freedom > 0;
+  if (st.available) {
+    st.variance_factor = nis_sum / st.degrees_of_freedom;
+    const double alpha = 1.0 - st.probability;
+    st.chi_square_lower = chi_square_quantile(st.degrees_of_freedom, 0.5 * alpha);
+    st.chi_square_upper = chi_square_quantile(st.degrees_of_freedom, 1.0 - 0.5 * alpha);
+    st.variance_factor_in_bounds = nis_sum >= st.chi_square_lower && nis_sum <= st.chi_square_upper;
+  }
+  const std::set<std::string> labels = adj.control_labels();
+  if (labels.size() >= 2)
+    for (const std::string& label : labels) {
+      const LeaveOneOut l = adj.leave_one_out(label);
+      if (l.dof > 0) st.controls.push_back(control_residual(label, l, sites[l.site], config));
+    }
+  std::stable_sort(st.controls.begin(), st.controls.end(),
+                   [](const ControlResidual& a, const ControlResidual& b) { return a.time_s < b.time_s; });
+  assess_adjustment(st, static_cast<int>(labels.size()));
+  for (const Finding& f : st.findings)
+    if (f.bad) warn(f.words);
+}
+
+}  // namespace tmls::nav

@@ -1,0 +1,32 @@
+#pragma once
+// The controls' tests (docs/estimator.md sections 9-10): leave-one-out rejection of
+// gross errors, then the adjustment statistics of what is left.
+#include <functional>
+#include <string>
+
+#include "tmls/nav/adjustment_statistics.hpp"
+#include "tmls/nav/chain_adjustment.hpp"
+#include "tmls/nav/solver.hpp"
+
+namespace tmls::nav {
+
+using WarnFn = std::function<void(const std::string&)>;
+
+// The residual of a control on the track axes at its chainage.
+ControlResidual control_residual(const std::string& label, const LeaveOneOut& l, const Site& s,
+                                 const SurveyConfig& config);
+
+// With 3 or more controls: the worst control whose leave-one-out statistic exceeds its
+// chi-square bound is rejected (named in `rejected` and the warnings, its residual
+// appended to statistics.controls), and the adjustment rerun, until none does.
+// Returns the secondary-filtering passes of the last run.
+int reject_gross_errors(ChainAdjustment& adjustment, const std::vector<Site>& sites, const SurveyConfig& config,
+                        const SolverOptions& options, std::vector<RejectedControl>& rejected,
+                        AdjustmentStatistics& statistics, const WarnFn& warn);
+
+// Variance factor and its bounds, every remaining control's normalised residual, and
+// the findings (assess_adjustment).
+void fill_statistics(const ChainAdjustment& adjustment, const std::vector<Site>& sites, const SurveyConfig& config,
+                     AdjustmentStatistics& statistics, const WarnFn& warn);
+
+}  // namespace tmls::nav
