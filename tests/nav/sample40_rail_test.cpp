@@ -17,7 +17,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-const fs::path kSample = fs::path(TMLS_SHARED_DIR) / "samples" / "sample40-rail";
+const fs::path kSample = fs::path(TMLS_TEST_DATA_DIR) / "samples" / "sample40-rail";
 
 // Length of the true track-centre path (the truth trajectory at 1 kHz).
 double truth_length(const Trajectory& truth) {
