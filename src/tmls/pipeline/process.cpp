@@ -227,13 +227,8 @@ ProcessSummary run_process(const ProcessOptions& options, Feedback& outer_feedba
   Evaluation evaluation;
   if (data.reference && !data.reference->empty()) {
     StageClock ev_clock(stages, "evaluation");
-<<<<<<< HEAD
-    evaluation = evaluate(trajectory, nav_result.dead_reckoning, *data.reference);
-    write_deviations_csv(out / "diagnostics" / "deviations.csv", evaluation);
-=======
     evaluation = nav::evaluate_trajectory(trajectory, &nav_result.dead_reckoning, *data.reference, kEvaluationStepM);
-    write_deviations_csv(options.out_dir / "diagnostics" / "deviations.csv", evaluation);
->>>>>>> baf3e2e (nav: solver in named stages (observation sites with kind and source index, filter model, site smoother on the generic kalman_rts, chain adjustment, gross errors, correction pass); odometer lever arm in dead reckoning and error model (lever-arm y state where the track turns >= 20 deg, numerically checked); adjustment statistics (variance factor with chi-square bounds, normalised control residuals, findings); along-track slip random walk; one Evaluation type and one attitude interpolation; odometer_lever_arm_m / odometer_time_offset_s / odometer_slip_m_per_sqrt_km keys)
+    write_deviations_csv(out / "diagnostics" / "deviations.csv", evaluation);
     summary.has_reference = true;
     summary.lateral_mean_abs_m = evaluation.after_stats.lateral.mean_abs;
     summary.lateral_max_abs_m = evaluation.after_stats.lateral.max_abs;
