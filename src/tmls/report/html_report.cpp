@@ -11,6 +11,7 @@
 
 #include "tmls/core/chainage.hpp"
 #include "tmls/io/atomic_file.hpp"
+#include "tmls/report/adjustment_section.hpp"
 #include "tmls/report/cloud_views.hpp"
 #include "tmls/report/figures.hpp"
 #include "tmls/report/gnuplot.hpp"
@@ -139,11 +140,23 @@ Verdict make_verdict(const OutputFolder& f, const ReportOptions& o) {
   }
   const std::string tol = fmt::format("&plusmn;{} mm horizontal, &plusmn;{} mm vertical", number_or_dash(th * 1000, 0),
                                       number_or_dash(tv * 1000, 0));
+  // The adjustment's own findings (adjustment_section.hpp): a model that does not fit is
+  // NOT GOOD even when the check targets happen to agree.
+  std::vector<std::string> rejected_ids;
+  for (const auto& t : f.targets) {
+    if (t.status == "rejected") rejected_ids.push_back(t.id);
+  }
+  const AdjustmentVerdict adjustment = adjustment_verdict(f.report, rejected_ids);
   if (!failures.empty()) {
     v.word = "NOT GOOD";
     v.css = "bad";
     v.line = html_escape(failures.front()) + fmt::format(" (tolerance {})", tol);
     for (std::size_t i = 1; i < failures.size(); ++i) v.remarks.push_back(html_escape(failures[i]));
+    if (adjustment.not_good) v.remarks.push_back(adjustment.line);
+  } else if (adjustment.not_good) {
+    v.word = "NOT GOOD";
+    v.css = "bad";
+    v.line = adjustment.line;
   } else if (c.found == 0) {
     v.word = "NOT PROVEN";
     v.css = "unproven";
@@ -155,6 +168,7 @@ Verdict make_verdict(const OutputFolder& f, const ReportOptions& o) {
     v.line = fmt::format("{} of {} check target{} within {} (worst {}: {} mm horizontal, {} mm vertical)", c.found, c.total,
                          c.total == 1 ? "" : "s", tol, html_escape(c.worst_id), mm(c.h_max), mm(c.v_max));
   }
+  for (const std::string& r : adjustment.remarks) v.remarks.push_back(r);
   if (c.found < c.total && c.found > 0) {
     v.remarks.push_back(fmt::format("{} check target{} not found in the cloud", c.total - c.found, c.total - c.found == 1 ? "" : "s"));
   }
@@ -243,6 +257,7 @@ figcaption{color:var(--muted);font-size:13px;margin-top:2px}
 .nodata{border:1px dashed #c9a227;background:#fff9e6;padding:14px;color:#6b5200}
 .notice{border-left:4px solid var(--warn);background:#fff6e5;padding:8px 12px;margin:10px 0}
 .note{color:var(--muted);font-size:13px}
+ul.findings li.bad{color:#8a1c1c}ul.findings li.ok{color:var(--muted)}
 footer{margin-top:30px;color:var(--muted);font-size:12px;border-top:1px solid var(--line);padding-top:8px}
 @media print{body{background:#fff}main{padding:0}h2{break-after:avoid}figure{break-inside:avoid}}
 )";
@@ -593,6 +608,7 @@ ReportStats write_html_report(const fs::path& out_dir, const ReportOptions& opti
 
   h += "<h2>4. Control and check targets (as Table 5)</h2>\n";
   target_table(h, f);
+  adjustment_section(h, f.report);
 
   h += "<h2>5. Roll: IMU against inclinometer (as Fig. 15)</h2>\n";
   page.figure(roll_figure(f), "The inclinometer is accurate only while the trolley stands still (shaded spans); the IMU roll is "

@@ -1,0 +1,231 @@
+#include "tmls/report/adjustment_section.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "tmls/core/chainage.hpp"
+#include "tmls/report/html_page.hpp"
+
+namespace tmls::report {
+namespace {
+
+using nlohmann::json;
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// A pattern counts when it explains most of the residuals' spread (|r| >= 0.8) and
+// the spread is beyond what a control's own accuracy gives (a few mm).
+constexpr double kPatternCorrelation = 0.8;
+constexpr double kPatternSpread_m = 0.005;
+
+double num(const json& j, const char* key) {
+  if (!j.is_object() || !j.contains(key) || !j[key].is_number()) return kNaN;
+  return j[key].get<double>();
+}
+bool flag(const json& j, const char* key) { return j.is_object() && j.contains(key) && j[key].is_boolean() && j[key].get<bool>(); }
+std::string text(const json& j, const char* key) {
+  return j.is_object() && j.contains(key) && j[key].is_string() ? j[key].get<std::string>() : std::string();
+}
+
+double correlation(const std::vector<double>& x, const std::vector<double>& y) {
+  const std::size_t n = x.size();
+  if (n < 3) return 0.0;
+  double mx = 0, my = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    mx += x[i] / n;
+    my += y[i] / n;
+  }
+  double sxy = 0, sxx = 0, syy = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    sxy += (x[i] - mx) * (y[i] - my);
+    sxx += (x[i] - mx) * (x[i] - mx);
+    syy += (y[i] - my) * (y[i] - my);
+  }
+  return sxx > 0 && syy > 0 ? sxy / std::sqrt(sxx * syy) : 0.0;
+}
+
+double spread(const std::vector<double>& v) {
+  if (v.empty()) return 0.0;
+  const auto [lo, hi] = std::minmax_element(v.begin(), v.end());
+  return *hi - *lo;
+}
+
+std::string fixed(double v, int decimals) { return number_or_dash(v, decimals); }
+
+std::string chainage_text(double c) { return std::isfinite(c) ? format_chainage(c) : "&ndash;"; }
+
+// One calibration row: the value in display units (scale), declared, estimated, sigma.
+void quantity_row(std::string& h, const json& q, const char* name, const char* unit, double scale, int decimals) {
+  if (!q.is_object()) return;
+  const bool estimated = flag(q, "estimated");
+  const double declared = num(q, "declared"), value = num(q, "value"), sigma = num(q, "sigma");
+  const bool significant = flag(q, "significant");
+  h += fmt::format("<tr class=\"{}\"><td class=\"l\">{} ({})</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td class=\"l\">{}</td></tr>\n",
+                   significant ? "rejected" : "", name, unit, fixed(declared * scale, decimals),
+                   estimated ? fixed(value * scale, decimals) : "&ndash;", estimated ? fixed(sigma * scale, decimals) : "&ndash;",
+                   estimated ? fixed((value - declared) * scale, decimals) : "&ndash;",
+                   !estimated ? "not observable on this survey (the declared value is used)"
+                   : significant ? "differs from the declared value by more than 3&sigma;: check it"
+                                 : "agrees with the declared value");
+}
+
+}  // namespace
+
+std::string likely_cause_from_residuals(const json& controls) {
+  if (!controls.is_array()) return {};
+  std::vector<double> distance, heading, along, lateral, vertical;
+  for (const json& c : controls) {
+    const double d = num(c, "distance_m"), h = num(c, "heading_change_rad");
+    const double a = num(c, "along_m"), l = num(c, "lateral_m"), v = num(c, "vertical_m");
+    if (!std::isfinite(d) || !std::isfinite(a) || !std::isfinite(l) || !std::isfinite(v)) continue;
+    distance.push_back(d);
+    heading.push_back(std::isfinite(h) ? h : 0.0);
+    along.push_back(a);
+    lateral.push_back(l);
+    vertical.push_back(v);
+  }
+  if (distance.size() < 3) return {};
+  struct Candidate {
+    double spread_m, correlation;
+    std::string words;
+  };
+  const double r_along_heading = correlation(heading, along), r_along_distance = correlation(distance, along);
+  std::vector<Candidate> candidates = {
+      {spread(along), std::abs(r_along_heading),
+       "odometer lever arm: the along-track residuals follow the heading change, as a wheel on one rail does when "
+       "[calibration] odometer_lever_arm_m is wrong or missing"},
+      {spread(along), std::abs(r_along_distance),
+       "odometer scale: the along-track residuals grow with the distance travelled (a scale that drifted, or wheel slip)"},
+      {spread(lateral), std::abs(correlation(distance, lateral)),
+       "heading: the lateral residuals grow along the track (a heading error the model does not hold, such as an INS "
+       "heading step or crab)"},
+      {spread(vertical), std::abs(correlation(distance, vertical)),
+       "pitch: the vertical residuals grow along the track (a pitch error the model does not hold)"},
+  };
+  // Along-track: the heading pattern wins only where it explains more than distance does.
+  if (std::abs(r_along_heading) <= std::abs(r_along_distance)) candidates[0].correlation = 0.0;
+  else candidates[1].correlation = 0.0;
+  const Candidate* best = nullptr;
+  for (const Candidate& c : candidates) {
+    if (c.spread_m < kPatternSpread_m || c.correlation < kPatternCorrelation) continue;
+    if (!best || c.spread_m > best->spread_m) best = &c;
+  }
+  return best ? best->words : std::string();
+}
+
+AdjustmentVerdict adjustment_verdict(const json& report, const std::vector<std::string>& rejected) {
+  AdjustmentVerdict v;
+  const json adjustment = report.is_object() && report.contains("adjustment") ? report["adjustment"] : json();
+  std::vector<std::string> bad;
+  if (adjustment.is_object() && adjustment.contains("findings") && adjustment["findings"].is_array()) {
+    for (const json& f : adjustment["findings"]) {
+      if (flag(f, "bad") && !text(f, "words").empty()) bad.push_back(text(f, "words"));
+    }
+  }
+  if (rejected.size() > 1) {
+    std::string ids;
+    for (const std::string& id : rejected) ids += (ids.empty() ? "" : ", ") + id;
+    std::string cause = bad.empty() ? likely_cause_from_residuals(adjustment.is_object() ? adjustment.value("controls", json()) : json())
+                                    : bad.front();
+    v.not_good = true;
+    v.line = fmt::format("{} controls rejected at once ({}): that points to a model error, not {} gross errors; ", rejected.size(),
+                         html_escape(ids), rejected.size());
+    v.line += cause.empty() ? "the residuals do not tell its cause: check [calibration] odometer_lever_arm_m, the odometer scale "
+                              "and the INS heading"
+                            : "likely cause: " + html_escape(cause);
+    for (std::size_t i = bad.empty() ? 0 : 1; i < bad.size(); ++i) v.remarks.push_back(html_escape(bad[i]));
+  } else if (!bad.empty()) {
+    v.not_good = true;
+    v.line = "the adjustment does not fit its controls: " + html_escape(bad.front());
+    for (std::size_t i = 1; i < bad.size(); ++i) v.remarks.push_back(html_escape(bad[i]));
+  }
+  if (flag(adjustment, "sigmas_scaled")) {
+    v.remarks.push_back(fmt::format("the sigmas in trajectory.csv are scaled by &radic;s<sub>0</sub>&sup2; = {} (the a-posteriori "
+                                    "variance factor {} over {} degrees of freedom)",
+                                    fixed(num(adjustment, "sigma_scale"), 2), fixed(num(adjustment, "variance_factor"), 2),
+                                    fixed(num(adjustment, "degrees_of_freedom"), 0)));
+  }
+  return v;
+}
+
+void adjustment_section(std::string& h, const json& report) {
+  h += "<h3 id=\"adjustment\">Adjustment statistics</h3>\n";
+  const json adjustment = report.is_object() && report.contains("adjustment") ? report["adjustment"] : json();
+  if (!adjustment.is_object()) {
+    h += "<p class=\"notice\">report.json holds no adjustment statistics.</p>\n";
+    return;
+  }
+  if (!flag(adjustment, "available")) {
+    h += "<p class=\"notice\">No adjustment statistics: with fewer than two controls there is no redundancy to check the model "
+         "against.</p>\n";
+  } else {
+    const double s02 = num(adjustment, "variance_factor"), lo = num(adjustment, "variance_factor_lower"),
+                 hi = num(adjustment, "variance_factor_upper"), p = num(adjustment, "probability");
+    const bool inside = flag(adjustment, "variance_factor_in_bounds");
+    h += fmt::format("<p>A-posteriori variance factor s<sub>0</sub>&sup2; = <b>{}</b> with {} degrees of freedom; its {} % "
+                     "chi-square bound is [{}, {}]: <b>{}</b>. ",
+                     fixed(s02, 2), fixed(num(adjustment, "degrees_of_freedom"), 0), fixed(std::isfinite(p) ? 100.0 * p : kNaN, 0),
+                     fixed(lo, 2), fixed(hi, 2),
+                     inside ? "inside, the model and the a-priori sigmas agree with the controls"
+                            : s02 > hi ? "above, the controls disagree with the model more than its sigmas allow"
+                                       : "below, the a-priori sigmas are pessimistic");
+    h += flag(adjustment, "sigmas_scaled")
+             ? fmt::format("The sigmas in trajectory.csv are <b>scaled</b> by &radic;s<sub>0</sub>&sup2; = {}.</p>\n",
+                           fixed(num(adjustment, "sigma_scale"), 2))
+             : std::string("The sigmas in trajectory.csv are the a-priori ones (not scaled by the variance factor).</p>\n");
+  }
+
+  const json& controls = adjustment.contains("controls") ? adjustment["controls"] : json();
+  if (controls.is_array() && !controls.empty()) {
+    h += "<table><tr><th class=\"l\">control</th><th>chainage</th><th>along-track (mm)</th><th>lateral (mm)</th>"
+         "<th>vertical (mm)</th><th>normalised residual</th><th class=\"l\">status</th></tr>\n";
+    for (const json& c : controls) {
+      const double n = num(c, "normalised");
+      const bool rejected = flag(c, "rejected");
+      h += fmt::format("<tr class=\"{}\"><td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td class=\"l\">{}</td></tr>\n",
+                       rejected ? "rejected" : "", html_escape(text(c, "id")), chainage_text(num(c, "chainage_m")), mm(num(c, "along_m")),
+                       mm(num(c, "lateral_m")), mm(num(c, "vertical_m")), fixed(n, 2),
+                       rejected ? "rejected" : (std::isfinite(n) && n > 3.0 ? "used, large" : "used"));
+    }
+    h += "</table>\n<p class=\"note\">Residual = surveyed &minus; predicted by the adjustment without that control, in the track "
+         "frame (lateral + left); normalised = &radic;(&chi;&sup2; / rows) with its covariance: about 1 is typical, above 3 is "
+         "suspect.</p>\n";
+  }
+
+  const json& cal = adjustment.contains("calibration") ? adjustment["calibration"] : json();
+  if (cal.is_object() && !cal.empty()) {
+    h += "<table><tr><th class=\"l\">calibration from the data</th><th>declared</th><th>estimated</th><th>&sigma;</th>"
+         "<th>estimated &minus; declared</th><th class=\"l\"></th></tr>\n";
+    quantity_row(h, cal.value("odometer_lever_arm_y_m", json()), "odometer lever arm y", "mm", 1000.0, 1);
+    quantity_row(h, cal.value("odometer_time_offset_s", json()), "odometer time offset", "ms", 1000.0, 1);
+    quantity_row(h, cal.value("scanner_time_offset_s", json()), "scanner time offset", "ms", 1000.0, 1);
+    h += "</table>\n";
+  }
+
+  const json& steps = adjustment.contains("steps") ? adjustment["steps"] : json();
+  if (steps.is_array() && !steps.empty()) {
+    h += "<table><tr><th class=\"l\">step found in the data</th><th>time (s)</th><th>chainage</th><th>size</th><th>&sigma;</th></tr>\n";
+    for (const json& s : steps) {
+      const bool slip = text(s, "kind") == "wheel_slip";
+      h += fmt::format("<tr><td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
+                       slip ? "wheel slip (along-track)" : "INS heading step", fixed(num(s, "time_s"), 2), chainage_text(num(s, "chainage_m")),
+                       slip ? mm(num(s, "size_m")) + " mm" : fixed(num(s, "size_deg"), 4) + "&deg;",
+                       slip ? mm(num(s, "sigma_m")) + " mm" : fixed(num(s, "sigma_deg"), 4) + "&deg;");
+    }
+    h += "</table>\n";
+  }
+
+  const json& findings = adjustment.contains("findings") ? adjustment["findings"] : json();
+  if (findings.is_array() && !findings.empty()) {
+    h += "<ul class=\"findings\">";
+    for (const json& f : findings) {
+      h += fmt::format("<li class=\"{}\"><b>{}</b>: {}</li>", flag(f, "bad") ? "bad" : "ok", html_escape(text(f, "cause")),
+                       html_escape(text(f, "words")));
+    }
+    h += "</ul>\n";
+  }
+}
+
+}  // namespace tmls::report

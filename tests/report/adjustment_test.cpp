@@ -1,0 +1,231 @@
+// The adjustment statistics in the report page and the verdict rule
+// (adjustment_section.hpp, docs/report.md "Adjustment statistics"), on the fixture's
+// output folder with report.json's "adjustment" written as tmls process writes it.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "fixture.hpp"
+#include "tmls/report/adjustment_section.hpp"
+#include "tmls/report/html_report.hpp"
+
+namespace fs = std::filesystem;
+using namespace tmls::report;
+using nlohmann::json;
+
+namespace {
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+fs::path fresh_dir(const std::string& name) {
+  const fs::path dir = fs::path(TMLS_BINARY_DIR) / "test-report-adjustment" / name;
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+// Controls T1..T5 of the fixture at its chainages (260 m survey), residuals given in mm.
+json control(const std::string& id, double chainage_m, double heading_change_deg, double along_mm, double lateral_mm,
+             double vertical_mm, double normalised, bool rejected) {
+  return {{"id", id},
+          {"time_s", 1012.0 + chainage_m},
+          {"chainage_m", chainage_m},
+          {"distance_m", chainage_m},
+          {"heading_change_rad", tmls::deg_to_rad(heading_change_deg)},
+          {"along_m", along_mm / 1000.0},
+          {"lateral_m", lateral_mm / 1000.0},
+          {"vertical_m", vertical_mm / 1000.0},
+          {"normalised", normalised},
+          {"chi_square", normalised * normalised * 3.0},
+          {"dof", 3},
+          {"rejected", rejected}};
+}
+
+json quantity(bool estimated, double declared, double value, double sigma) {
+  return {{"estimated", estimated}, {"declared", declared}, {"value", value}, {"sigma", sigma},
+          {"significant", estimated && std::abs(value - declared) > 3.0 * sigma}};
+}
+
+// A healthy adjustment: s0^2 inside its bound, sigmas scaled, nothing bad.
+json healthy() {
+  return {{"available", true},
+          {"variance_factor", 1.21},
+          {"degrees_of_freedom", 9},
+          {"probability", 0.95},
+          {"variance_factor_lower", 0.30},
+          {"variance_factor_upper", 2.11},
+          {"variance_factor_in_bounds", true},
+          {"sigmas_scaled", true},
+          {"sigma_scale", 1.1},
+          {"controls", json::array({control("T1", 10.4, 0.0, 0.4, -0.3, 0.2, 0.4, false),
+                                    control("T2", 78.0, 0.0, -0.6, 0.5, -0.1, 0.6, false),
+                                    control("T3", 143.0, 9.0, 41.0, -12.0, 8.0, 9.3, true),
+                                    control("T4", 182.0, 14.3, 0.8, 0.2, 0.4, 0.7, false),
+                                    control("T5", 249.6, 14.3, -0.5, -0.4, 0.1, 0.5, false)})},
+          {"calibration",
+           {{"odometer_lever_arm_y_m", quantity(true, 0.75, 0.7462, 0.004)},
+            {"odometer_time_offset_s", quantity(true, 0.0, 0.0213, 0.003)},
+            {"scanner_time_offset_s", quantity(false, 0.25, 0.25, 0.0)}}},
+          {"steps", json::array({{{"kind", "wheel_slip"}, {"time_s", 40.2}, {"chainage_m", 17.5}, {"size_m", 0.0121}, {"sigma_m", 0.0015}},
+                                 {{"kind", "heading_step"}, {"time_s", 160.0}, {"chainage_m", 130.0}, {"size_deg", 0.1003}, {"sigma_deg", 0.0021}}})},
+          {"findings", json::array({{{"cause", "gross_error"}, {"bad", false}, {"words", "control T3 is 41 mm off along the track: a gross error"}}})},
+          {"good", true}};
+}
+
+void set_adjustment(const fs::path& dir, const json& adjustment) {
+  json report = json::parse(slurp(dir / "report.json"));
+  report["adjustment"] = adjustment;
+  std::ofstream(dir / "report.json", std::ios::binary) << report.dump(2);
+}
+
+// Marks more controls as rejected in targets.csv (the fixture rejects T3 only).
+void reject_in_targets_csv(const fs::path& dir, const std::vector<std::string>& ids) {
+  std::string csv = slurp(dir / "targets.csv");
+  for (const std::string& id : ids) {
+    const std::string from = "\n" + id + ",control,used,", to = "\n" + id + ",control,rejected,";
+    const std::size_t at = csv.find(from);
+    ASSERT_NE(at, std::string::npos) << id;
+    csv.replace(at, from.size(), to);
+  }
+  std::ofstream(dir / "targets.csv", std::ios::binary) << csv;
+}
+
+fs::path fixture_folder(const std::string& name) {
+  const fs::path dir = fresh_dir(name);
+  tmls::report::fixture::FixtureOptions o;
+  o.cloud = false;
+  tmls::report::fixture::write_fixture_output(dir, o);
+  return dir;
+}
+
+ReportOptions no_cloud() {
+  ReportOptions o;
+  o.read_cloud = false;
+  return o;
+}
+
+}  // namespace
+
+TEST(ReportAdjustment, TheSectionShowsTheVarianceFactorResidualsCalibrationStepsAndScaling) {
+  const fs::path dir = fixture_folder("healthy");
+  set_adjustment(dir, healthy());
+  const ReportStats stats = write_html_report(dir, no_cloud());
+  EXPECT_EQ(stats.verdict, "GOOD");  // one rejected control is a gross error, not a model error
+  const std::string html = slurp(dir / "report.html");
+  EXPECT_NE(html.find("s<sub>0</sub>&sup2; = <b>1.21</b> with 9 degrees of freedom; its 95 % chi-square bound is [0.30, 2.11]: "
+                      "<b>inside"),
+            std::string::npos);
+  EXPECT_NE(html.find("The sigmas in trajectory.csv are <b>scaled</b> by &radic;s<sub>0</sub>&sup2; = 1.10."), std::string::npos);
+  // The summary says it too.
+  EXPECT_NE(html.find("<li>the sigmas in trajectory.csv are scaled by &radic;s<sub>0</sub>&sup2; = 1.10"), std::string::npos);
+  // Every control with its normalised residual; the rejected one marked.
+  EXPECT_NE(html.find("<tr class=\"\"><td class=\"l\">T1</td><td>K0+010.400</td><td>0.4</td><td>-0.3</td><td>0.2</td><td>0.40</td>"),
+            std::string::npos);
+  EXPECT_NE(html.find("<tr class=\"rejected\"><td class=\"l\">T3</td><td>K0+143.000</td><td>41.0</td><td>-12.0</td><td>8.0</td>"
+                      "<td>9.30</td><td class=\"l\">rejected</td>"),
+            std::string::npos);
+  // Calibration from the data: lever arm agrees, odometer offset differs by > 3 sigma, scanner not observable.
+  EXPECT_NE(html.find("<td class=\"l\">odometer lever arm y (mm)</td><td>750.0</td><td>746.2</td><td>4.0</td><td>-3.8</td>"
+                      "<td class=\"l\">agrees with the declared value</td>"),
+            std::string::npos);
+  EXPECT_NE(html.find("<tr class=\"rejected\"><td class=\"l\">odometer time offset (ms)</td><td>0.0</td><td>21.3</td><td>3.0</td>"),
+            std::string::npos);
+  EXPECT_NE(html.find("scanner time offset (ms)</td><td>250.0</td><td>&ndash;</td>"), std::string::npos);
+  // Steps with time and chainage.
+  EXPECT_NE(html.find("<td class=\"l\">wheel slip (along-track)</td><td>40.20</td><td>K0+017.500</td><td>12.1 mm</td><td>1.5 mm</td>"),
+            std::string::npos);
+  EXPECT_NE(html.find("<td class=\"l\">INS heading step</td><td>160.00</td><td>K0+130.000</td><td>0.1003&deg;</td>"), std::string::npos);
+  EXPECT_NE(html.find("<li class=\"ok\"><b>gross_error</b>: control T3 is 41 mm off"), std::string::npos);
+}
+
+TEST(ReportAdjustment, UnscaledSigmasAndAVarianceFactorAboveItsBoundAreSaidSo) {
+  const fs::path dir = fixture_folder("unscaled");
+  json a = healthy();
+  a["sigmas_scaled"] = false;
+  a["sigma_scale"] = 1.0;
+  a["variance_factor"] = 4.8;
+  a["variance_factor_in_bounds"] = false;
+  set_adjustment(dir, a);
+  write_html_report(dir, no_cloud());
+  const std::string html = slurp(dir / "report.html");
+  EXPECT_NE(html.find("<b>above, the controls disagree with the model"), std::string::npos);
+  EXPECT_NE(html.find("are the a-priori ones (not scaled by the variance factor)"), std::string::npos);
+  EXPECT_EQ(html.find("sigmas in trajectory.csv are scaled"), std::string::npos);
+}
+
+TEST(ReportAdjustment, ABadFindingIsNotGoodWithItsCauseInWords) {
+  const fs::path dir = fixture_folder("finding");
+  json a = healthy();
+  a["findings"] = json::array({{{"cause", "odometer_scale"}, {"bad", true},
+                                {"words", "the along-track residuals grow with distance: odometer scale"}},
+                               {{"cause", "variance_factor"}, {"bad", true}, {"words", "s0^2 = 4.8 is above its bound"}}});
+  a["good"] = false;
+  set_adjustment(dir, a);
+  const ReportStats stats = write_html_report(dir, no_cloud());
+  EXPECT_EQ(stats.verdict, "NOT GOOD");  // although every check target is within tolerance
+  const std::string html = slurp(dir / "report.html");
+  EXPECT_NE(html.find("<b>NOT GOOD</b>the adjustment does not fit its controls: the along-track residuals grow with distance: "
+                      "odometer scale</div>"),
+            std::string::npos);
+  EXPECT_NE(html.find("<li>s0^2 = 4.8 is above its bound</li>"), std::string::npos);
+  EXPECT_NE(html.find("<li class=\"bad\"><b>odometer_scale</b>"), std::string::npos);
+}
+
+TEST(ReportAdjustment, SeveralRejectedControlsAreAModelErrorWithTheCauseNotAListOfGrossErrors) {
+  const fs::path dir = fixture_folder("several");
+  reject_in_targets_csv(dir, {"T4", "T5"});
+  // The adjustment gives no finding; the residuals follow the heading change (the curve
+  // begins at 80 m): the report names the odometer lever arm.
+  json a = healthy();
+  a["findings"] = json::array();
+  a["controls"] = json::array({control("T1", 10.4, 0.0, 0.5, 0.2, 0.1, 0.3, false),
+                               control("T2", 78.0, 0.0, -0.4, 0.1, 0.2, 0.2, false),
+                               control("T3", 143.0, 9.0, -118.0, 0.3, 0.4, 9.0, true),
+                               control("T4", 182.0, 14.3, -187.0, -0.2, 0.1, 11.0, true),
+                               control("T5", 249.6, 14.3, -188.0, 0.4, -0.3, 11.2, true)});
+  set_adjustment(dir, a);
+  const ReportStats stats = write_html_report(dir, no_cloud());
+  EXPECT_EQ(stats.verdict, "NOT GOOD");
+  const std::string html = slurp(dir / "report.html");
+  EXPECT_NE(html.find("<b>NOT GOOD</b>3 controls rejected at once (T3, T4, T5): that points to a model error, not 3 gross errors; "
+                      "likely cause: odometer lever arm: the along-track residuals follow the heading change"),
+            std::string::npos);
+  // The same residuals growing with distance on a straight survey: odometer scale.
+  json b = a;
+  b["controls"] = json::array({control("T1", 10.4, 0.0, 1.0, 0.2, 0.1, 0.3, false),
+                               control("T2", 78.0, 0.0, -20.0, 0.1, 0.2, 0.2, false),
+                               control("T3", 143.0, 0.0, -40.0, 0.3, 0.4, 9.0, true),
+                               control("T4", 182.0, 0.0, -52.0, -0.2, 0.1, 11.0, true),
+                               control("T5", 249.6, 0.0, -71.0, 0.4, -0.3, 11.2, true)});
+  EXPECT_NE(likely_cause_from_residuals(b["controls"]).find("odometer scale"), std::string::npos);
+  // Lateral residuals growing: heading.
+  json c = json::array({control("T1", 10.4, 0.0, 0.1, 0.5, 0.1, 0.3, false), control("T2", 78.0, 0.0, -0.2, 6.0, 0.2, 0.2, false),
+                        control("T3", 143.0, 9.0, 0.3, 13.0, 0.4, 9.0, true), control("T4", 182.0, 14.3, 0.1, 17.0, 0.1, 11.0, true)});
+  EXPECT_NE(likely_cause_from_residuals(c).find("heading"), std::string::npos);
+  // Noise: no cause, and the verdict says what to check.
+  json d = json::array({control("T1", 10.4, 0.0, 0.5, 0.2, 0.1, 0.3, false), control("T2", 78.0, 0.0, -0.4, -0.1, 0.2, 0.2, false),
+                        control("T3", 143.0, 9.0, 0.2, 0.3, -0.4, 9.0, true)});
+  EXPECT_EQ(likely_cause_from_residuals(d), "");
+  a["controls"] = d;
+  set_adjustment(dir, a);
+  EXPECT_EQ(write_html_report(dir, no_cloud()).verdict, "NOT GOOD");
+  EXPECT_NE(slurp(dir / "report.html").find("the residuals do not tell its cause: check [calibration] odometer_lever_arm_m"),
+            std::string::npos);
+}
+
+TEST(ReportAdjustment, WithoutStatisticsThePageSaysSoAndTheVerdictIsUnchanged) {
+  const fs::path dir = fixture_folder("none");
+  EXPECT_EQ(write_html_report(dir, no_cloud()).verdict, "GOOD");
+  EXPECT_NE(slurp(dir / "report.html").find("report.json holds no adjustment statistics."), std::string::npos);
+  json a = {{"available", false}, {"findings", json::array()}};
+  set_adjustment(dir, a);
+  EXPECT_EQ(write_html_report(dir, no_cloud()).verdict, "GOOD");
+  EXPECT_NE(slurp(dir / "report.html").find("with fewer than two controls there is no redundancy"), std::string::npos);
+}
