@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Georeferencing throughput side by side, in one run (issue 5 item 5):
+# Georeferencing throughput side by side, in one run:
 #   TMLS   write_point_cloud on a 24 M point paper-260m survey (read scan.las, every
 #          point with its own pose, chainage tiles LAS 1.4 format 6 + chainage bytes);
 #   CloudCompare  one static rigid transform of the same points (binary PLY in and

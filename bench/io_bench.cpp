@@ -1,4 +1,4 @@
-// io throughput (issue 2): CSV rows/s, LAS write and read in points/s. The files go
+// io throughput: CSV rows/s, LAS write and read in points/s. The files go
 // to $TMLS_BENCH_DIR (default: the temp folder); bench/io_compare.sh times `cp` of
 // the same LAS file beside these figures.
 #include <benchmark/benchmark.h>

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # LAS write/read throughput (bench/io_bench) beside `cp` of the same file, the I/O
-# floor (issue 2 closing figures), and CSV rows/s. Wall-clock rates, page cache warm.
+# floor, and CSV rows/s. Wall-clock rates, page cache warm.
 #   bash bench/io_compare.sh [BUILD/bin/tmls]      (bench/run-all passes the tmls path)
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)

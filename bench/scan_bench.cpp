@@ -1,4 +1,4 @@
-// Point-stage benchmarks of the scan layer (issue 5 item 5, docs/pointcloud.md).
+// Point-stage benchmarks of the scan layer (docs/pointcloud.md).
 //
 //   scan_bench [google benchmark flags]   the kernels in memory, and the whole point
 //                                          cloud stage when TMLS_SCAN_BENCH_DIR holds a

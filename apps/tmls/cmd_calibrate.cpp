@@ -1,4 +1,5 @@
-// tmls calibrate scanner|imu|inclinometer FILE [--apply SURVEY] (issue 6, SPEC 5).
+// tmls calibrate scanner|imu|inclinometer FILE [--apply SURVEY] (SPEC 5,
+// docs/formats.md#calibration-files).
 // Prints the [calibration] lines as TOML, each followed by its standard deviation as a
 // comment, then the residual tables (also as comments, so the whole output is TOML).
 // docs/calibration.md explains the method and the accuracy to expect.
@@ -215,7 +216,7 @@ void run(const CalibrateOptions& o, Context& ctx) {
   std::optional<ScannerCalibration> scanner;
   std::optional<ImuCalibration> imu;
   std::optional<InclinometerCalibration> inclinometer;
-  std::string out = fmt::format("# tmls calibrate {} {}  (SPEC 5; [calibration] of survey.toml)\n", o.kind, o.file);
+  std::string out = fmt::format("# tmls calibrate {} {}  ([calibration] of survey.toml, docs/formats.md#survey-toml)\n", o.kind, o.file);
   if (o.kind == "scanner") {
     ScannerNoise noise{1e-3 * o.station_sigma_mm, 1e-3 * o.scanner_sigma_mm, 1e-3 * o.body_sigma_mm};
     scanner = calibrate_scanner(read_scanner_calibration_csv(o.file), noise, o.file, ctx.fb());
@@ -239,10 +240,10 @@ void run(const CalibrateOptions& o, Context& ctx) {
 void add_calibrate_command(CLI::App& app, Context& ctx) {
   auto opts = std::make_shared<CalibrateOptions>();
   auto* cmd = app.add_subcommand(
-      "calibrate", "Scanner lever arm and boresight, IMU mounting or inclinometer zero from SPEC 5 calibration files");
+      "calibrate", "Scanner lever arm and boresight, IMU mounting or inclinometer zero from calibration files (docs/formats.md#calibration-files)");
   cmd->add_option("kind", opts->kind, "scanner, imu or inclinometer")
       ->check(CLI::IsMember({"scanner", "imu", "inclinometer"}));
-  cmd->add_option("file", opts->file, "the SPEC 5 calibration CSV file");
+  cmd->add_option("file", opts->file, "the calibration CSV file (docs/formats.md#calibration-files)");
   cmd->add_option("--apply", opts->apply, "write the values into this survey (folder or survey.toml); "
                                           "the previous file is kept as survey.toml.bak-<UTC time>");
   cmd->add_option("--station-sigma-mm", opts->station_sigma_mm, "total station, 1 sigma per axis")->capture_default_str();
@@ -254,7 +255,7 @@ void add_calibrate_command(CLI::App& app, Context& ctx) {
   cmd->add_option("--inclinometer-sigma-deg", opts->inclinometer_sigma_deg, "one inclinometer reading, 1 sigma")
       ->capture_default_str();
   cmd->add_option("--grid-convergence-deg", opts->grid_convergence_deg,
-                  "imu: subtracted from the INS heading when it is a true heading (SPEC 1)")
+                  "imu: subtracted from the INS heading when it is a true heading (docs/conventions.md)")
       ->capture_default_str();
   cmd->add_option("--simulate-into", opts->simulate_into)->group("");  // hidden: test data
   cmd->add_option("--seed", opts->seed)->group("");

@@ -1,4 +1,4 @@
-// `tmls demo` (issue 7): simulate paper-260m with a lighter scan, process it, print
+// `tmls demo`: simulate paper-260m with a lighter scan, process it, print
 // a short summary and where the report is. `make demo` runs it into demo-out/.
 #include <fmt/format.h>
 
@@ -64,7 +64,7 @@ void print_demo_summary(const sim::SimulationSummary& sim, double sim_s, const p
 
 void add_demo_command(CLI::App& app, Context& ctx) {
   auto args = std::make_shared<DemoArgs>();
-  auto* cmd = app.add_subcommand("demo", "Simulate paper-260m, process it and write the report (issue 7)");
+  auto* cmd = app.add_subcommand("demo", "Simulate paper-260m, process it and write the report (docs/report.md)");
   cmd->add_option("-o,--out", args->out, "Output folder: OUT/sim (survey and truth) and OUT/output")->capture_default_str();
   cmd->add_option("--scenario", args->scenario, "Built-in scenario")->capture_default_str();
   cmd->add_option("--seed", args->seed, "Random seed of the simulation")->capture_default_str();
@@ -82,7 +82,7 @@ void add_demo_command(CLI::App& app, Context& ctx) {
       config.scan_profiles_per_s = args->profiles_per_s;
       config.scan_points_per_profile = args->points_per_profile;
     }
-    // No manual picks: the targets are extracted from the scan (issue 5 item 1).
+    // No manual picks: the targets are extracted from the scan (docs/pointcloud.md).
     config.write_target_observations = false;
     const fs::path out = fs::absolute(args->out).lexically_normal();
     auto t0 = std::chrono::steady_clock::now();

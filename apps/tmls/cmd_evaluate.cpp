@@ -1,4 +1,4 @@
-// tmls evaluate OUT --reference FILE | --truth DIR (issue 4 item 9): lateral, vertical
+// tmls evaluate OUT --reference FILE | --truth DIR: lateral, vertical
 // and along-track deviations (SPEC 1) of OUT/trajectory.csv, and of the dead
 // reckoning OUT/diagnostics/dead_reckoning.csv when present, against a reference
 // trajectory, every 25 m of chainage as Han 2022 Table 4, with mean |.|, max |.|, RMS.
@@ -20,15 +20,15 @@ namespace tmls::cli {
 
 void add_evaluate_command(CLI::App& app, Context& ctx) {
   auto* cmd = app.add_subcommand(
-      "evaluate", "Deviations of a processed trajectory from a reference (SPEC 1), before and after correction");
+      "evaluate", "Deviations of a processed trajectory from a reference (docs/conventions.md), before and after correction");
   struct Args {
     std::string out, reference, truth;
     double step_m = 25.0;
   };
   auto args = std::make_shared<Args>();
   cmd->add_option("OUT", args->out, "Output folder of `tmls process` (trajectory.csv), or a trajectory.csv")->required();
-  auto* ref = cmd->add_option("--reference", args->reference, "Reference trajectory (SPEC 2 `reference` columns)");
-  auto* truth = cmd->add_option("--truth", args->truth, "A simulator's truth folder (SPEC 4: truth/trajectory.csv)");
+  auto* ref = cmd->add_option("--reference", args->reference, "Reference trajectory (`reference` columns, docs/formats.md#csv-files)");
+  auto* truth = cmd->add_option("--truth", args->truth, "A simulator's truth folder (truth/trajectory.csv, docs/formats.md#simulator-truth)");
   ref->excludes(truth);
   cmd->add_option("--step", args->step_m, "Table step in metres of chainage")
       ->check(CLI::Validator(

@@ -1,4 +1,4 @@
-// tmls info SURVEY: what a survey holds (issue 2 item 7). The analysis is in
+// tmls info SURVEY: what a survey holds (docs/formats.md#tmls-info). The analysis is in
 // tmls/io/survey_summary.hpp; this file only parses the arguments and prints.
 #include <fmt/format.h>
 

@@ -56,7 +56,7 @@ void print_summary(const pipeline::ProcessSummary& s) {
 
 void add_process_command(CLI::App& app, Context& ctx) {
   auto args = std::make_shared<ProcessArgs>();
-  auto* cmd = app.add_subcommand("process", "Survey -> trajectory, point cloud tiles, targets, report (SPEC 3)");
+  auto* cmd = app.add_subcommand("process", "Survey -> trajectory, point cloud tiles, targets, report (docs/formats.md#output-folder)");
   cmd->add_option("survey", args->survey, "Survey folder or its survey.toml")->required();
   cmd->add_option("-o,--out", args->out, "Output folder")->required();
   cmd->add_option("--method", args->method, "Estimator: default or paper (Han 2022)")

@@ -1,4 +1,4 @@
-// tmls simulate: a survey with exact truth (issue 3). The simulator is in
+// tmls simulate: a survey with exact truth (docs/simulator.md). The simulator is in
 // tmls/sim/simulator.hpp; this file parses the arguments and prints the summary.
 #include <fmt/format.h>
 
@@ -32,7 +32,7 @@ struct SimulateOptions {
 }  // namespace
 
 void add_simulate_command(CLI::App& app, Context& ctx) {
-  auto* cmd = app.add_subcommand("simulate", "Simulate a survey (SPEC 2) with its ground truth (SPEC 4): "
+  auto* cmd = app.add_subcommand("simulate", "Simulate a survey (docs/formats.md#survey-folder) with its ground truth (docs/formats.md#simulator-truth): "
                                              "OUT/survey, OUT/truth, OUT/calibration");
   auto opt = std::make_shared<SimulateOptions>();
   cmd->add_option("--scenario", opt->scenario, "Built-in scenario: paper-260m, metro-2km, long-10km")
@@ -47,7 +47,7 @@ void add_simulate_command(CLI::App& app, Context& ctx) {
   cmd->add_flag("--no-scan", opt->no_scan, "Write no scan.las (trajectory-level data only)");
   cmd->add_flag("--no-target-observations", opt->no_target_observations,
                 "Write no target_observations.csv (the processing extracts targets from the scan)");
-  cmd->add_flag("--no-calibration-files", opt->no_calibration_files, "Write no SPEC 5 calibration files");
+  cmd->add_flag("--no-calibration-files", opt->no_calibration_files, "Write no calibration files (docs/formats.md#calibration-files)");
   cmd->add_flag("--estimate", opt->estimate_only, "Print the expected output size and stop");
   cmd->callback([&ctx, opt] {
     sim::ScenarioConfig config = sim::make_scenario(opt->scenario, opt->seed.value_or(1));

@@ -123,7 +123,7 @@ TEST(RigidFit, MeasurementJacobianMatchesNumericalAtNoisyData) {
 }
 
 // The propagated covariance against the scatter of fits over many noise draws.
-// "Slow": about 16 s under AddressSanitizer (docs/TEAM.md), 20 ms in Release.
+// "Slow": about 16 s under AddressSanitizer (make test-asan), 20 ms in Release.
 TEST(RigidFitSlow, CovarianceMatchesMonteCarlo) {
   const RigidFitInput exact = exact_input(kBox, 0.0005, 0.001);
   const RigidFit reference = fit_rigid(exact);

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# tmls calibrate (issue 6): printed TOML, sigmas, residual tables, --apply, exit codes.
+# tmls calibrate: printed TOML, sigmas, residual tables, --apply, exit codes.
 # Usage: bash calib_cli.sh TMLS_BINARY SOURCE_DIR BUILD_DIR
 set -u
 TMLS=$1

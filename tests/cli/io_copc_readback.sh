@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Independent reader (issue 2 item 6): a LAS file written by TMLS (by the gtest
+# Independent reader: a LAS file written by TMLS (by the gtest
 # LasIndependentReader.Export) is read back by the npm package copc and compared
 # point by point. Called by ctest as: bash io_copc_readback.sh TMLS_BINARY SOURCE_DIR BUILD_DIR
 set -euo pipefail

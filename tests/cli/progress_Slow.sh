@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Progress (issue 2 item 8): a stage longer than a second prints plain progress lines
+# Progress: a stage longer than a second prints plain progress lines
 # on stderr when it is not a terminal (here: a file), and nothing with --quiet.
 set -euo pipefail
 tmls=$1

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# `tmls demo` end to end (issue 7): simulate paper-260m with a light scan, process it,
+# `tmls demo` end to end: simulate paper-260m with a light scan, process it,
 # print the summary and the report path; the report is self-contained.
 # Usage (from ctest): report_demo_Slow.sh TMLS SOURCE_DIR BINARY_DIR
 set -euo pipefail

@@ -1,6 +1,6 @@
-// report.html in a real browser (issue 7): headless Debian chromium loads the page
+// report.html in a real browser: headless Debian chromium loads the page
 // with no console or resource error, and a screenshot of it is not blank. Suite
-// names contain "Browser": the sanitizer run skips them (docs/TEAM.md).
+// names contain "Browser": the sanitizer run skips them (make test-asan).
 #include <gtest/gtest.h>
 
 #include <filesystem>

@@ -1,4 +1,4 @@
-// report.html from an output folder (issue 7), on the fixture of fixture.hpp.
+// report.html from an output folder, on the fixture of fixture.hpp.
 #include <gtest/gtest.h>
 
 #include <filesystem>

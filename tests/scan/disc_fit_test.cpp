@@ -66,7 +66,7 @@ TEST(DiscFit, CentreWithinAMillimetreOnTypicalSampling) {
     EXPECT_LT(fit.residual_m, 0.003);
   }
   for (int a = 0; a < 3; ++a) {
-    EXPECT_LT(std::sqrt(ss[a] / trials), 0.001) << "axis " << a;  // issue 5: 2 mm (1 sigma)
+    EXPECT_LT(std::sqrt(ss[a] / trials), 0.001) << "axis " << a;  // the required accuracy: 2 mm (1 sigma)
   }
 }
 

@@ -1,4 +1,4 @@
-// Accuracy on the simulator's paper-260m survey (issue 5 items 1, 5, 6) against its
+// Accuracy on the simulator's paper-260m survey against its
 // truth (SPEC 4): extracted target centres, check targets found in the cloud, and the
 // per-point error. Figures are printed for the closing note (docs/pointcloud.md).
 //

@@ -1,6 +1,6 @@
 #pragma once
 // Residual rows shared by the calibrations: value, predicted 1 sigma, and the flag
-// "over 3 sigma" the reports print by id (issue 6 item 4).
+// "over 3 sigma" the reports print by id.
 #include <algorithm>
 #include <cmath>
 #include <string>

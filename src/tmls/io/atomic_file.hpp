@@ -1,7 +1,7 @@
 #pragma once
 // Output written under a temporary name in the destination folder and renamed into
 // place on commit(), so a crash or an error never leaves a half-written file under
-// the final name (issue 2, item 5). Not committed = removed.
+// the final name. Not committed = removed.
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>

@@ -1,5 +1,5 @@
 #pragma once
-// What a survey holds, for `tmls info` (issue 2 item 7): each sensor's rate, time span
+// What a survey holds, for `tmls info`: each sensor's rate, time span
 // and gaps, the static spans, targets by role, and per scan file the points, profiles
 // and time coverage. Scans are streamed in chunks.
 #include <cstdint>

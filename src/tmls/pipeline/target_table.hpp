@@ -48,7 +48,7 @@ TargetTable build_target_table(const SurveyConfig& config, const SurveyData& dat
 
 void write_targets_csv(const std::filesystem::path& path, const TargetTable& table);
 
-// Only the observations of control targets go into the estimation (issue 4 item 7).
+// Only the observations of control targets go into the estimation.
 std::vector<TargetObservation> control_observations(const std::vector<Target>& targets,
                                                     const std::vector<TargetObservation>& observations);
 

@@ -1,7 +1,5 @@
 #pragma once
-// CONTRACT (lead): what the pipeline calls. The report engineer owns this file.
-//
-// report.html (issue 7): built from what `tmls process` wrote into the output
+// report.html: built from what `tmls process` wrote into the output
 // folder (docs/architecture.md, "Output folder"), so it depends on io only.
 // One self-contained page (no external URL; plots by gnuplot inlined as SVG), read
 // as described in docs/report.md.

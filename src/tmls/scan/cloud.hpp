@@ -1,7 +1,5 @@
 #pragma once
-// CONTRACT (lead): what the pipeline calls. The scan engineer owns this file.
-//
-// Georeferencing every scan point and writing chainage tiles (issue 5 items 2-5, SPEC 3,
+// Georeferencing every scan point and writing chainage tiles (SPEC 3,
 // docs/pointcloud.md). The per-point kernel is in scan/georeference.hpp.
 #include <cstddef>
 #include <cstdint>
@@ -25,7 +23,7 @@ struct CloudOptions {
   double tile_length_m = 50.0;
   bool unrolled = false;               // also write the unrolled cloud (x = chainage) to out_dir/cloud_unrolled/
   std::uint16_t point_source_id = 0;   // survey number
-  // Filters: off by default, so that points out = points in (issue 5 item 4). Each
+  // Filters: off by default, so that points out = points in. Each
   // dropped point is counted under its reason in CloudResult::filtered.
   double min_range_m = 0.0;            // "min_range": closer than this to the scanner (trolley, operator)
   bool drop_outside_trajectory = false;  // "outside_trajectory": time outside the trajectory span

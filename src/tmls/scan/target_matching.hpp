@@ -1,5 +1,5 @@
 #pragma once
-// Matching found target centres to the ids of targets.csv (issue 5 item 1,
+// Matching found target centres to the ids of targets.csv (
 // docs/pointcloud.md "Matching"). The scan carries no ids, and the coarse (dead
 // reckoning) trajectory that places the centres may start at an arbitrary origin and
 // heading, and drifts. So:

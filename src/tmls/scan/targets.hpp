@@ -1,7 +1,5 @@
 #pragma once
-// CONTRACT (lead): what the pipeline calls. The scan engineer owns this file.
-//
-// Target extraction from the scan (issue 5 item 1, docs/pointcloud.md "Targets"):
+// Target extraction from the scan (docs/pointcloud.md "Targets"):
 //   1. points with intensity >= [targets] min_intensity, placed with the coarse
 //      trajectory, grouped into clusters across consecutive profiles;
 //   2. each cluster fitted as a disc of the known diameter (fit_disc) in a local
