@@ -167,6 +167,8 @@ TEST(LasHeader, ParseRejectsShortOrForeignBytes) {
   const auto bytes = LasHeader().serialize();
   EXPECT_INPUT_ERROR(LasHeader::parse(std::span(bytes).first(300), 300, "s.las"), "s.las",
                      "shorter than a LAS 1.4 header (375 bytes)");
+  EXPECT_INPUT_ERROR(LasHeader::parse(std::span(bytes).first(3), 3, "s.las"), "file of 3 bytes is too short to be LAS");
+  EXPECT_INPUT_ERROR(LasHeader::parse(std::span(bytes).first(20), 20, "s.las"), "file of 20 bytes is too short to be LAS");
   auto foreign = bytes;
   std::memcpy(foreign.data(), "PK\x03\x04", 4);
   EXPECT_INPUT_ERROR(LasHeader::parse(foreign, 375, "s.las"), "signature is 'PK?" "?'");

@@ -263,10 +263,12 @@ TEST(LasWriter, OffsetsKeepTenthOfMillimetreInLargeGrid) {
 
 // --- reading other versions and formats -------------------------------------------
 
-// A minimal LAS 1.2/1.3 file of format 0-3, built byte by byte (independent of the writer).
+// A minimal LAS 1.0-1.3 file of format 0-5, built byte by byte (independent of the
+// writer): R15 tables 7 to 12.
 std::vector<std::uint8_t> legacy_las(int minor, int format, int n) {
-  const std::size_t header = minor == 2 ? 227 : 235;
-  const std::size_t rl = format == 0 ? 20 : format == 1 ? 28 : format == 2 ? 26 : 34;
+  const std::size_t header = minor <= 2 ? 227 : 235;
+  static constexpr std::size_t kLengths[] = {20, 28, 26, 34, 57, 63};
+  const std::size_t rl = kLengths[format];
   std::vector<std::uint8_t> b(header + rl * static_cast<std::size_t>(n), 0);
   std::memcpy(b.data(), "LASF", 4);
   b[24] = 1;
@@ -290,15 +292,16 @@ std::vector<std::uint8_t> legacy_las(int minor, int format, int n) {
     b[r + 16] = static_cast<std::uint8_t>(static_cast<std::int8_t>(-i));
     b[r + 17] = 9;
     set<std::uint16_t>(b, r + 18, 42);
-    if (format == 1 || format == 3) set<double>(b, r + 20, 0.5 * i);
+    if (format == 1 || format >= 3) set<double>(b, r + 20, 0.5 * i);
+    if (format >= 2) b[r + rl - 1] = 0xEE;  // colour / wave packet bytes, not read
   }
   return b;
 }
 
-TEST(LasReader, ReadsLas12And13Formats0To3) {
+TEST(LasReader, ReadsLas10To13Formats0To5) {
   ScratchDir dir;
-  for (int minor : {2, 3}) {
-    for (int format : {0, 1, 2, 3}) {
+  for (int minor : {0, 1, 2, 3}) {
+    for (int format : {0, 1, 2, 3, 4, 5}) {
       SCOPED_TRACE(testing::Message() << "1." << minor << " format " << format);
       const auto path = dir / "legacy.las";
       write_bytes(path, legacy_las(minor, format, 5));
@@ -317,7 +320,7 @@ TEST(LasReader, ReadsLas12And13Formats0To3) {
       EXPECT_EQ(pts[3].scan_angle_deg, -3.0f);
       EXPECT_EQ(pts[3].user_data, 9);
       EXPECT_EQ(pts[3].point_source_id, 42);
-      EXPECT_EQ(pts[3].gps_time, (format == 1 || format == 3) ? 1.5 : 0.0);
+      EXPECT_EQ(pts[3].gps_time, (format == 1 || format >= 3) ? 1.5 : 0.0);
       EXPECT_TRUE(std::isnan(pts[3].chainage_m));
     }
   }
@@ -349,6 +352,57 @@ TEST(LasReader, ReadsFormat7AndUndescribedExtraBytes) {
   EXPECT_EQ(back[3].gps_time, points[3].gps_time);
   EXPECT_EQ(back[3].intensity, points[3].intensity);
   EXPECT_NEAR(back[3].x, points[3].x, 0.5e-4 + 1e-12);
+}
+
+TEST(LasReader, ReadsFormats8To10WithChainageAfterTheirFields) {
+  ScratchDir dir;
+  // A format 6 file with the chainage extra bytes, re-laid as format 8 (RGB + NIR,
+  // 38 bytes), 9 (wave packet, 59) and 10 (RGB + NIR + wave packet, 67): the base
+  // fields first, the chainage double after the format's own bytes.
+  const auto src = dir / "six.las";
+  LasWriterOptions options;
+  options.chainage_extra_bytes = true;
+  LasWriter writer(src, options);
+  const auto points = make_points(5, Vec3(0, 0, 0));
+  writer.write(points);
+  writer.close();
+  const auto b = read_bytes(src);
+  const std::uint32_t offset = at<std::uint32_t>(b, 96);
+  for (const auto& [format, length] : {std::pair{8, 38}, {9, 59}, {10, 67}}) {
+    SCOPED_TRACE(format);
+    std::vector<std::uint8_t> out(b.begin(), b.begin() + offset);
+    out[104] = static_cast<std::uint8_t>(format);
+    set<std::uint16_t>(out, 105, static_cast<std::uint16_t>(length + 8));
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      const auto rec = b.begin() + offset + static_cast<std::ptrdiff_t>(i * 38);
+      out.insert(out.end(), rec, rec + 30);
+      out.insert(out.end(), static_cast<std::size_t>(length - 30), 0xCD);
+      out.insert(out.end(), rec + 30, rec + 38);  // the chainage
+    }
+    write_bytes(dir / "other.las", out);
+    LasReader reader(dir / "other.las");
+    EXPECT_TRUE(reader.header().has_chainage);
+    const auto back = read_all(reader, 2);
+    ASSERT_EQ(back.size(), points.size());
+    EXPECT_EQ(back[4].gps_time, points[4].gps_time);
+    EXPECT_EQ(back[4].chainage_m, points[4].chainage_m);
+    EXPECT_NEAR(back[4].scan_angle_deg, points[4].scan_angle_deg, 0.003);
+  }
+}
+
+TEST(LasReader, GpsTimeBaseFromTheGlobalEncoding) {
+  ScratchDir dir;
+  auto b = legacy_las(2, 1, 3);
+  set<std::uint16_t>(b, 6, 1);  // adjusted standard GPS time
+  write_bytes(dir / "std.las", b);
+  EXPECT_TRUE(LasReader(dir / "std.las").header().adjusted_standard_gps_time());
+  b[25] = 1;  // LAS 1.1 reserves the field: GPS week time whatever it holds
+  write_bytes(dir / "week.las", b);
+  EXPECT_FALSE(LasReader(dir / "week.las").header().adjusted_standard_gps_time());
+  set<std::uint16_t>(b, 6, 0);
+  b[25] = 2;
+  write_bytes(dir / "week12.las", b);
+  EXPECT_FALSE(LasReader(dir / "week12.las").header().adjusted_standard_gps_time());
 }
 
 // --- bad input ---------------------------------------------------------------------
@@ -384,8 +438,6 @@ TEST_F(LasBadInput, UnsupportedVersion) {
   auto b = bytes_;
   b[25] = 5;
   EXPECT_INPUT_ERROR(LasReader(patched(b)), "unsupported LAS version 1.5");
-  b[25] = 1;
-  EXPECT_INPUT_ERROR(LasReader(patched(b)), "unsupported LAS version 1.1");
   b[24] = 2;
   b[25] = 0;
   EXPECT_INPUT_ERROR(LasReader(patched(b)), "unsupported LAS version 2.0");
@@ -393,8 +445,8 @@ TEST_F(LasBadInput, UnsupportedVersion) {
 
 TEST_F(LasBadInput, UnsupportedFormat) {
   auto b = bytes_;
-  b[104] = 5;
-  EXPECT_INPUT_ERROR(LasReader(patched(b)), "bad.las", "unsupported point data record format 5");
+  b[104] = 11;
+  EXPECT_INPUT_ERROR(LasReader(patched(b)), "bad.las", "unsupported point data record format 11");
   b[104] = 6 | 0x80;
   EXPECT_INPUT_ERROR(LasReader(patched(b)), "compressed point data", "without the LASzip VLR");
   b = bytes_;

@@ -1,11 +1,14 @@
 // Target extraction end to end on the synthetic tunnel (tests/scan/synthetic_tunnel.hpp):
 // scan.las in, matched observations out, against exact truth.
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
 
 #include "synthetic_tunnel.hpp"
 #include "tmls/core/angles.hpp"
+#include "tmls/core/error.hpp"
+#include "tmls/io/las.hpp"
 #include "tmls/scan/targets.hpp"
 
 namespace tmls::scan {
@@ -112,6 +115,65 @@ TEST_F(Extraction, NoTargetAboveTheThresholdFindsNothing) {
   EXPECT_TRUE(r.unmatched.empty());
   EXPECT_EQ(r.bright_points, 0u);
   EXPECT_GT(r.points_read, 1'000'000u);
+}
+
+// Scans as exporters write them: blocks out of time order, over two files listed in
+// the wrong order. Blocks of a prime size split profiles anywhere; blocks of whole
+// profiles split them where the angle wraps, as a tile-wise export does. Either way
+// the same clusters, so the same centres as from the time-ordered scan.
+TEST_F(Extraction, PointsInAnyOrderGiveTheSameTargets) {
+  const SurveyConfig ordered = tunnel_->config(*dir_ / "scan.las");
+  const ExtractionResult reference = extract_targets(ordered, data(), tunnel_->trajectory());
+  std::vector<LasPoint> all, part;
+  {
+    LasReader reader(*dir_ / "scan.las");
+    while (reader.read(part) > 0) all.insert(all.end(), part.begin(), part.end());
+  }
+  for (const std::size_t block : {std::size_t{7919}, static_cast<std::size_t>(3 * tunnel_->points_per_profile)}) {
+    SCOPED_TRACE(block);
+    const std::size_t blocks = (all.size() + block - 1) / block;
+    const std::filesystem::path a = *dir_ / "odd.las", b = *dir_ / "even.las";
+    {
+      LasWriterOptions opt;
+      opt.offset_given = true;
+      LasWriter odd(a, opt), even(b, opt);
+      for (std::size_t k = blocks; k-- > 0;) {
+        const std::size_t first = k * block, n = std::min(block, all.size() - first);
+        (k % 2 ? odd : even).write(std::span(all).subspan(first, n));
+      }
+      odd.close();
+      even.close();
+    }
+    SurveyConfig shuffled = ordered;
+    shuffled.files.scan = {a, b};
+    const ExtractionResult r = extract_targets(shuffled, data(), tunnel_->trajectory());
+    expect_truth(r);
+    EXPECT_EQ(r.bright_points, reference.bright_points);
+    EXPECT_EQ(r.points_read, reference.points_read);
+    ASSERT_EQ(r.found.size(), reference.found.size());
+    for (std::size_t k = 0; k < r.found.size(); ++k) {
+      EXPECT_EQ(r.found[k].id, reference.found[k].id);
+      EXPECT_EQ(r.found[k].points, reference.found[k].points);
+      EXPECT_EQ(r.found[k].profiles, reference.found[k].profiles);
+      EXPECT_LT((r.found[k].position_scanner - reference.found[k].position_scanner).norm(), 1e-9);
+    }
+  }
+}
+
+TEST_F(Extraction, ScanTimesMissingTheInsNameBothSpansAndTheCause) {
+  SurveyConfig config = tunnel_->config(*dir_ / "scan.las");
+  config.calibration.scanner_time_offset_s += 86400.0;  // a day off
+  SurveyData d = data();
+  d.imu.time_s = tunnel_->trajectory().time_s;
+  try {
+    extract_targets(config, d, tunnel_->trajectory());
+    ADD_FAILURE() << "no InputError";
+  } catch (const InputError& e) {
+    const std::string m = e.what();
+    EXPECT_THAT(m, ::testing::HasSubstr("scan.las"));
+    EXPECT_THAT(m, ::testing::HasSubstr("do not overlap the INS's ["));
+    EXPECT_THAT(m, ::testing::HasSubstr("wrong scanner_time_offset_s"));
+  }
 }
 
 }  // namespace

@@ -243,7 +243,11 @@ void LasWriter::close() {
 
 namespace {
 
-// Decodes records into points: formats 6-7 (Modern, R15 table 13) or 0-3 (R15 table 7).
+// Decodes records into points: formats 6-10 (Modern: the first 30 bytes of R15 tables
+// 13 to 17 are the same) or 0-5 (legacy: the first 20 bytes of tables 7 to 12 are,
+// with the GPS time at byte 20 in formats 1, 3, 4 and 5). The legacy 8-bit scan angle
+// rank (whole degrees, -90 to 90) and the format 6-10 scan angle (0.006 degree units)
+// mean the same angle: 0 at nadir, positive to the right of the direction of travel.
 template <bool Modern, bool HasTime, bool HasChainage>
 void decode_points(const std::uint8_t* r, std::size_t rl, std::ptrdiff_t chainage_at, const LasHeaderInfo& info,
                    std::vector<LasPoint>& out) {
@@ -439,16 +443,21 @@ std::size_t LasReader::read(std::vector<LasPoint>& out, std::size_t max_points) 
                        m.read_count + got / rl + 1, info.point_count));
   }
   const bool modern = info.point_format >= 6;
-  const bool has_time = info.point_format == 1 || info.point_format == 3;
+  const unsigned f = info.point_format;
+  const bool has_time = f == 1 || f >= 3;
   const bool chainage = m.chainage_at >= 0;
+  const std::uint8_t* r = m.buffer.data();
+  const std::ptrdiff_t at = m.chainage_at;
   // One loop per layout, so that the per-point work has no format branches.
   if (modern) {
-    if (chainage) decode_points<true, true, true>(m.buffer.data(), rl, m.chainage_at, info, out);
-    else decode_points<true, true, false>(m.buffer.data(), rl, 0, info, out);
+    if (chainage) decode_points<true, true, true>(r, rl, at, info, out);
+    else decode_points<true, true, false>(r, rl, 0, info, out);
   } else if (has_time) {
-    decode_points<false, true, false>(m.buffer.data(), rl, 0, info, out);
+    if (chainage) decode_points<false, true, true>(r, rl, at, info, out);
+    else decode_points<false, true, false>(r, rl, 0, info, out);
   } else {
-    decode_points<false, false, false>(m.buffer.data(), rl, 0, info, out);
+    if (chainage) decode_points<false, false, true>(r, rl, at, info, out);
+    else decode_points<false, false, false>(r, rl, 0, info, out);
   }
   m.read_count += n;
   return n;

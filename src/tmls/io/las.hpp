@@ -1,7 +1,8 @@
 #pragma once
 // ASPRS LAS 1.4 (R15) I/O, streaming (docs/formats.md). The writer makes point data
-// record format 6, as LAS or LAZ; the reader takes LAS 1.2-1.4, formats 0-3, 6 and 7,
-// and their LAZ (src/tmls/io/laz). Neither ever holds a whole file in memory.
+// record format 6, as LAS or LAZ; the reader takes LAS 1.0-1.4, point formats 0-10
+// (the header block itself: las_header.hpp), and LAZ (src/tmls/io/laz). Neither ever
+// holds a whole file in memory.
 #include <array>
 #include <cstdint>
 #include <filesystem>
@@ -21,7 +22,7 @@ struct LasPoint {
   double x = 0.0, y = 0.0, z = 0.0;
   double gps_time = 0.0;           // seconds
   std::uint16_t intensity = 0;
-  float scan_angle_deg = 0.0f;     // format 6: 0.006 deg units; 0-3: whole degrees
+  float scan_angle_deg = 0.0f;     // formats 6-10: 0.006 deg units; 0-5: whole degrees
   std::uint8_t return_number = 1;
   std::uint8_t number_of_returns = 1;
   std::uint8_t classification = 0;

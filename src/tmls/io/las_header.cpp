@@ -41,10 +41,6 @@ void put_text(std::uint8_t* p, std::size_t n, const std::string& s, bool termina
 
 [[noreturn]] void fail(const std::string& file, const std::string& what) { throw InputError(file, 0, "", what); }
 
-// Formats LasReader decodes (docs/formats.md#scan-files).
-bool format_supported(unsigned format) {
-  return format <= 3 || format == 6 || format == 7;
-}
 
 }  // namespace
 
@@ -72,7 +68,10 @@ std::size_t LasHeader::minimum_size(unsigned version_minor) {
 LasHeader LasHeader::parse(std::span<const std::uint8_t> bytes, std::uint64_t file_size, const std::string& file) {
   using namespace las_hdr;
   const std::uint8_t* h = bytes.data();
-  if (bytes.size() < 4 || std::memcmp(h, "LASF", 4) != 0) {
+  if (bytes.size() < 4) {
+    fail(file, fmt::format("file of {} bytes is too short to be LAS (no 'LASF' signature)", file_size));
+  }
+  if (std::memcmp(h, "LASF", 4) != 0) {
     std::string sig;
     for (std::size_t k = 0; k < std::min<std::size_t>(bytes.size(), 4); ++k) {
       sig += std::isprint(h[k]) ? static_cast<char>(h[k]) : '?';
@@ -81,12 +80,12 @@ LasHeader LasHeader::parse(std::span<const std::uint8_t> bytes, std::uint64_t fi
   }
   LasHeader out;
   if (bytes.size() <= kVersionMinor) {
-    fail(file, fmt::format("file of {} bytes is shorter than a LAS header", file_size));
+    fail(file, fmt::format("file of {} bytes is too short to be LAS", file_size));
   }
   out.version_major = h[kVersionMajor];
   out.version_minor = h[kVersionMinor];
-  if (out.version_major != 1 || out.version_minor < 2 || out.version_minor > 4) {
-    fail(file, fmt::format("unsupported LAS version {}.{} (TMLS reads 1.2 to 1.4)", out.version_major,
+  if (out.version_major != 1 || out.version_minor > 4) {
+    fail(file, fmt::format("unsupported LAS version {}.{} (TMLS reads 1.0 to 1.4)", out.version_major,
                            out.version_minor));
   }
   const std::size_t min_header = minimum_size(out.version_minor);
@@ -95,7 +94,8 @@ LasHeader LasHeader::parse(std::span<const std::uint8_t> bytes, std::uint64_t fi
                            out.version_major, out.version_minor, min_header));
   }
   out.file_source_id = get<std::uint16_t>(h + kFileSourceId);
-  out.global_encoding = get<std::uint16_t>(h + kGlobalEncoding);
+  // LAS 1.0 and 1.1 have reserved bytes here: their GPS time is GPS week time.
+  out.global_encoding = out.version_minor >= 2 ? get<std::uint16_t>(h + kGlobalEncoding) : 0;
   std::memcpy(out.project_guid.data(), h + kProjectGuid, kGuidLength);
   out.system_identifier = get_text(h + kSystemId, kSystemIdLength);
   out.generating_software = get_text(h + kSoftware, kSoftwareLength);
@@ -146,8 +146,8 @@ void LasHeader::validate(std::uint64_t file_size, const std::string& file, bool 
     fail(file, fmt::format("compressed (LAZ) point data, format {}, is not supported", point_format));
   }
   const std::size_t base_length = las_point_format_length(point_format);
-  if (base_length == 0 || !format_supported(point_format)) {
-    fail(file, fmt::format("unsupported point data record format {} (TMLS reads 0, 1, 2, 3, 6 and 7)", point_format));
+  if (base_length == 0) {
+    fail(file, fmt::format("unsupported point data record format {} (TMLS reads 0 to 10)", point_format));
   }
   if (point_format >= 6 && version_minor < 4) {
     fail(file, fmt::format("point format {} needs LAS 1.4, the file says {}.{}", point_format, version_major,

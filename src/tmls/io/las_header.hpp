@@ -75,15 +75,17 @@ struct LasHeader {
   static std::size_t minimum_size(unsigned version_minor);
 
   // Reads the block at the start of `bytes` (the first up to 375 bytes of a file of
-  // `file_size` bytes). Throws InputError naming `file` when the signature, the
-  // version or the length of `bytes` is wrong; the fields are not checked (validate).
-  // LAS 1.4 files with 64-bit counts of 0 and legacy counts set use the legacy ones.
+  // `file_size` bytes), LAS 1.0 to 1.4. Throws InputError naming `file` when the
+  // signature, the version or the length of `bytes` is wrong; the fields are not
+  // checked (validate). LAS 1.4 files with 64-bit counts of 0 and legacy counts set
+  // use the legacy ones. LAS 1.0 and 1.1 reserve the global encoding: read as 0
+  // (GPS week time).
   static LasHeader parse(std::span<const std::uint8_t> bytes, std::uint64_t file_size, const std::string& file);
 
   // Checks the fields against each other and the file size: header size for the
-  // version, offset to point data within [header size, file size], a supported and
-  // uncompressed format (unless `allow_compressed`), the record length, finite
-  // scale and offset. Throws InputError naming `file` and the field.
+  // version, offset to point data within [header size, file size], format 0 to 10
+  // (6 to 10 only in LAS 1.4), uncompressed (unless `allow_compressed`), the record
+  // length, finite scale and offset. Throws InputError naming `file` and the field.
   void validate(std::uint64_t file_size, const std::string& file, bool allow_compressed = false) const;
 
   // Where the point records end: the EVLRs' start, the waveform data's start, or
