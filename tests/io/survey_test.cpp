@@ -64,7 +64,7 @@ TEST(SurveyConfig, WriteReadRoundTrip) {
   ScratchDir dir;
   SurveyConfig c;
   c.survey.name = "round \"trip\"";
-  c.survey.crs = "PROJCS[\"x\",GEOGCS[\"y\"]]";
+  c.survey.crs = "EPSG:32650";
   c.survey.start_chainage_m = 12345.678;
   c.survey.chainage_direction = -1;
   c.survey.grid_convergence_rad = deg_to_rad(-0.731);
@@ -96,6 +96,8 @@ TEST(SurveyConfig, WriteReadRoundTrip) {
   EXPECT_TRUE(fb.warnings.empty());
   EXPECT_EQ(r.survey.name, c.survey.name);
   EXPECT_EQ(r.survey.crs, c.survey.crs);
+  EXPECT_EQ(r.survey.crs_name, "WGS 84 / UTM zone 50N");  // PROJ's; no targets.csv: no factors to compare
+  EXPECT_THAT(r.survey.crs_wkt, ::testing::StartsWith("PROJCS[\"WGS 84 / UTM zone 50N\""));
   EXPECT_DOUBLE_EQ(r.survey.start_chainage_m, c.survey.start_chainage_m);
   EXPECT_EQ(r.survey.chainage_direction, -1);
   EXPECT_NEAR(r.survey.grid_convergence_rad, c.survey.grid_convergence_rad, 1e-15);

@@ -18,11 +18,17 @@ namespace fs = std::filesystem;
 // [survey]
 struct SurveyInfo {
   std::string name;
-  std::string crs;                  // WKT or "EPSG:NNNN"; "" = local grid
+  std::string crs;                  // AUTH:CODE, WKT or PROJ string as written; "" = local grid
   double start_chainage_m = 0.0;
   int chainage_direction = 1;       // +1 or -1
   double grid_convergence_rad = 0.0;
   double grid_scale_factor = 1.0;
+  // Whether survey.toml gives them; when not and crs is set, PROJ's values at the
+  // survey area are used (io/survey_crs.hpp).
+  bool grid_convergence_given = false;
+  bool grid_scale_factor_given = false;
+  std::string crs_name;             // PROJ's name of crs ("" = local grid)
+  std::string crs_wkt;              // crs as OGC WKT 1, for the LAS 2112 record ("" = local grid)
 };
 
 // [files], resolved to absolute paths; empty path = not given.

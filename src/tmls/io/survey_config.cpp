@@ -13,6 +13,7 @@
 #include "tmls/io/atomic_file.hpp"
 #include "tmls/io/input_file.hpp"
 #include "tmls/io/survey.hpp"
+#include "tmls/io/survey_crs.hpp"
 
 namespace tmls {
 namespace {
@@ -202,12 +203,9 @@ fs::path resolve(const fs::path& folder, const std::string& name) {
   return (p.is_absolute() ? p : folder / p).lexically_normal();
 }
 
+// The form only; PROJ decides whether it knows it (io/survey_crs.hpp).
 bool looks_like_crs(const std::string& crs) {
-  if (crs.empty()) return true;
-  if (crs.starts_with("EPSG:")) {
-    const std::string digits = crs.substr(5);
-    return !digits.empty() && digits.find_first_not_of("0123456789") == std::string::npos;
-  }
+  if (crs.empty() || crs.starts_with("+") || crs.find(':') != std::string::npos) return true;  // PROJ, AUTH:CODE
   return crs.find('[') != std::string::npos && crs.back() == ']';  // WKT 1 or 2
 }
 
@@ -241,7 +239,7 @@ SurveyConfig read_survey_config(const fs::path& folder_or_toml, Feedback& feedba
     if (config.survey.name.empty()) config.survey.name = config.folder.filename().string();
     s.string("crs", config.survey.crs);
     if (!looks_like_crs(config.survey.crs)) {
-      s.fail_key(*s.find("crs"), "crs", "expected \"\", \"EPSG:NNNN\" or an OGC WKT text");
+      s.fail_key(*s.find("crs"), "crs", "expected \"\", \"EPSG:NNNN\", an OGC WKT text or a PROJ string");
     }
     s.number_in("start_chainage_m", config.survey.start_chainage_m, -kMaxChainage_m, kMaxChainage_m);
     long long direction = 1;
@@ -250,6 +248,8 @@ SurveyConfig read_survey_config(const fs::path& folder_or_toml, Feedback& feedba
       s.fail_key(*s.find("chainage_direction"), "chainage_direction", fmt::format("{}, expected 1 or -1", direction));
     }
     config.survey.chainage_direction = static_cast<int>(direction);
+    config.survey.grid_convergence_given = s.find("grid_convergence_deg") != nullptr;
+    config.survey.grid_scale_factor_given = s.find("grid_scale_factor") != nullptr;
     double convergence_deg = 0.0;
     s.number_in("grid_convergence_deg", convergence_deg, -90.0, 90.0);
     config.survey.grid_convergence_rad = deg_to_rad(convergence_deg);
@@ -370,6 +370,7 @@ SurveyConfig read_survey_config(const fs::path& folder_or_toml, Feedback& feedba
       feedback.warn(fmt::format("{}:{}: unknown section or key '{}' (ignored)", file, key.source().begin.line, key.str()));
     }
   }
+  apply_survey_crs(config, feedback);
   return config;
 }
 

@@ -15,6 +15,7 @@
 #include "tmls/io/staged_folder.hpp"
 #include "tmls/io/survey.hpp"
 #include "tmls/io/trajectory_csv.hpp"
+#include "tmls/io/trajectory_sbet.hpp"
 #include "tmls/nav/dead_reckoning.hpp"
 #include "tmls/nav/evaluation.hpp"
 #include "tmls/pipeline/diagnostics.hpp"
@@ -199,6 +200,9 @@ ProcessSummary run_process(const ProcessOptions& options, Feedback& outer_feedba
   // trajectory.csv and the diagnostics the report reads (docs/architecture.md).
   StageClock wr_clock(stages, "write trajectory");
   write_trajectory_csv(out / "trajectory.csv", trajectory);
+  if (!config.survey.crs.empty()) {  // docs/formats.md#trajectory-sbet
+    write_trajectory_sbet(out / "trajectory.sbet", trajectory, Crs::resolve(config.survey.crs, config.toml_path.string()));
+  }
   write_diagnostics(out / "diagnostics", nav_result);
   wr_clock.done(static_cast<double>(trajectory.size()));
 

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <nlohmann/json.hpp>
 
+#include "tmls/core/angles.hpp"
 #include "tmls/io/atomic_file.hpp"
 
 namespace tmls::pipeline {
@@ -97,6 +98,9 @@ void write_report_json(const std::filesystem::path& path, const ReportInputs& in
   j["survey"] = {{"name", in.config.survey.name},
                  {"folder", in.config.folder.string()},
                  {"crs", in.config.survey.crs},
+                 {"crs_name", in.config.survey.crs_name},
+                 {"grid_convergence_deg", rad_to_deg(in.config.survey.grid_convergence_rad)},
+                 {"grid_scale_factor", in.config.survey.grid_scale_factor},
                  {"length_m", in.summary.length_m},
                  {"duration_s", in.summary.duration_s},
                  {"start_time_s", tr.empty() ? json(nullptr) : json(tr.time_s.front())},

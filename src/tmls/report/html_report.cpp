@@ -331,7 +331,8 @@ void summary_section(std::string& h, const OutputFolder& f, const Verdict& v, co
     h += "</ul>\n";
   }
   h += "<div class=\"grid\">";
-  const std::string crs = jstr(r, {"survey", "crs"});
+  const std::string crs_name = jstr(r, {"survey", "crs_name"});
+  const std::string crs = crs_name.empty() ? jstr(r, {"survey", "crs"}) : crs_name;
   h += kv("chainage", fmt::format("{} &ndash; {}", chainage_or_dash(c0), chainage_or_dash(c1)));
   h += kv("length", std::isfinite(length) ? fmt::format("{:.1f} m", length) : "&ndash;");
   h += kv("duration", duration_text(duration));

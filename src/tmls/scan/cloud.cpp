@@ -205,7 +205,7 @@ CloudResult write_point_cloud(const SurveyConfig& config, const Trajectory& traj
 
   LasWriterOptions writer_options;
   writer_options.file_source_id = options.point_source_id;
-  writer_options.wkt = config.survey.crs;
+  writer_options.wkt = config.survey.crs_wkt;  // OGC WKT 1 from PROJ (io/survey_crs.hpp)
   writer_options.chainage_extra_bytes = true;
   writer_options.generating_software = "TMLS";
   const std::filesystem::path cloud_dir = options.out_dir / "cloud";
