@@ -12,7 +12,7 @@ work=$(mktemp -d "$build_dir/formats_crs.XXXXXX")
 trap 'rm -rf "$work"' EXIT
 fail() { echo "FAIL: $*" >&2; exit 1; }
 
-cp -r "$source_dir/../shared/samples/sample40/survey" "$work/s"
+cp -r "$source_dir/tests/data/samples/sample40/survey" "$work/s"
 chmod -R u+w "$work/s"
 sed -i 's/^crs = .*/crs = "EPSG:32650"/' "$work/s/survey.toml"
 grep -q '^crs = "EPSG:32650"' "$work/s/survey.toml" || fail "could not set crs in the copy"
