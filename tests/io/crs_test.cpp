@@ -121,9 +121,9 @@ TEST(SurveyCrs, FactorsFromProjAtTheTargetsOrAWarning) {
     RecordingFeedback fb;
     const SurveyConfig c = read_survey_config(dir.path(), fb);
     EXPECT_TRUE(fb.warnings.empty());
-    EXPECT_NEAR(c.survey.grid_convergence_rad, f.convergence_rad, 1e-12);
+    EXPECT_NEAR(c.survey.grid_convergence_rad, f.convergence_rad, 1e-9);  // targets.csv rounds to 1 mm
     EXPECT_NEAR(rad_to_deg(c.survey.grid_convergence_rad), 0.6428, 1e-3);
-    EXPECT_NEAR(c.survey.grid_scale_factor, f.scale_factor, 1e-12);
+    EXPECT_NEAR(c.survey.grid_scale_factor, f.scale_factor, 1e-9);
     EXPECT_FALSE(c.survey.grid_convergence_given);
   }
   {
