@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -11,6 +12,7 @@
 
 #include "tmls/core/error.hpp"
 #include "tmls/io/las.hpp"
+#include "tmls/io/scan_time_base.hpp"
 
 namespace tmls {
 namespace {
@@ -44,7 +46,7 @@ ScanTimeSpan read_scan_time_span(const std::filesystem::path& las_path) {
   if (gps == 0) {
     throw InputError(file, 0, "",
                      fmt::format("point data record format {} holds no GPS time; a scan needs the time of each "
-                                 "point (formats 1, 3, 6 or 7)",
+                                 "point (formats 1 and 3 to 10)",
                                  header.point_format));
   }
   ScanTimeSpan span;
@@ -54,19 +56,34 @@ ScanTimeSpan read_scan_time_span(const std::filesystem::path& las_path) {
   if (header.compressed) {
     // LAZ records cannot be read in place: decode them (one extra pass).
     std::vector<LasPoint> points;
-    bool first = true;
+    span.first_s = std::numeric_limits<double>::infinity();
+    span.last_s = -span.first_s;
     while (reader.read(points) > 0) {
-      if (first) span.first_s = points.front().gps_time;
-      first = false;
-      span.last_s = points.back().gps_time;
+      for (const LasPoint& p : points) {
+        span.first_s = std::min(span.first_s, p.gps_time);
+        span.last_s = std::max(span.last_s, p.gps_time);
+      }
     }
   } else {
     std::FILE* fp = std::fopen(file.c_str(), "rb");
     if (!fp) throw InputError(file, 0, "", fmt::format("cannot open: {}", std::strerror(errno)));
     try {
+      // Points may come in any order (docs/formats.md#scan-files): the earliest and
+      // latest of the first, the last and 63 records evenly spread between them.
       const std::uint64_t first = header.offset_to_point_data;
-      span.first_s = read_gps_time(fp, file, first + gps);
-      span.last_s = read_gps_time(fp, file, first + (span.points - 1) * header.point_record_length + gps);
+      constexpr std::uint64_t kSamples = 64;
+      span.first_s = std::numeric_limits<double>::infinity();
+      span.last_s = -span.first_s;
+      for (std::uint64_t k = 0; k <= kSamples; ++k) {
+        const std::uint64_t index = (span.points - 1) * k / kSamples;
+        const double t = read_gps_time(fp, file, first + index * header.point_record_length + gps);
+        if (!std::isfinite(t)) {
+          span.first_s = span.last_s = t;
+          break;
+        }
+        span.first_s = std::min(span.first_s, t);
+        span.last_s = std::max(span.last_s, t);
+      }
     } catch (...) {
       std::fclose(fp);
       throw;
@@ -74,14 +91,9 @@ ScanTimeSpan read_scan_time_span(const std::filesystem::path& las_path) {
     std::fclose(fp);
   }
   if (!std::isfinite(span.first_s) || !std::isfinite(span.last_s)) {
-    throw InputError(file, 0, "", "the GPS time of the first or last point is not a finite number");
+    throw InputError(file, 0, "", "a point's GPS time is not a finite number");
   }
-  if (span.first_s > span.last_s) {
-    throw InputError(file, 0, "",
-                     fmt::format("the first point's GPS time {:.6f} s is after the last one's {:.6f} s; a scan's "
-                                 "points are in time order",
-                                 span.first_s, span.last_s));
-  }
+  span.adjusted_standard_gps_time = header.adjusted_standard_gps_time();
   return span;
 }
 
@@ -120,9 +132,11 @@ void check_scan_files(const SurveyConfig& config, const SurveyData& data) {
       throw InputError(s->file.string(), 0, "",
                        fmt::format("its points span [{:.3f}, {:.3f}] s of survey time (scanner time + "
                                    "scanner_time_offset_s {} s), {:.0f} % of it outside the trajectory's "
-                                   "[{:.3f}, {:.3f}] s (IMU and odometer); check the offset and the time base",
+                                   "[{:.3f}, {:.3f}] s (IMU and odometer); {}",
                                    first, last, offset, length > 0.0 ? 100.0 * (1.0 - inside / length) : 100.0,
-                                   begin, end));
+                                   begin, end,
+                                   scan_time_mismatch_cause(s->first_s, s->last_s, begin, end, offset,
+                                                            s->adjusted_standard_gps_time)));
     }
   }
 }

@@ -1,7 +1,7 @@
 #pragma once
-// The time span of each scan file, from its first and last point records, and the
-// checks that need no pass over the points (SPEC 2: a scan needs GPS time, its points
-// are in time order; docs/formats.md#scan-files): every file has GPS time, no two
+// The time span of each scan file, from a sample of its point records (any order), and the
+// checks that need no pass over the points (SPEC 2: a scan needs GPS time;
+// docs/formats.md#scan-files): every file has GPS time, no two
 // files overlap in time, and each lies mostly inside the trajectory's time span.
 #include <cstdint>
 #include <filesystem>
@@ -15,6 +15,7 @@ struct ScanTimeSpan {
   double first_s = 0.0;            // scanner time of the first point record
   double last_s = 0.0;             // and of the last
   std::uint64_t points = 0;
+  bool adjusted_standard_gps_time = false;  // the header's global encoding bit 0
 };
 
 // Throws InputError for a LAS file without GPS time (formats 0 and 2) or whose first
