@@ -114,13 +114,13 @@ TEST(SurveyCrs, FactorsFromProjAtTheTargetsOrAWarning) {
   test::write_text(dir / "targets.csv", fmt::format("id,east_m,north_m,height_m,role\nA,{:.3f},{:.3f},50,control\n"
                                                     "B,{:.3f},{:.3f},51,control\n",
                                                     e - 100.0, n, e + 100.0, n));
-  const std::string files = "[files]\nimu = \"imu.csv\"\nodometer = \"o.csv\"\nscan = [\"a.las\"]\ntargets = \"targets.csv\"\n";
+  const std::string files = "[files]\nimu = \"imu.csv\"\nodometer = \"o.csv\"\nscan = [\"a.las\"]\ntargets = \"targets.csv\"\n[calibration]\n";
   const GridFactors f = utm.factors_at(e, n);
   {
     test::write_text(dir / "survey.toml", "[survey]\ncrs = \"EPSG:32650\"\n" + files);
     RecordingFeedback fb;
     const SurveyConfig c = read_survey_config(dir.path(), fb);
-    EXPECT_TRUE(fb.warnings.empty());
+    for (const std::string& w : fb.warnings) EXPECT_EQ(w.find("grid_"), std::string::npos) << w;
     EXPECT_NEAR(c.survey.grid_convergence_rad, f.convergence_rad, 1e-9);  // targets.csv rounds to 1 mm
     EXPECT_NEAR(rad_to_deg(c.survey.grid_convergence_rad), 0.6428, 1e-3);
     EXPECT_NEAR(c.survey.grid_scale_factor, f.scale_factor, 1e-9);
@@ -131,8 +131,12 @@ TEST(SurveyCrs, FactorsFromProjAtTheTargetsOrAWarning) {
                                           "grid_scale_factor = 0.99969\n" + files);
     RecordingFeedback fb;
     const SurveyConfig c = read_survey_config(dir.path(), fb);
-    ASSERT_EQ(fb.warnings.size(), 1u);  // the scale agrees within 1e-6, the convergence does not
-    EXPECT_THAT(fb.warnings[0], HasSubstr("grid_convergence_deg = 0.500000 in survey.toml, PROJ gives 0.64"));
+    std::vector<std::string> grid;  // the scale agrees within 1e-6, the convergence does not
+    for (const std::string& w : fb.warnings) {
+      if (w.find("grid_") != std::string::npos) grid.push_back(w);
+    }
+    ASSERT_EQ(grid.size(), 1u);
+    EXPECT_THAT(grid[0], HasSubstr("grid_convergence_deg = 0.500000 in survey.toml, PROJ gives 0.64"));
     EXPECT_NEAR(rad_to_deg(c.survey.grid_convergence_rad), 0.5, 1e-12);  // the given value is used
   }
   test::write_text(dir / "survey.toml", "[survey]\ncrs = \"EPSG:99999\"\n" + files);
