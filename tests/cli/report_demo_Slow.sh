@@ -7,7 +7,7 @@ tmls=$1
 out="$3/test-cli/report_demo"
 rm -rf "$out"
 mkdir -p "$out"
-"$tmls" demo --out "$out/demo" --profiles-per-s 10 --points-per-profile 800 > "$out/stdout.txt" 2> "$out/stderr.txt"
+"$tmls" demo --out "$out/demo" --points-per-profile 800 > "$out/stdout.txt" 2> "$out/stderr.txt"
 cat "$out/stdout.txt"
 report="$out/demo/output/report.html"
 grep -q "^report: .*report.html$" "$out/stdout.txt" || { echo "FAIL: no report path printed"; exit 1; }

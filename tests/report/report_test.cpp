@@ -127,9 +127,8 @@ TEST(ReportFolder, ReadsTheFixture) {
   EXPECT_NEAR(c1.chainage_m, 0.45 * 260.0, 0.01);
   EXPECT_FALSE(f.targets[7].found());  // C3 not found: empty numbers
   EXPECT_EQ(f.targets[3].reason, "residual 62 mm > 3 sigma");
-  // Only cloud/ is missing.
-  ASSERT_EQ(f.problems.size(), 1u);
-  EXPECT_NE(f.problems[0].find("cloud/"), std::string::npos);
+  // cloud/ is absent (a run with --no-cloud): that is not a problem to report.
+  EXPECT_TRUE(f.problems.empty()) << f.problems.front();
 }
 
 TEST(ReportFolder, ThinsLongFiles) {
