@@ -8,9 +8,7 @@ set -uo pipefail
 tmls=$1
 source_dir=$2
 build_dir=$3
-sample="$source_dir/tests/data/sample40"
-[ -f "$sample/survey.toml" ] || sample="$source_dir/tests/data/sample40/survey"
-[ -f "$sample/survey.toml" ] || sample="$source_dir/../shared/samples/sample40/survey"
+sample="$source_dir/tests/data/samples/sample40/survey"
 work=$(mktemp -d "$build_dir/hostile_output.XXXXXX")
 trap 'rm -rf "$work"' EXIT
 failures=0
