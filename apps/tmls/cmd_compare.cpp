@@ -9,8 +9,8 @@
 
 #include "commands.hpp"
 #include "tmls/analysis/compare.hpp"
-#include "tmls/analysis/staged_folder.hpp"
 #include "tmls/core/error.hpp"
+#include "tmls/io/staged_folder.hpp"
 #include "tmls/report/compare_page.hpp"
 
 namespace tmls::cli {
@@ -33,7 +33,7 @@ void add_compare_command(CLI::App& app, Context& ctx) {
     }
     const fs::path out = args->out.empty() ? fs::path(args->b) / "compare" : fs::path(args->out);
     const auto changes = analysis::compare_surveys(args->a, args->b);
-    analysis::StagedFolder folder(out);
+    StagedFolder folder(out, "compare.csv");
     analysis::write_compare_csv(folder.path(), changes, args->a, args->b);
     report::write_compare_html(folder.path());
     folder.commit();

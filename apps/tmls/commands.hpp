@@ -29,6 +29,5 @@ void add_sections_command(CLI::App& app, Context& ctx);
 void add_compare_command(CLI::App& app, Context& ctx);
 
 // For subcommands that are not built yet: says so on stderr, exit code 1.
-int not_built_yet(const char* name, const char* issue);
 
 }  // namespace tmls::cli

@@ -10,15 +10,6 @@
 #include "commands.hpp"
 #include "tmls/core/error.hpp"
 
-namespace tmls::cli {
-
-int not_built_yet(const char* name, const char* issue) {
-  std::fprintf(stderr, "tmls %s: not built yet (see issue %s)\n", name, issue);
-  return 1;
-}
-
-}  // namespace tmls::cli
-
 int main(int argc, char** argv) {
   using namespace tmls::cli;
   CLI::App app{"TMLS: georeferenced tunnel point clouds from a rail trolley without GNSS"};

@@ -17,19 +17,8 @@ using nlohmann::json;
 
 namespace {
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-fs::path fresh_dir(const std::string& name) {
-  const fs::path dir = fs::path(TMLS_BINARY_DIR) / "test-report-adjustment" / name;
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
+using fixture::slurp;
+fs::path fresh_dir(const std::string& name) { return fixture::fresh_dir("test-report-adjustment", name); }
 
 // Controls T1..T5 of the fixture at its chainages (260 m survey), residuals given in mm.
 json control(const std::string& id, double chainage_m, double heading_change_deg, double along_mm, double lateral_mm,

@@ -16,12 +16,7 @@ using namespace tmls::report;
 
 namespace {
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using fixture::slurp;
 
 struct BrowserRun {
   bool ran = false;

@@ -13,6 +13,7 @@
 #include <fstream>
 #include <map>
 #include <random>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -23,6 +24,22 @@
 #include "tmls/io/las.hpp"
 
 namespace tmls::report::fixture {
+
+// The whole file as bytes.
+inline std::string slurp(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// An empty folder TMLS_BINARY_DIR/folder/name for one test.
+inline std::filesystem::path fresh_dir(const std::string& folder, const std::string& name) {
+  const std::filesystem::path dir = std::filesystem::path(TMLS_BINARY_DIR) / folder / name;
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir;
+}
 
 struct FixtureOptions {
   double length_m = 260.0;

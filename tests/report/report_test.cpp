@@ -18,19 +18,8 @@ using namespace tmls::report;
 
 namespace {
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-fs::path fresh_dir(const std::string& name) {
-  const fs::path dir = fs::path(TMLS_BINARY_DIR) / "test-report" / name;
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
+using fixture::slurp;
+fs::path fresh_dir(const std::string& name) { return fixture::fresh_dir("test-report", name); }
 
 bool have_gnuplot() { return Gnuplot().available(); }
 

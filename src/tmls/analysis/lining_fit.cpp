@@ -50,6 +50,18 @@ std::optional<Circle> ransac_circle(const std::vector<Vec2>& cand, const LiningF
   return best;
 }
 
+// rms_m and max_residual_m of `fit`: the circle's residuals over the lining points.
+void set_circle_residuals(LiningFit& fit, std::span<const Vec2> lining, const Circle& circle) {
+  double ss = 0.0, worst = 0.0;
+  for (const Vec2& p : lining) {
+    const double r = circle.residual(p);
+    ss += r * r;
+    worst = std::max(worst, std::abs(r));
+  }
+  fit.rms_m = std::sqrt(ss / static_cast<double>(lining.size()));
+  fit.max_residual_m = worst;
+}
+
 }  // namespace
 
 bool LiningFitOptions::is_valid(std::string* error) const {
@@ -178,14 +190,7 @@ LiningFit fit_lining(std::span<const Vec2> points, const LiningFitOptions& o) {
                   fmt::format("the lining points cover {:.0f} deg round the centre, {:.0f} needed",
                               fit.coverage_rad * 180.0 / std::numbers::pi, o.min_coverage_rad * 180.0 / std::numbers::pi));
   }
-  double ss = 0.0, worst = 0.0;
-  for (const Vec2& p : lining) {
-    const double r = circle.residual(p);
-    ss += r * r;
-    worst = std::max(worst, std::abs(r));
-  }
-  fit.rms_m = std::sqrt(ss / static_cast<double>(lining.size()));
-  fit.max_residual_m = worst;
+  set_circle_residuals(fit, lining, circle);
   if (fit.rms_m > o.max_rms_m) {
     return refuse(SectionStatus::NoLining, fmt::format("the circle's RMS residual {:.1f} mm is too large", fit.rms_m * 1e3));
   }
@@ -218,15 +223,7 @@ LiningFit fit_lining(std::span<const Vec2> points, const LiningFitOptions& o) {
   if (lining.size() < o.min_points) {
     return refuse(SectionStatus::TooFewPoints, fmt::format("{} lining points, {} needed", lining.size(), o.min_points));
   }
-  ss = 0.0;
-  worst = 0.0;
-  for (const Vec2& p : lining) {
-    const double r = circle.residual(p);
-    ss += r * r;
-    worst = std::max(worst, std::abs(r));
-  }
-  fit.rms_m = std::sqrt(ss / static_cast<double>(lining.size()));
-  fit.max_residual_m = worst;
+  set_circle_residuals(fit, lining, circle);
   fit.coverage_rad = 2.0 * std::numbers::pi - largest_angular_gap(lining, circle.centre);
 
   fit.status = SectionStatus::Ok;

@@ -9,9 +9,9 @@
 
 #include "tmls/analysis/dxf.hpp"
 #include "tmls/analysis/sections.hpp"
-#include "tmls/analysis/staged_folder.hpp"
 #include "tmls/core/chainage.hpp"
 #include "tmls/io/atomic_file.hpp"
+#include "tmls/io/staged_folder.hpp"
 
 namespace tmls::analysis {
 
@@ -241,7 +241,7 @@ void summary_json(const fs::path& dir, const SectionsRun& run) {
 }  // namespace
 
 void write_sections(const fs::path& out_dir, const SectionsRun& run, const SectionsOptions& options) {
-  StagedFolder folder(out_dir / "sections");
+  StagedFolder folder(out_dir / "sections", "sections.csv");
   const fs::path& stage = folder.path();
   sections_csv(stage, run);
   status_csv(stage, run);

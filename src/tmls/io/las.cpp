@@ -5,7 +5,6 @@
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <bit>
 #include <cctype>
 #include <cerrno>
 #include <chrono>
@@ -17,11 +16,10 @@
 
 #include "tmls/core/error.hpp"
 #include "tmls/io/atomic_file.hpp"
+#include "tmls/io/byte_order.hpp"
 #include "tmls/io/laz/laszip_vlr.hpp"
 #include "tmls/io/laz/laz_point_reader.hpp"
 #include "tmls/io/laz/laz_point_writer.hpp"
-
-static_assert(std::endian::native == std::endian::little, "LAS I/O assumes a little-endian host");
 
 namespace tmls {
 namespace {
@@ -29,16 +27,8 @@ namespace {
 constexpr double kScanAngleUnitDeg = 0.006;  // format 6-10 scan angle unit
 constexpr std::size_t kFormat6Length = 30;
 
-template <typename T>
-T get(const std::uint8_t* p) {
-  T v;
-  std::memcpy(&v, p, sizeof(T));
-  return v;
-}
-template <typename T>
-void put(std::uint8_t* p, T v) {
-  std::memcpy(p, &v, sizeof(T));
-}
+using bytes::get;
+using bytes::put;
 
 // Round half to even without a libm call (nearbyint is a call at the x86-64 baseline,
 // which has no roundsd). Exact for |v| < 2^51; larger values stay out of the int32

@@ -4,7 +4,6 @@
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <bit>
 #include <cctype>
 #include <cmath>
 #include <cstring>
@@ -12,22 +11,13 @@
 #include <stdexcept>
 
 #include "tmls/core/error.hpp"
-
-static_assert(std::endian::native == std::endian::little, "LAS I/O assumes a little-endian host");
+#include "tmls/io/byte_order.hpp"
 
 namespace tmls {
 namespace {
 
-template <typename T>
-T get(const std::uint8_t* p) {
-  T v;
-  std::memcpy(&v, p, sizeof(T));
-  return v;
-}
-template <typename T>
-void put(std::uint8_t* p, T v) {
-  std::memcpy(p, &v, sizeof(T));
-}
+using bytes::get;
+using bytes::put;
 
 std::string get_text(const std::uint8_t* p, std::size_t n) {
   const auto* c = reinterpret_cast<const char*>(p);
@@ -47,6 +37,14 @@ void put_text(std::uint8_t* p, std::size_t n, const std::string& s, bool termina
 std::size_t las_point_format_length(unsigned format) {
   static constexpr std::size_t kLengths[] = {20, 28, 26, 34, 57, 63, 30, 36, 38, 59, 67};
   return format < std::size(kLengths) ? kLengths[format] : 0;
+}
+
+std::size_t las_gps_time_offset(unsigned format) {
+  switch (format) {
+    case 1: case 3: case 4: case 5: return 20;
+    case 6: case 7: case 8: case 9: case 10: return 22;
+    default: return 0;
+  }
 }
 
 std::size_t las_extra_bytes_size(unsigned data_type, unsigned options) {

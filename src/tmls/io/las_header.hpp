@@ -42,6 +42,9 @@ constexpr std::uint8_t kLasCompressedBit = 0x80, kLasOldCompressedBit = 0x40, kL
 // Record length of point data record format 0-10 without extra bytes (R15 tables 7
 // to 17); 0 for an unknown format.
 std::size_t las_point_format_length(unsigned format);
+// Byte offset of the GPS time in a point record of `format` (R15 tables 8 to 17): 20 in
+// formats 1 and 3 to 5, 22 in 6 to 10; 0 when the format holds no GPS time (0 and 2).
+std::size_t las_gps_time_offset(unsigned format);
 
 // The public header block as read or to be written. Strings without their NUL
 // padding; counts as 64-bit numbers whatever the version.

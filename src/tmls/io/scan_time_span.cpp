@@ -17,16 +17,6 @@
 namespace tmls {
 namespace {
 
-// Byte offset of the GPS time in a point record (ASPRS LAS 1.4 R15, tables 7-13);
-// 0 when the format has none.
-std::size_t gps_time_offset(std::uint8_t format) {
-  switch (format) {
-    case 1: case 3: case 4: case 5: return 20;
-    case 6: case 7: case 8: case 9: case 10: return 22;
-    default: return 0;
-  }
-}
-
 double read_gps_time(std::FILE* fp, const std::string& file, std::uint64_t offset) {
   double t = 0.0;
   if (std::fseek(fp, static_cast<long>(offset), SEEK_SET) != 0 || std::fread(&t, sizeof t, 1, fp) != 1) {
@@ -42,7 +32,7 @@ ScanTimeSpan read_scan_time_span(const std::filesystem::path& las_path) {
   const std::string file = las_path.string();
   LasReader reader(las_path);  // validates the header against the file size
   const LasHeaderInfo header = reader.header();
-  const std::size_t gps = gps_time_offset(header.point_format);
+  const std::size_t gps = las_gps_time_offset(header.point_format);
   if (gps == 0) {
     throw InputError(file, 0, "",
                      fmt::format("point data record format {} holds no GPS time; a scan needs the time of each "

@@ -10,23 +10,19 @@
 #include "tmls/core/angles.hpp"
 #include "tmls/core/chainage.hpp"
 #include "tmls/report/gnuplot.hpp"
+#include "tmls/report/plot_style.hpp"
 
 namespace tmls::report {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-const char* kStyle =
-    "set grid lc rgb '#d9d9d9' lw 1\n"
-    "set border lc rgb '#404040'\n"
-    "set key opaque box lc rgb '#bbbbbb' samplen 2 spacing 1.1 font ',11'\n"
-    "set tics font ',11'\n"
-    "set datafile missing 'NaN'\n";
+const char* const kStyle = kPlotStyle;
 
 // Colours shared with the HTML legend (docs/report.md).
 const char* kBefore = "#9e9e9e";
-const char* kAfter = "#1f5fa8";
-const char* kVertical = "#d95f02";
+const char* kAfter = kColourHorizontal;
+const char* kVertical = kColourVertical;
 const char* kControl = "#1f5fa8";
 const char* kCheck = "#1a9641";
 const char* kRejected = "#d7191c";

@@ -14,6 +14,7 @@
 #include "tmls/io/atomic_file.hpp"
 #include "tmls/report/html_page.hpp"
 #include "tmls/report/output_folder.hpp"
+#include "tmls/report/plot_style.hpp"
 
 namespace tmls::report {
 
@@ -23,15 +24,9 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-// The report's plot style (as figures.cpp).
-const char* kStyle =
-    "set grid lc rgb '#d9d9d9' lw 1\n"
-    "set border lc rgb '#404040'\n"
-    "set key opaque box lc rgb '#bbbbbb' samplen 2 spacing 1.1 font ',11'\n"
-    "set tics font ',11'\n"
-    "set datafile missing 'NaN'\n";
-const char* kHorizontal = "#1f5fa8";
-const char* kVertical = "#d95f02";
+const char* const kStyle = kPlotStyle;
+const char* const kHorizontal = kColourHorizontal;
+const char* const kVertical = kColourVertical;
 const char* kBad = "#c62828";
 
 CsvTable table_or_empty(const fs::path& p) {

@@ -3,8 +3,9 @@
 
 #include <fmt/format.h>
 
-#include <cstring>
 #include <stdexcept>
+
+#include "tmls/io/byte_order.hpp"
 
 namespace tmls::laz {
 namespace {
@@ -12,18 +13,7 @@ namespace {
 constexpr std::size_t kFixedSize = 34;
 constexpr std::size_t kItemSize = 6;
 
-template <typename T>
-T get(const std::uint8_t* p) {
-  T v;
-  std::memcpy(&v, p, sizeof v);
-  return v;
-}
-template <typename T>
-void put(std::vector<std::uint8_t>& out, T v) {
-  const std::size_t at = out.size();
-  out.resize(at + sizeof v);
-  std::memcpy(out.data() + at, &v, sizeof v);
-}
+using bytes::get;
 
 }  // namespace
 
@@ -37,20 +27,20 @@ LaszipVlr LaszipVlr::for_format6(std::uint16_t extra_bytes) {
 std::vector<std::uint8_t> LaszipVlr::serialize() const {
   std::vector<std::uint8_t> out;
   out.reserve(kFixedSize + kItemSize * items.size());
-  put(out, static_cast<std::uint16_t>(compressor));
-  put(out, coder);
-  put(out, version_major);
-  put(out, version_minor);
-  put(out, version_revision);
-  put(out, options);
-  put(out, chunk_size);
-  put(out, special_evlr_count);
-  put(out, special_evlr_offset);
-  put(out, static_cast<std::uint16_t>(items.size()));
+  bytes::append(out, static_cast<std::uint16_t>(compressor));
+  bytes::append(out, coder);
+  bytes::append(out, version_major);
+  bytes::append(out, version_minor);
+  bytes::append(out, version_revision);
+  bytes::append(out, options);
+  bytes::append(out, chunk_size);
+  bytes::append(out, special_evlr_count);
+  bytes::append(out, special_evlr_offset);
+  bytes::append(out, static_cast<std::uint16_t>(items.size()));
   for (const LaszipItem& item : items) {
-    put(out, static_cast<std::uint16_t>(item.type));
-    put(out, item.size);
-    put(out, item.version);
+    bytes::append(out, static_cast<std::uint16_t>(item.type));
+    bytes::append(out, item.size);
+    bytes::append(out, item.version);
   }
   return out;
 }
