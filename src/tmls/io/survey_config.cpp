@@ -189,6 +189,7 @@ class Section {
 // unit slip (mm for m, a radian for a degree), never a trolley.
 constexpr double kMaxChainage_m = 1e7;          // 10,000 km
 constexpr double kMaxLeverArm_m = 5.0;          // per component; a trolley is ~2 m
+constexpr double kMaxOdometerLeverArm_m = 2.0;  // a wheel on a rail: |y| is half the gauge, well inside 2 m
 constexpr double kMaxInclinometerZero_deg = 10.0;
 constexpr double kMaxTimeOffset_s = 1e10;       // GPS seconds are ~1e9
 constexpr double kMaxOdometerTimeOffset_s = 60.0;  // a latency, not a time base
@@ -323,11 +324,8 @@ SurveyConfig read_survey_config(const fs::path& folder_or_toml, Feedback& feedba
     s.numbers_in("prism_lever_arm_m", v3, arm_lo, arm_hi, "m", kAxisNames);
     c.prism_lever_arm_body = Vec3(v3[0], v3[1], v3[2]);
     v3 = {c.odometer_lever_arm_body.x(), c.odometer_lever_arm_body.y(), c.odometer_lever_arm_body.z()};
-    s.numbers_in("odometer_lever_arm_m", v3, arm_lo, arm_hi, "m", kAxisNames);
-    for (std::size_t k = 0; k < 3; ++k)
-      if (std::abs(v3[k]) > 2.0)  // a wheel on a rail: |y| = half the gauge, well inside 2 m
-        s.fail_key(*s.find("odometer_lever_arm_m"), "odometer_lever_arm_m",
-                   fmt::format("element {} is {} m: out of range [-2, 2]", k + 1, v3[k]));
+    s.numbers_in("odometer_lever_arm_m", v3, {-kMaxOdometerLeverArm_m, -kMaxOdometerLeverArm_m, -kMaxOdometerLeverArm_m},
+                 {kMaxOdometerLeverArm_m, kMaxOdometerLeverArm_m, kMaxOdometerLeverArm_m}, "m", kAxisNames);
     c.odometer_lever_arm_body = Vec3(v3[0], v3[1], v3[2]);
     s.number_in("odometer_time_offset_s", c.odometer_time_offset_s, -kMaxOdometerTimeOffset_s,
                 kMaxOdometerTimeOffset_s);
