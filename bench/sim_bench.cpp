@@ -29,9 +29,7 @@ Setup& setup() {
 }
 
 // One thread: 8 profiles (a chunk) per iteration, in cruise.
-void BM_ScanChunkOneThread(benchmark::State& state) {
-  Setup& s = setup();
-  const ScanSimulator scanner(s.config, s.truth, s.tunnel, s.targets, {60.0, 260.0});
+void run_scan_chunks(benchmark::State& state, const ScanSimulator& scanner) {
   std::vector<LasPoint> points;
   std::uint64_t total = 0, first = 0;
   for (auto _ : state) {
@@ -42,6 +40,12 @@ void BM_ScanChunkOneThread(benchmark::State& state) {
     benchmark::DoNotOptimize(points.data());
   }
   state.counters["points_per_s"] = benchmark::Counter(static_cast<double>(total), benchmark::Counter::kIsRate);
+}
+
+void BM_ScanChunkOneThread(benchmark::State& state) {
+  Setup& s = setup();
+  const ScanSimulator scanner(s.config, s.truth, s.tunnel, s.targets, {60.0, 260.0});
+  run_scan_chunks(state, scanner);
 }
 BENCHMARK(BM_ScanChunkOneThread)->Unit(benchmark::kMillisecond);
 
@@ -91,16 +95,7 @@ void BM_ScanChunkRealistic(benchmark::State& state) {
   static const Tunnel tunnel(c.tunnel, truth.alignment());
   static const std::vector<MeasuredTarget> targets = place_and_measure_targets(c, truth, tunnel);
   const ScanSimulator scanner(c, truth, tunnel, targets, {60.0, 260.0});
-  std::vector<LasPoint> points;
-  std::uint64_t total = 0, first = 0;
-  for (auto _ : state) {
-    points.clear();
-    scanner.simulate(first, 8, points);
-    first = (first + 8) % (scanner.profile_count() - 8);
-    total += points.size();
-    benchmark::DoNotOptimize(points.data());
-  }
-  state.counters["points_per_s"] = benchmark::Counter(static_cast<double>(total), benchmark::Counter::kIsRate);
+  run_scan_chunks(state, scanner);
 }
 BENCHMARK(BM_ScanChunkRealistic)->Unit(benchmark::kMillisecond);
 

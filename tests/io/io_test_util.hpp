@@ -6,6 +6,9 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <vector>
+
+#include "tmls/io/byte_order.hpp"
 
 namespace tmls::test {
 
@@ -36,6 +39,22 @@ inline fs::path write_text(const fs::path& path, const std::string& text) {
   std::ofstream out(path, std::ios::binary);
   out << text;
   return path;
+}
+
+inline std::vector<std::uint8_t> read_bytes(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::vector<std::uint8_t>(std::istreambuf_iterator<char>(in), {});
+}
+
+inline void write_bytes(const fs::path& path, const std::vector<std::uint8_t>& bytes) {
+  std::ofstream out(path, std::ios::binary);
+  out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+}
+
+// The little-endian T at `offset` of a file's bytes.
+template <typename T>
+T at(const std::vector<std::uint8_t>& b, std::size_t offset) {
+  return bytes::get<T>(b.data() + offset);
 }
 
 inline std::string read_text(const fs::path& path) {

@@ -19,20 +19,9 @@ using ::testing::HasSubstr;
 
 const fs::path kSampleScan = fs::path(TMLS_TEST_DATA_DIR) / "samples/sample40/survey/scan.las";
 
-std::vector<std::uint8_t> read_bytes(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::vector<std::uint8_t>(std::istreambuf_iterator<char>(in), {});
-}
-void write_bytes(const fs::path& path, const std::vector<std::uint8_t>& bytes) {
-  std::ofstream out(path, std::ios::binary);
-  out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
-}
-template <typename T>
-T at(const std::vector<std::uint8_t>& b, std::size_t offset) {
-  T v;
-  std::memcpy(&v, b.data() + offset, sizeof(T));
-  return v;
-}
+using test::at;
+using test::read_bytes;
+using test::write_bytes;
 template <typename T>
 void set(std::vector<std::uint8_t>& b, std::size_t offset, T v) {
   std::memcpy(b.data() + offset, &v, sizeof(T));

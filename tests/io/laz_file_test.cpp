@@ -22,20 +22,9 @@ namespace fs = std::filesystem;
 using ::testing::AllOf;
 using ::testing::HasSubstr;
 
-std::vector<std::uint8_t> read_bytes(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::vector<std::uint8_t>(std::istreambuf_iterator<char>(in), {});
-}
-void write_bytes(const fs::path& path, const std::vector<std::uint8_t>& bytes) {
-  std::ofstream out(path, std::ios::binary);
-  out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
-}
-template <typename T>
-T at(const std::vector<std::uint8_t>& b, std::size_t offset) {
-  T v;
-  std::memcpy(&v, b.data() + offset, sizeof(T));
-  return v;
-}
+using test::at;
+using test::read_bytes;
+using test::write_bytes;
 
 // Profiles of a tunnel-like ring in a large grid, as the scanner sees them: 1000
 // points a turn, time rising, chainage constant within a profile.
