@@ -144,10 +144,8 @@ int main(int argc, char** argv) {
     }
   }
   std::printf("| scenario | seed | method | lateral mean mm | lateral max mm | vertical mean mm | vertical max mm | "
-              "along mean mm | along max mm | rms lat/sigma | rms vert/sigma | rejected | s0^2 |
-");
-  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|
-");
+              "along mean mm | along max mm | rms lat/sigma | rms vert/sigma | rejected | s0^2 |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   std::string label = every > 1 ? scenario + " (controls every " + std::to_string(every) + ")" : scenario;
   if (!config_file.empty()) label += " + " + fs::path(config_file).stem().string();
   std::map<std::string, std::vector<nav::DeviationStats>> all;
@@ -166,6 +164,7 @@ int main(int argc, char** argv) {
       }
       const auto d = nav::summarize(nav::compute_deviations(r.trajectory, s.truth));
       const Extra x = extra(r, s.truth);
+      if (std::getenv("TMLS_DEBUG")) std::fprintf(stderr, "dof %d s0 %.3f lo %.2f hi %.2f scaled %d scale %.3f crab %d %.3f +- %.3f\n", r.statistics.degrees_of_freedom, r.statistics.variance_factor, r.statistics.chi_square_lower, r.statistics.chi_square_upper, (int)r.statistics.sigmas_scaled, r.statistics.sigma_scale, (int)r.statistics.crab_per_curvature_m.estimated, r.statistics.crab_per_curvature_m.value, r.statistics.crab_per_curvature_m.sigma);
       row(label.c_str(), seed, nav::to_string(m), d, &x);
       all[nav::to_string(m)].push_back(d);
       extras[nav::to_string(m)].push_back(x);

@@ -97,14 +97,11 @@ TEST(AccuracySlow, Paper260mBothMethodsWithin3mmMeanAnd10mmMax) {
     EXPECT_GT(std::max(r.dr.lateral.max_abs, r.dr.vertical.max_abs), 0.02) << "the dead reckoning drifts";
   }
   // Consistency of the default method's covariance: the mean NEES per dof over 4
-  // runs should lie in the 95 % band of chi2(12)/12 (samples within a run are
-  // correlated). Since the solver was split into stages its sigmas are too small here
-  // (NEES/dof about 3.4): a known regression, printed and not asserted until the
-  // covariance is mended.
+  // runs lies in the 95 % band of chi2(12)/12 (samples within a run are correlated).
   const double nees_band = 1.96 * std::sqrt(2.0 / 12.0);
-  std::printf("paper-260m  mean NEES/dof default %.2f (95 %% band %.2f to %.2f)%s\n", nees_default,
-              1.0 - nees_band, 1.0 + nees_band,
-              std::fabs(nees_default - 1.0) <= nees_band ? "" : "  OUTSIDE THE BAND");
+  std::printf("paper-260m  mean NEES/dof default %.2f (95 %% band %.2f to %.2f)\n", nees_default, 1.0 - nees_band,
+              1.0 + nees_band);
+  EXPECT_NEAR(nees_default, 1.0, nees_band);
 }
 
 TEST(AccuracySlow, Metro2kmBothMethodsWithin5mmMean) {

@@ -31,17 +31,30 @@ Vec3 forward(double h, double p) { return Vec3(std::sin(h) * std::cos(p), std::c
 // The nonlinear model: the truth implied by the measured epochs and the error state
 // x at the first epoch, integrated with the dead reckoning's trapezoid; returns the
 // error state at the last epoch (dead reckoning - truth).
+// Wander correlations of the test (time, distance).
+constexpr double kWanderT = 30.0, kWanderD = 20.0;
+NoiseDensities wander_correlations() {
+  NoiseDensities q;
+  q.attitude_wander_correlation_s = kWanderT;
+  q.crab_wander_correlation_m = kWanderD;
+  return q;
+}
+
 VecE error_at_end(const std::vector<DeadReckoningEpoch>& ep, const VecE& x) {
   const DeadReckoningEpoch& a = ep.front();
+  auto phi = [&](const DeadReckoningEpoch& e) { return std::exp(-(e.time_s - a.time_s) / kWanderT); };
   auto heading_err = [&](const DeadReckoningEpoch& e) {
     return x(idx(E::heading)) - x(idx(E::gyro_z_bias)) * (e.time_s - a.time_s) +
-           x(idx(E::heading_scale)) * (e.heading_unwrapped - a.heading_unwrapped);
+           x(idx(E::heading_scale)) * (e.heading_unwrapped - a.heading_unwrapped) + x(idx(E::heading_wander)) * phi(e);
   };
   auto pitch_err = [&](const DeadReckoningEpoch& e) {
-    return x(idx(E::pitch)) - x(idx(E::gyro_y_bias)) * (e.time_s - a.time_s);
+    return x(idx(E::pitch)) - x(idx(E::gyro_y_bias)) * (e.time_s - a.time_s) + x(idx(E::pitch_wander)) * phi(e);
   };
-  auto f_true = [&](const DeadReckoningEpoch& e) {
-    return forward(e.attitude.heading - heading_err(e), e.attitude.pitch - pitch_err(e));
+  // The direction of travel: the true body heading less the crab, c * d(heading)/ds of
+  // the step plus the wander w_c exp(-S / D_c) at S metres from a (error_model.hpp).
+  auto f_true = [&](const DeadReckoningEpoch& e, double crab_rad, double S) {
+    const double gamma = crab_rad + x(idx(E::crab_wander)) * std::exp(-S / kWanderD);
+    return forward(e.attitude.heading - heading_err(e) - gamma, e.attitude.pitch - pitch_err(e));
   };
   // The true track-centre step from the wheel's (SPEC 2): the true wheel step
   // (1 + k) ds_w, less the true lever arm's rotation, y_true = y_declared - dy. The
@@ -54,12 +67,23 @@ VecE error_at_end(const std::vector<DeadReckoningEpoch>& ep, const VecE& x) {
     return (1.0 + x(idx(E::odometer_scale))) * c.wheel_step_m - theta.cross(lever_true).x();
   };
   Vec3 r_true = a.position_nav - x.head<3>();
-  for (std::size_t j = 1; j < ep.size(); ++j)
-    r_true += 0.5 * true_step(ep[j - 1], ep[j]) * (f_true(ep[j - 1]) + f_true(ep[j]));
+  double S = 0.0;
+  for (std::size_t j = 1; j < ep.size(); ++j) {
+    const double ds = ep[j].step_m;
+    const double crab =
+        ds != 0.0 ? x(idx(E::crab)) * (ep[j].heading_unwrapped - ep[j - 1].heading_unwrapped) / ds : 0.0;
+    const double S1 = S + std::abs(ds);
+    r_true += 0.5 * true_step(ep[j - 1], ep[j]) * (f_true(ep[j - 1], crab, S) + f_true(ep[j], crab, S1));
+    S = S1;
+  }
   VecE out = x;
   out.head<3>() = ep.back().position_nav - r_true;
-  out(idx(E::heading)) = heading_err(ep.back());
-  out(idx(E::pitch)) = pitch_err(ep.back());
+  out(idx(E::heading_wander)) = x(idx(E::heading_wander)) * phi(ep.back());
+  out(idx(E::pitch_wander)) = x(idx(E::pitch_wander)) * phi(ep.back());
+  out(idx(E::crab_wander)) = x(idx(E::crab_wander)) * std::exp(-S / kWanderD);
+  // The bias-driven parts alone: the wander is a state of its own.
+  out(idx(E::heading)) = heading_err(ep.back()) - out(idx(E::heading_wander));
+  out(idx(E::pitch)) = pitch_err(ep.back()) - out(idx(E::pitch_wander));
   return out;
 }
 
@@ -75,13 +99,13 @@ TEST(ErrorModel, TransitionMatchesNumericalDifferentiationOfTheDeadReckoning) {
   // 20 s of motion on the arc (epochs at 200 Hz), and a block across its start.
   for (auto [first, last] : {std::pair<std::size_t, std::size_t>{18000, 22000}, {14000, 17000}}) {
     const auto ep = epochs(s, first, last);
-    BlockIntegrator block;
+    BlockIntegrator block(wander_correlations());
     block.reset(ep.front());
     for (std::size_t j = 1; j < ep.size(); ++j) block.step(ep[j - 1], ep[j]);
     const MatE F = transition_matrix(block.sums());
     // Steps large enough that rounding over 4000 epochs stays below 1e-9 relative;
     // central differences cancel the second-order terms.
-    const VecE steps = (VecE() << 1e-3, 1e-3, 1e-3, 1e-4, 1e-4, 1e-6, 1e-4, 1e-4, 1e-6, 1e-3).finished();
+    const VecE steps = (VecE() << 1e-3, 1e-3, 1e-3, 1e-4, 1e-4, 1e-6, 1e-4, 1e-4, 1e-6, 1e-3, 1e-2, 1e-4, 1e-4, 1e-4).finished();
     for (int c = 0; c < kErrorStates; ++c) {
       VecE xp = VecE::Zero(), xm = VecE::Zero();
       xp(c) = steps(c);
@@ -91,7 +115,7 @@ TEST(ErrorModel, TransitionMatchesNumericalDifferentiationOfTheDeadReckoning) {
         EXPECT_NEAR(F(r, c), col(r), 1e-7 * (1.0 + std::abs(col(r)))) << "F(" << r << "," << c << ")";
     }
     // propagate_mean is F x without forming F.
-    const VecE x = (VecE() << 0.01, -0.02, 0.005, 3e-4, 1e-3, 5e-8, 2e-5, -3e-4, 2e-8, 0.05).finished();
+    const VecE x = (VecE() << 0.01, -0.02, 0.005, 3e-4, 1e-3, 5e-8, 2e-5, -3e-4, 2e-8, 0.05, 0.13, 1e-4, -1e-4, 7e-5).finished();
     EXPECT_LT((propagate_mean(block.sums(), x) - F * x).norm(), 1e-15);
   }
 }

@@ -68,6 +68,12 @@ struct SensorAccuracy {
   double odometer_scale = 0.00045;                                     // relative
   double inclinometer_static_rad = deg_to_rad(0.01);
   double odometer_slip_m_per_sqrt_m = 0.01 / 31.622776601683793;       // from odometer_slip_m_per_sqrt_km
+  // Gauss-Markov wander beyond bias and random walk (docs/estimator.md): the INS
+  // heading and pitch errors (in time) and the trolley's crab (in distance).
+  double attitude_wander_rad = deg_to_rad(0.005);                      // from attitude_wander_deg
+  double attitude_wander_correlation_s = 60.0;
+  double crab_wander_rad = deg_to_rad(0.004);                          // from crab_wander_deg
+  double crab_wander_correlation_m = 20.0;
   double control_point_m = 0.002;
 };
 

@@ -89,6 +89,7 @@ struct AdjustmentStatistics {
   EstimatedQuantity odometer_lever_arm_y_m;      // [calibration] odometer_lever_arm_m y
   EstimatedQuantity odometer_time_offset_s;      // [calibration] odometer_time_offset_s
   EstimatedQuantity scanner_time_offset_s;       // [calibration] scanner_time_offset_s
+  EstimatedQuantity crab_per_curvature_m;        // the trolley's crab per curvature (declared 0: none)
   std::vector<DetectedStep> steps;
   std::vector<Finding> findings;
   bool good() const {

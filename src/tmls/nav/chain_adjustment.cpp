@@ -60,6 +60,8 @@ int ChainAdjustment::iterate() {
         const VecX& x = current_[mi].x[chains_[mi].step_of_node(sites_[i].node)];
         if (models_[mi].has_state(ErrorState::heading)) h = x(models_[mi].col(ErrorState::heading));
         if (models_[mi].has_state(ErrorState::pitch)) p = x(models_[mi].col(ErrorState::pitch));
+        if (models_[mi].has_state(ErrorState::heading_wander)) h += x(models_[mi].col(ErrorState::heading_wander));
+        if (models_[mi].has_state(ErrorState::pitch_wander)) p += x(models_[mi].col(ErrorState::pitch_wander));
       }
       const double lever = sites_[i].lever_body.norm();
       change = std::max(change, lever * std::max(std::abs(h - lin_.heading[i]), std::abs(p - lin_.pitch[i])));

@@ -6,6 +6,7 @@
 #include "tmls/core/angles.hpp"
 #include "tmls/nav/dead_reckoning.hpp"
 #include "tmls/nav/error_model.hpp"
+#include "tmls/nav/filter_model.hpp"
 
 namespace tmls::nav {
 
@@ -47,7 +48,7 @@ void correction_pass(const SurveyConfig& config, const SurveyData& data, const S
   DeadReckoningStream dr(imu, data.odometer, R_parent_from_mounting(config.calibration.imu_mounting),
                          config.survey.grid_scale_factor, config.calibration.odometer_lever_arm_body,
                          config.calibration.odometer_time_offset_s);
-  BlockIntegrator block;
+  BlockIntegrator block(noise_densities(config, options));
   MovingAverageStream smoother(kind, window, n_epochs, 3);
   std::size_t node_k = 0;  // block from node_k to node_k + 1
   VecE x_a = states.x[0], mismatch = VecE::Zero();
@@ -100,8 +101,10 @@ void correction_pass(const SurveyConfig& config, const SurveyData& data, const S
                            e.step_per_lever_arm_y * x(idx(ErrorState::lever_arm_y));
     else
       chainage_distance += e.step_m;
-    const double vals[3] = {e.heading_unwrapped - x(idx(ErrorState::heading)),
-                            e.attitude.pitch - x(idx(ErrorState::pitch)), e.attitude.roll + roll_fix.at(e.time_s)};
+    // The attitude error is the sum of its bias-driven part and its wander.
+    const double vals[3] = {e.heading_unwrapped - x(idx(ErrorState::heading)) - x(idx(ErrorState::heading_wander)),
+                            e.attitude.pitch - x(idx(ErrorState::pitch)) - x(idx(ErrorState::pitch_wander)),
+                            e.attitude.roll + roll_fix.at(e.time_s)};
     if (grid.is_output(j)) {
       tr.time_s.push_back(e.time_s);
       tr.chainage_m.push_back(config.survey.start_chainage_m + dir * chainage_distance);

@@ -14,6 +14,10 @@ Vec3 J_forward_pitch(const Attitude& a) {
   return Vec3(-std::sin(a.heading) * std::sin(a.pitch), -std::cos(a.heading) * std::sin(a.pitch), std::cos(a.pitch));
 }
 
+BlockIntegrator::BlockIntegrator(const NoiseDensities& q)
+    : inv_T_w_(q.attitude_wander_correlation_s > 0.0 ? 1.0 / q.attitude_wander_correlation_s : 0.0),
+      inv_D_c_(q.crab_wander_correlation_m > 0.0 ? 1.0 / q.crab_wander_correlation_m : 0.0) {}
+
 void BlockIntegrator::reset(const DeadReckoningEpoch& node) {
   t_a_ = node.time_s;
   heading_a_ = node.heading_unwrapped;
@@ -34,10 +38,20 @@ void BlockIntegrator::step(const DeadReckoningEpoch& prev, const DeadReckoningEp
   s.J_pos_heading += w * (g0 + g1);
   s.J_pos_gyro_z -= w * (tau0 * g0 + tau1 * g1);      // dh(t) = dh_a - b_z tau
   s.J_pos_heading_scale += w * (dh0 * g0 + dh1 * g1);  // dh(t) = dh_a + s_h (h_m(t) - h_m(a))
+  s.J_pos_crab += 0.5 * (cur.heading_unwrapped - prev.heading_unwrapped) * (g0 + g1);  // crab: g c dh
   s.J_pos_pitch += w * (q0 + q1);
   s.J_pos_gyro_y -= w * (tau0 * q0 + tau1 * q1);       // dp(t) = dp_a - b_y tau
+  // Wander: the state at a decays along the block (error_model.hpp).
+  const double phi0 = std::exp(-tau0 * inv_T_w_), phi1 = std::exp(-tau1 * inv_T_w_);
+  const double S0 = s.distance_abs_m, S1 = S0 + std::abs(cur.step_m);
+  const double psi0 = std::exp(-S0 * inv_D_c_), psi1 = std::exp(-S1 * inv_D_c_);
+  s.J_pos_heading_wander += w * (phi0 * g0 + phi1 * g1);
+  s.J_pos_pitch_wander += w * (phi0 * q0 + phi1 * q1);
+  s.J_pos_crab_wander += w * (psi0 * g0 + psi1 * g1);
+  s.attitude_wander_decay = phi1;
+  s.crab_wander_decay = psi1;
   s.duration_s = tau1;
-  s.distance_abs_m += std::abs(cur.step_m);
+  s.distance_abs_m = S1;
   s.heading_change_rad = dh1;
 }
 
@@ -51,6 +65,13 @@ MatE transition_matrix(const BlockSums& s) {
   F.block<3, 1>(0, idx(E::pitch)) = s.J_pos_pitch;
   F.block<3, 1>(0, idx(E::gyro_y_bias)) = s.J_pos_gyro_y;
   F.block<3, 1>(0, idx(E::lever_arm_y)) = s.J_pos_lever_arm_y;
+  F.block<3, 1>(0, idx(E::crab)) = s.J_pos_crab;
+  F.block<3, 1>(0, idx(E::heading_wander)) = s.J_pos_heading_wander;
+  F.block<3, 1>(0, idx(E::pitch_wander)) = s.J_pos_pitch_wander;
+  F.block<3, 1>(0, idx(E::crab_wander)) = s.J_pos_crab_wander;
+  F(idx(E::heading_wander), idx(E::heading_wander)) = s.attitude_wander_decay;
+  F(idx(E::pitch_wander), idx(E::pitch_wander)) = s.attitude_wander_decay;
+  F(idx(E::crab_wander), idx(E::crab_wander)) = s.crab_wander_decay;
   F(idx(E::heading), idx(E::gyro_z_bias)) = -s.duration_s;
   F(idx(E::heading), idx(E::heading_scale)) = s.heading_change_rad;
   F(idx(E::pitch), idx(E::gyro_y_bias)) = -s.duration_s;
@@ -63,7 +84,12 @@ VecE propagate_mean(const BlockSums& s, const VecE& x) {
   y.head<3>() += s.J_pos_scale * x(idx(E::odometer_scale)) + s.J_pos_heading * x(idx(E::heading)) +
                  s.J_pos_gyro_z * x(idx(E::gyro_z_bias)) + s.J_pos_heading_scale * x(idx(E::heading_scale)) +
                  s.J_pos_pitch * x(idx(E::pitch)) + s.J_pos_gyro_y * x(idx(E::gyro_y_bias)) +
-                 s.J_pos_lever_arm_y * x(idx(E::lever_arm_y));
+                 s.J_pos_lever_arm_y * x(idx(E::lever_arm_y)) + s.J_pos_crab * x(idx(E::crab)) +
+                 s.J_pos_heading_wander * x(idx(E::heading_wander)) + s.J_pos_pitch_wander * x(idx(E::pitch_wander)) +
+                 s.J_pos_crab_wander * x(idx(E::crab_wander));
+  y(idx(E::heading_wander)) *= s.attitude_wander_decay;
+  y(idx(E::pitch_wander)) *= s.attitude_wander_decay;
+  y(idx(E::crab_wander)) *= s.crab_wander_decay;
   y(idx(E::heading)) += -s.duration_s * x(idx(E::gyro_z_bias)) + s.heading_change_rad * x(idx(E::heading_scale));
   y(idx(E::pitch)) += -s.duration_s * x(idx(E::gyro_y_bias));
   return y;
@@ -84,6 +110,24 @@ MatE process_noise(const BlockSums& s, const NoiseDensities& q) {
   };
   add_attitude_walk(idx(E::heading), s.J_pos_heading, q.heading_rad2_per_s);
   add_attitude_walk(idx(E::pitch), s.J_pos_pitch, q.pitch_rad2_per_s);
+  // Gauss-Markov wander w: var(w) = sigma^2 (1 - decay^2) exactly; its cross terms with
+  // the position to leading order, as a walk of density 2 sigma^2 / T over the block's
+  // length L (time for the attitude, distance for the crab):
+  //   cov(pos, w) = J q L / 2, var(pos) = J J' q L / 3.
+  auto add_wander = [&](int w, const Vec3& J, double sigma2, double decay, double correlation, double L) {
+    if (!(sigma2 > 0.0) || !(correlation > 0.0)) return;
+    const double qw = 2.0 * sigma2 / correlation;
+    Q(w, w) += sigma2 * (1.0 - decay * decay);
+    Q.block<3, 1>(0, w) += J * (qw * L / 2.0);
+    Q.block<1, 3>(w, 0) += J.transpose() * (qw * L / 2.0);
+    Q.block<3, 3>(0, 0) += J * J.transpose() * (qw * L / 3.0);
+  };
+  add_wander(idx(E::heading_wander), s.J_pos_heading_wander, q.attitude_wander_rad2, s.attitude_wander_decay,
+             q.attitude_wander_correlation_s, T);
+  add_wander(idx(E::pitch_wander), s.J_pos_pitch_wander, q.attitude_wander_rad2, s.attitude_wander_decay,
+             q.attitude_wander_correlation_s, T);
+  add_wander(idx(E::crab_wander), s.J_pos_crab_wander, q.crab_wander_rad2, s.crab_wander_decay,
+             q.crab_wander_correlation_m, S);
   // Odometer scale random walk per metre travelled, position coefficient J_pos_scale.
   {
     const int k = idx(E::odometer_scale);

@@ -17,8 +17,25 @@
 //   d(dh)/dt = -b_z + s_h dh_m/dt      (a z-gyro bias b_z about body up turns the
 //                                       clockwise heading back; s_h: heading scale factor)
 //   d(dp)/dt = -b_y                    (a y-gyro bias about body left lowers the nose)
-// and the odometer scale k is driven by distance; the lever-arm error dy is constant. Between two nodes a, b the
-// transition is composed exactly from the per-epoch steps (BlockIntegrator).
+// and the odometer scale k is driven by distance; the lever-arm error dy is constant.
+//
+// Crab: in a curve the trolley's body is not tangent to the track; its heading exceeds
+// the direction of travel by gamma = c kappa (kappa = d(heading)/ds, c in metres, the
+// crab per curvature). The dead reckoning integrates along the body's x axis, so a step
+// gains the error g gamma ds = g c d(heading): with the trapezoid,
+//
+//   dr(j) += 1/2 (g(j-1) + g(j)) (h(j) - h(j-1)) c .
+//
+// Wander (first-order Gauss-Markov, beyond bias and random walk): the INS heading and
+// pitch errors gain w_h, w_p with correlation time T_w, and the crab gains w_c with
+// correlation distance D_c. Over a block from node a,
+//
+//   w_h(t) = w_h(a) exp(-(t - t_a) / T_w),   w_c(s) = w_c(a) exp(-(s - s_a) / D_c),
+//
+// and they enter the steps as dh (w_h, w_c: direction g) and dp (w_p: direction q) do.
+//
+// Between two nodes a, b the transition is composed exactly from the per-epoch steps
+// (BlockIntegrator).
 #include <Eigen/Dense>
 
 #include "tmls/core/rotation.hpp"
@@ -39,6 +56,10 @@ enum class ErrorState : int {
   pitch,           // rad, measured - true
   gyro_y_bias,     // rad/s, about body left
   lever_arm_y,     // m, declared - true y of odometer_lever_arm_m
+  crab,            // m, crab per curvature: body heading - direction of travel = crab * curvature
+  heading_wander,  // rad, Gauss-Markov part of the heading error (in time)
+  pitch_wander,    // rad, Gauss-Markov part of the pitch error (in time)
+  crab_wander,     // rad, Gauss-Markov part of the crab (in distance)
   count
 };
 constexpr int kErrorStates = static_cast<int>(ErrorState::count);
@@ -52,7 +73,7 @@ enum class Horizontal : int { dN = 0, dE, scale, heading, gyro_z, count };
 enum class Vertical : int { dH = 0, pitch, gyro_y, count };
 // The default joint filter: the full error state in ErrorState order.
 enum class Joint : int { dE = 0, dN, dU, scale, heading, gyro_z, heading_scale, pitch, gyro_y, count };
-// ... and with the odometer lever arm where the curves make it observable.
+// ... and with the odometer lever arm and the crab where the curves make them observable.
 
 // Partial derivatives of a block of dead-reckoning steps from node a to the current
 // epoch, with respect to the error states at a (Jacobians named output-wrt-input).
@@ -67,10 +88,31 @@ struct BlockSums {
   Vec3 J_pos_pitch = Vec3::Zero();
   Vec3 J_pos_gyro_y = Vec3::Zero();
   Vec3 J_pos_lever_arm_y = Vec3::Zero();
+  Vec3 J_pos_crab = Vec3::Zero();
+  Vec3 J_pos_heading_wander = Vec3::Zero();
+  Vec3 J_pos_pitch_wander = Vec3::Zero();
+  Vec3 J_pos_crab_wander = Vec3::Zero();
+  double attitude_wander_decay = 1.0;  // exp(-T / T_w)
+  double crab_wander_decay = 1.0;      // exp(-S / D_c)
+};
+
+// Continuous noise densities and wander models (docs/estimator.md, from survey.toml [sensors]).
+struct NoiseDensities {
+  double heading_rad2_per_s = 0.0;     // angle random walk^2
+  double pitch_rad2_per_s = 0.0;       // angle random walk^2
+  double gyro_bias_rad2_per_s3 = 0.0;  // bias random walk
+  double odometer_scale_per_m = 0.0;   // scale random walk per metre travelled
+  double along_track_m2_per_m = 0.0;   // along-track position random walk (wheel slip) per metre travelled
+  double attitude_wander_rad2 = 0.0;   // steady variance of w_h and w_p
+  double attitude_wander_correlation_s = 60.0;  // T_w
+  double crab_wander_rad2 = 0.0;       // steady variance of w_c
+  double crab_wander_correlation_m = 20.0;      // D_c
 };
 
 class BlockIntegrator {
  public:
+  // The wander correlations of q shape the wander columns; the densities are not used.
+  explicit BlockIntegrator(const NoiseDensities& q = {});
   void reset(const DeadReckoningEpoch& node);
   // One trapezoid step prev -> cur (cur follows prev in the stream).
   void step(const DeadReckoningEpoch& prev, const DeadReckoningEpoch& cur);
@@ -78,6 +120,7 @@ class BlockIntegrator {
 
  private:
   double t_a_ = 0.0, heading_a_ = 0.0;
+  double inv_T_w_ = 0.0, inv_D_c_ = 0.0;
   BlockSums sums_;
 };
 
@@ -90,14 +133,6 @@ MatE transition_matrix(const BlockSums& s);
 // The same applied to a vector without forming Phi.
 VecE propagate_mean(const BlockSums& s, const VecE& x_a);
 
-// Continuous noise densities (docs/estimator.md, from survey.toml [sensors]).
-struct NoiseDensities {
-  double heading_rad2_per_s = 0.0;     // angle random walk^2
-  double pitch_rad2_per_s = 0.0;       // angle random walk^2
-  double gyro_bias_rad2_per_s3 = 0.0;  // bias random walk
-  double odometer_scale_per_m = 0.0;   // scale random walk per metre travelled
-  double along_track_m2_per_m = 0.0;   // along-track position random walk (wheel slip) per metre travelled
-};
 // Discrete process noise of a block (leading terms in its length, docs/estimator.md).
 MatE process_noise(const BlockSums& s, const NoiseDensities& q);
 

@@ -29,7 +29,7 @@ MatX FilterModel::select(const MatE& M) const {
 }
 
 std::vector<FilterModel> make_models(Method method, const SurveyConfig& config, const SolverOptions& options,
-                                     bool estimate_lever_arm_y) {
+                                     TurnStates turns) {
   using E = ErrorState;
   const SensorAccuracy& s = config.sensors;
   auto positive = [](double v, double fallback) { return v > 0.0 ? v : fallback; };
@@ -44,6 +44,10 @@ std::vector<FilterModel> make_models(Method method, const SurveyConfig& config, 
       {E::pitch, positive(s.level_alignment_rad, kFallbackPitchRad)},
       {E::gyro_y_bias, positive(s.gyro_bias_rad_per_s, kFallbackGyroBiasRadPerS)},
       {E::lever_arm_y, options.lever_arm_prior_sigma_m},
+      {E::crab, options.crab_prior_sigma_m},
+      {E::heading_wander, s.attitude_wander_rad},
+      {E::pitch_wander, s.attitude_wander_rad},
+      {E::crab_wander, s.crab_wander_rad},
   };
   auto model = [&](std::string name, std::vector<E> states, bool lever, bool pitch) {
     FilterModel m;
@@ -63,7 +67,13 @@ std::vector<FilterModel> make_models(Method method, const SurveyConfig& config, 
   } else {
     std::vector<E> joint = {E::east,        E::north,         E::up,    E::odometer_scale, E::heading,
                             E::gyro_z_bias, E::heading_scale, E::pitch, E::gyro_y_bias};
-    if (estimate_lever_arm_y) joint.push_back(E::lever_arm_y);
+    if (turns.lever_arm_y) joint.push_back(E::lever_arm_y);
+    if (turns.crab) joint.push_back(E::crab);
+    if (s.attitude_wander_rad > 0.0) {
+      joint.push_back(E::heading_wander);
+      joint.push_back(E::pitch_wander);
+    }
+    if (s.crab_wander_rad > 0.0) joint.push_back(E::crab_wander);
     models.push_back(model("joint", joint, true, true));
   }
   return models;
@@ -77,6 +87,10 @@ NoiseDensities noise_densities(const SurveyConfig& config, const SolverOptions& 
   q.gyro_bias_rad2_per_s3 = config.sensors.gyro_bias_rad_per_s * config.sensors.gyro_bias_rad_per_s / options.gyro_bias_walk_s;
   q.odometer_scale_per_m = config.sensors.odometer_scale * config.sensors.odometer_scale / options.odometer_scale_walk_m;
   q.along_track_m2_per_m = config.sensors.odometer_slip_m_per_sqrt_m * config.sensors.odometer_slip_m_per_sqrt_m;
+  q.attitude_wander_rad2 = config.sensors.attitude_wander_rad * config.sensors.attitude_wander_rad;
+  q.attitude_wander_correlation_s = config.sensors.attitude_wander_correlation_s;
+  q.crab_wander_rad2 = config.sensors.crab_wander_rad * config.sensors.crab_wander_rad;
+  q.crab_wander_correlation_m = config.sensors.crab_wander_correlation_m;
   return q;
 }
 
@@ -91,6 +105,7 @@ void site_rows(const FilterModel& m, const Site& s, const Vec3& anchor, double h
     }
     H = MatX::Zero(1, m.size());
     H(0, m.col(ErrorState::pitch)) = 1.0;
+    if (m.has_state(ErrorState::pitch_wander)) H(0, m.col(ErrorState::pitch_wander)) = 1.0;
     z = VecX::Constant(1, s.pitch_observed);
     R = MatX::Constant(1, 1, s.pitch_sigma * s.pitch_sigma);
     return;
@@ -110,6 +125,8 @@ void site_rows(const FilterModel& m, const Site& s, const Vec3& anchor, double h
   if (m.lever_arm_terms) {
     H3.col(idx(ErrorState::heading)) = J_h;
     H3.col(idx(ErrorState::pitch)) = J_p;
+    H3.col(idx(ErrorState::heading_wander)) = J_h;  // the attitude error is the sum of both parts
+    H3.col(idx(ErrorState::pitch_wander)) = J_p;
     z3 += J_h * heading_lin + J_p * pitch_lin;
   }
   Vec3 mask;

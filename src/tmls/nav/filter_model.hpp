@@ -41,9 +41,15 @@ struct FilterModel {
   MatX select(const MatE& M) const;
 };
 
+// States that only the track's turns make observable, added to the joint filter.
+struct TurnStates {
+  bool lever_arm_y = false;  // the odometer lever arm's y
+  bool crab = false;         // the crab per curvature
+};
+
 // Han 2022 eq. 24 (paper: horizontal and vertical) or the joint default filter.
 std::vector<FilterModel> make_models(Method method, const SurveyConfig& config, const SolverOptions& options,
-                                     bool estimate_lever_arm_y);
+                                     TurnStates turns = {});
 
 // Continuous noise densities from survey.toml [sensors] (docs/estimator.md section 3).
 NoiseDensities noise_densities(const SurveyConfig& config, const SolverOptions& options);

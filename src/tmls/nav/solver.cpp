@@ -77,7 +77,11 @@ const std::vector<StateOutput>& state_outputs() {
                                                 {ErrorState::heading_scale, "heading_scale_ppm", 1e6},
                                                 {ErrorState::pitch, "pitch_error_deg", deg},
                                                 {ErrorState::gyro_y_bias, "gyro_y_bias_deg_per_h", deg * 3600.0},
-                                                {ErrorState::lever_arm_y, "odometer_lever_arm_y_error_m", 1.0}};
+                                                {ErrorState::lever_arm_y, "odometer_lever_arm_y_error_m", 1.0},
+                                                {ErrorState::crab, "crab_per_curvature_m", 1.0},
+                                                {ErrorState::heading_wander, "heading_wander_deg", deg},
+                                                {ErrorState::pitch_wander, "pitch_wander_deg", deg},
+                                                {ErrorState::crab_wander, "crab_wander_deg", deg}};
   return outs;
 }
 
@@ -104,7 +108,7 @@ FirstPass first_pass(const SurveyConfig& config, const SurveyData& data, const S
   DeadReckoningStream dr(imu, data.odometer, R_parent_from_mounting(config.calibration.imu_mounting),
                          config.survey.grid_scale_factor, config.calibration.odometer_lever_arm_body,
                          config.calibration.odometer_time_offset_s);
-  BlockIntegrator block;
+  BlockIntegrator block(noise_densities(config, options));
   std::size_t next_site = 0, span_k = 0;
   std::vector<StaticTilt>& tilts = obs.tilts;
   while (dr.next()) {
@@ -228,10 +232,13 @@ SolverResult solve_trajectory(const SurveyConfig& config, const SurveyData& data
 
   // The adjustment on the chain of observation nodes.
   const NoiseDensities q = noise_densities(config, options);
-  // The odometer lever arm is observable through the heading change (error_model.hpp).
-  const bool estimate_lever_arm_y = options.method == Method::Default &&
-                                    fp.heading_max - fp.heading_min >= options.lever_arm_min_heading_change_rad;
-  const std::vector<FilterModel> models = make_models(options.method, config, options, estimate_lever_arm_y);
+  // The odometer lever arm and the crab are observable through the heading change
+  // (error_model.hpp).
+  const double turn = fp.heading_max - fp.heading_min;
+  TurnStates turns;
+  turns.lever_arm_y = options.method == Method::Default && turn >= options.lever_arm_min_heading_change_rad;
+  turns.crab = options.method == Method::Default && turn >= options.crab_min_heading_change_rad;
+  const std::vector<FilterModel> models = make_models(options.method, config, options, turns);
   for (const auto& [id, reason] : obs.rejected) result.rejected_controls.push_back({id, reason});
   ChainAdjustment adj(models, nodes, sites, q, options);
   NodeStates states;
@@ -253,7 +260,11 @@ SolverResult solve_trajectory(const SurveyConfig& config, const SurveyData& data
     if (adj.control_labels().size() < 3) warn("fewer than 3 controls: gross errors in the controls cannot be detected");
     fill_statistics(adj, sites, config, result.statistics, warn);
     AdjustmentStatistics& st = result.statistics;
-    if (st.available && st.degrees_of_freedom >= options.min_dof_sigma_scaling && !st.variance_factor_in_bounds) {
+    // Scaled up only: a factor below its bound over a few degrees of freedom is as
+    // often chance or a pessimistic prior as a real over-estimate, and shrinking the
+    // sigmas on it makes them too small (docs/estimator.md section 10).
+    if (st.available && st.degrees_of_freedom >= options.min_dof_sigma_scaling && !st.variance_factor_in_bounds &&
+        st.variance_factor * st.degrees_of_freedom > st.chi_square_upper) {
       st.sigmas_scaled = true;
       st.sigma_scale = std::sqrt(st.variance_factor);
     }
@@ -327,6 +338,15 @@ SolverResult solve_trajectory(const SurveyConfig& config, const SurveyData& data
         warn(fmt::format("odometer lever arm: y = {:.3f} m +- {:.3f} m from the controls, {:.3f} m declared in "
                          "[calibration] odometer_lever_arm_m",
                          lever.value, lever.sigma, lever.declared));
+    }
+    // The crab per curvature (a constant state; none declared).
+    EstimatedQuantity& crab = result.statistics.crab_per_curvature_m;
+    for (std::size_t mi = 0; mi < models.size(); ++mi) {
+      const int c = models[mi].col(ErrorState::crab);
+      if (c < 0) continue;
+      crab.estimated = true;
+      crab.value = grid_x[mi][0](c);
+      crab.sigma = std::sqrt(std::max(grid_P[mi][0](c, c), 0.0));
     }
   }
   grid_x.clear();

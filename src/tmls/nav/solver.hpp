@@ -29,11 +29,14 @@ struct SolverOptions {
   double odometer_scale_walk_m = 1000.0;  // the scale may wander by its sigma over this distance
   double gyro_bias_walk_s = 3600.0;   // the biases may wander by their sigma over this time
   double lever_arm_prior_sigma_m = 0.5;   // default method: prior of the odometer lever arm's y correction
+  double crab_prior_sigma_m = 0.3;        // default method: prior of the crab per curvature (docs/estimator.md)
   double lever_arm_min_heading_change_rad = 0.349066;  // 20 deg: estimate the lever arm's y from this turn on
+  double crab_min_heading_change_rad = 0.0872665;      // 5 deg: estimate the crab from this turn on
   double gross_error_probability = 0.999;  // chi-square bound of the innovation and leave-one-out tests
   double secondary_threshold_m = 1.0e-4;   // secondary filtering stops below this change
   // The trajectory sigmas are scaled by sqrt(variance factor) when the adjustment has
-  // at least this redundancy and the factor lies outside its chi-square bounds.
+  // at least this redundancy and the factor lies above its chi-square upper bound
+  // (never scaled down).
   int min_dof_sigma_scaling = 8;
   int max_iterations = 10;
   bool validate(std::string* error) const;

@@ -109,6 +109,8 @@ SyntheticSurvey make_synthetic_survey(const SyntheticOptions& o) {
   cfg.sensors.odometer_scale = 4.5e-4;
   cfg.sensors.inclinometer_static_rad = deg_to_rad(0.01);
   cfg.sensors.control_point_m = 0.002;
+  cfg.sensors.attitude_wander_rad = 0.0;  // the synthetic survey has no wander
+  cfg.sensors.crab_wander_rad = 0.0;
 
   const Mat3 R_body_imu = R_parent_from_mounting(o.imu_mounting);
   const auto n_imu = static_cast<std::size_t>(std::floor(duration * o.imu_rate_hz)) + 1;

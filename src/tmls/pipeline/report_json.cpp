@@ -89,6 +89,77 @@ json targets_json(const TargetTable& t, const nav::SolverResult& nav, const scan
           {"unmatched_clusters", ex.unmatched.size()}};
 }
 
+
+json estimated_json(const nav::EstimatedQuantity& q) {
+  return {{"estimated", q.estimated},
+          {"declared", number_or_null(q.declared)},
+          {"value", number_or_null(q.value)},
+          {"sigma", number_or_null(q.sigma, q.estimated)},
+          {"significant", q.significant()}};
+}
+
+// docs/formats.md "report.json: adjustment"; docs/estimator.md section 10.
+json adjustment_json(const nav::AdjustmentStatistics& st) {
+  const bool a = st.available;
+  const double dof = st.degrees_of_freedom > 0 ? static_cast<double>(st.degrees_of_freedom) : 0.0;
+  json controls = json::array();
+  for (const nav::ControlResidual& c : st.controls) {
+    controls.push_back({{"id", c.id},
+                        {"time_s", number_or_null(c.time_s)},
+                        {"chainage_m", number_or_null(c.chainage_m)},
+                        {"distance_m", number_or_null(c.distance_m)},
+                        {"heading_change_rad", number_or_null(c.heading_change_rad)},
+                        {"east_m", number_or_null(c.residual_nav.x())},
+                        {"north_m", number_or_null(c.residual_nav.y())},
+                        {"height_m", number_or_null(c.residual_nav.z())},
+                        {"along_m", number_or_null(c.along_m)},
+                        {"lateral_m", number_or_null(c.lateral_m)},
+                        {"vertical_m", number_or_null(c.vertical_m)},
+                        {"normalised", number_or_null(c.normalised)},
+                        {"chi_square", number_or_null(c.chi_square)},
+                        {"dof", c.dof},
+                        {"rejected", c.rejected}});
+  }
+  json steps = json::array();
+  for (const nav::DetectedStep& s : st.steps) {
+    const bool slip = s.kind == nav::DetectedStep::Kind::WheelSlip;
+    json j = {{"kind", slip ? "wheel_slip" : "heading_step"},
+              {"time_s", number_or_null(s.time_s)},
+              {"chainage_m", number_or_null(s.chainage_m)}};
+    if (slip) {
+      j["size_m"] = number_or_null(s.size);
+      j["sigma_m"] = number_or_null(s.sigma);
+    } else {
+      j["size_deg"] = number_or_null(rad_to_deg(s.size));
+      j["sigma_deg"] = number_or_null(rad_to_deg(s.sigma));
+    }
+    steps.push_back(j);
+  }
+  json findings = json::array();
+  for (const nav::Finding& f : st.findings)
+    findings.push_back({{"cause", nav::to_string(f.cause)}, {"bad", f.bad}, {"words", f.words}});
+  return {{"available", a},
+          {"variance_factor", number_or_null(st.variance_factor, a)},
+          {"degrees_of_freedom", st.degrees_of_freedom},
+          {"probability", st.probability},
+          {"chi_square_lower", number_or_null(st.chi_square_lower, a)},
+          {"chi_square_upper", number_or_null(st.chi_square_upper, a)},
+          {"variance_factor_lower", number_or_null(dof > 0 ? st.chi_square_lower / dof : 0.0, a && dof > 0)},
+          {"variance_factor_upper", number_or_null(dof > 0 ? st.chi_square_upper / dof : 0.0, a && dof > 0)},
+          {"variance_factor_in_bounds", st.variance_factor_in_bounds},
+          {"sigmas_scaled", st.sigmas_scaled},
+          {"sigma_scale", st.sigma_scale},
+          {"controls", controls},
+          {"calibration",
+           {{"odometer_lever_arm_y_m", estimated_json(st.odometer_lever_arm_y_m)},
+            {"odometer_time_offset_s", estimated_json(st.odometer_time_offset_s)},
+            {"scanner_time_offset_s", estimated_json(st.scanner_time_offset_s)},
+            {"crab_per_curvature_m", estimated_json(st.crab_per_curvature_m)}}},
+          {"steps", steps},
+          {"findings", findings},
+          {"good", st.good()}};
+}
+
 }  // namespace
 
 void write_report_json(const std::filesystem::path& path, const ReportInputs& in, const ProcessOptions& options) {
@@ -112,6 +183,7 @@ void write_report_json(const std::filesystem::path& path, const ReportInputs& in
   j["iterations"] = in.nav.iterations;
   j["trajectory"] = trajectory_json(in.evaluation);
   j["targets"] = targets_json(in.targets, in.nav, in.extraction);
+  j["adjustment"] = adjustment_json(in.nav.statistics);
   json filtered = json::object();
   for (const auto& [reason, n] : in.cloud.filtered) filtered[reason] = n;
   j["points"] = {{"in", in.cloud.points_in}, {"out", in.cloud.points_out}, {"filtered", filtered}};

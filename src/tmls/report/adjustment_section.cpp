@@ -201,6 +201,7 @@ void adjustment_section(std::string& h, const json& report) {
     quantity_row(h, cal.value("odometer_lever_arm_y_m", json()), "odometer lever arm y", "mm", 1000.0, 1);
     quantity_row(h, cal.value("odometer_time_offset_s", json()), "odometer time offset", "ms", 1000.0, 1);
     quantity_row(h, cal.value("scanner_time_offset_s", json()), "scanner time offset", "ms", 1000.0, 1);
+    quantity_row(h, cal.value("crab_per_curvature_m", json()), "trolley crab per curvature", "mm", 1000.0, 0);
     h += "</table>\n";
   }
 

@@ -181,6 +181,10 @@ SurveyConfig survey_config(const ScenarioConfig& c, const InjectedErrors& e, con
   s.sensors.odometer_scale = c.odometer.scale_error_sigma;
   s.sensors.inclinometer_static_rad = c.inclinometer.noise_rad;
   s.sensors.control_point_m = 0.002;
+  s.sensors.attitude_wander_rad = c.imu.attitude_wander_sigma_rad;
+  s.sensors.attitude_wander_correlation_s = c.imu.attitude_wander_correlation_s;
+  s.sensors.crab_wander_rad = c.trolley.crab_wander_sigma_rad;
+  s.sensors.crab_wander_correlation_m = c.trolley.crab_wander_correlation_m;
   s.targets.diameter_m = 0.15;
   s.targets.min_intensity = 50000;
   return s;
