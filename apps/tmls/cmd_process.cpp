@@ -19,6 +19,7 @@ struct ProcessArgs {
   bool no_html = false;
   bool unrolled = false;
   bool unreferenced = false;
+  std::string format = "las";
   double tile_m = 50.0;
   int survey_number = 1;
 };
@@ -70,6 +71,9 @@ void add_process_command(CLI::App& app, Context& ctx) {
   cmd->add_flag("--no-roll-correction", args->no_roll, "Leave the roll as the INS gives it");
   cmd->add_option("--tile-length", args->tile_m, "Tile length along the chainage, m")->capture_default_str();
   cmd->add_flag("--unrolled", args->unrolled, "Also write the unrolled cloud (x = chainage)");
+  cmd->add_option("--format", args->format, "Tile format: las, or laz (LASzip-compressed, docs/formats.md#laz)")
+      ->check(CLI::IsMember({"las", "laz"}))
+      ->capture_default_str();
   cmd->add_flag("--no-cloud", args->no_cloud, "Trajectory and targets only");
   cmd->add_flag("--no-html", args->no_html, "Do not write report.html");
   cmd->add_flag("--unreferenced", args->unreferenced,
@@ -90,6 +94,7 @@ void add_process_command(CLI::App& app, Context& ctx) {
     o.solver.correct_roll = !args->no_roll;
     o.tile_length_m = args->tile_m;
     o.unrolled = args->unrolled;
+    o.laz = args->format == "laz";
     o.write_cloud = !args->no_cloud;
     o.write_html = !args->no_html;
     o.unreferenced = args->unreferenced;

@@ -19,7 +19,8 @@ std::vector<Tile> list_tiles(const fs::path& out_dir) {
   if (!fs::is_directory(cloud)) throw InputError(cloud.string(), 0, "", "no such folder (the tiles of `tmls process`)");
   std::vector<Tile> tiles;
   for (const auto& entry : fs::directory_iterator(cloud)) {
-    if (!entry.is_regular_file() || entry.path().extension() != ".las") continue;
+    const std::string ext = entry.path().extension().string();
+    if (!entry.is_regular_file() || (ext != ".las" && ext != ".laz")) continue;  // LAS or LAZ tiles
     const std::string stem = entry.path().stem().string();
     double start = 0.0;
     try {

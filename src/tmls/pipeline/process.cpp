@@ -215,6 +215,7 @@ ProcessSummary run_process(const ProcessOptions& options, Feedback& outer_feedba
     cloud_options.drop_outside_trajectory = true;  // counted under "outside_trajectory", never placed
     cloud_options.tile_length_m = options.tile_length_m;
     cloud_options.unrolled = options.unrolled;
+    cloud_options.laz = options.laz;
     cloud_options.point_source_id = options.survey_number;
     cloud = scan::write_point_cloud(config, trajectory, cloud_options, feedback);
     cl_clock.done(static_cast<double>(cloud.points_in));

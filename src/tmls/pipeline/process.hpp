@@ -21,6 +21,7 @@ struct ProcessOptions {
   nav::SolverOptions solver;
   double tile_length_m = 50.0;
   bool unrolled = false;               // also write the unrolled cloud
+  bool laz = false;                    // tiles as LAZ (.laz) instead of LAS (.las)
   bool write_cloud = true;             // false: trajectory and targets only
   bool write_html = true;
   std::uint16_t survey_number = 1;     // LAS point source id

@@ -231,10 +231,10 @@ OutputFolder read_output_folder(const fs::path& dir, std::size_t max_rows) {
   } else {
     for (const auto& entry : fs::directory_iterator(cloud, ec)) {
       const auto ext = entry.path().extension().string();
-      if (entry.is_regular_file() && (ext == ".las" || ext == ".LAS")) out.tiles.push_back(entry.path());
+      if (entry.is_regular_file() && (ext == ".las" || ext == ".LAS" || ext == ".laz" || ext == ".LAZ")) out.tiles.push_back(entry.path());
     }
     std::sort(out.tiles.begin(), out.tiles.end());
-    if (out.tiles.empty()) problem("cloud/", "no LAS tiles");
+    if (out.tiles.empty()) problem("cloud/", "no LAS or LAZ tiles");
   }
   return out;
 }

@@ -137,7 +137,11 @@ class TileSet {
     bool on_disk = false;
   };
 
-  std::filesystem::path path(std::int64_t index) const { return folder_ / tile_file_name(index, tile_length_m_); }
+  std::filesystem::path path(std::int64_t index) const {
+    std::filesystem::path p = folder_ / tile_file_name(index, tile_length_m_);
+    if (options_.laz) p.replace_extension(".laz");
+    return p;
+  }
 
   void open(std::int64_t index, Tile& tile) {
     if (open_ >= max_open_) {
@@ -208,6 +212,7 @@ CloudResult write_point_cloud(const SurveyConfig& config, const Trajectory& traj
   writer_options.wkt = config.survey.crs_wkt;  // OGC WKT 1 from PROJ (io/survey_crs.hpp)
   writer_options.chainage_extra_bytes = true;
   writer_options.generating_software = "TMLS";
+  writer_options.laz = options.laz;
   const std::filesystem::path cloud_dir = options.out_dir / "cloud";
   std::filesystem::create_directories(cloud_dir);
   TileSet tiles(cloud_dir, writer_options, options.tile_length_m, static_cast<std::size_t>(options.max_open_tiles));

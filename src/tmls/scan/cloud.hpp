@@ -34,6 +34,7 @@ struct CloudOptions {
   // Tile writers open at once (~2.5 MB each); a closed tile that is entered again
   // (backing up, out and back) is copied into a new writer (CloudResult::tiles_reopened).
   int max_open_tiles = 8;
+  bool laz = false;                    // tiles as LAZ (.laz, docs/formats.md#laz) instead of LAS
   bool validate(std::string* error) const;
 };
 
