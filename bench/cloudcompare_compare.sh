@@ -1,29 +1,40 @@
 #!/usr/bin/env bash
-# Georeferencing throughput side by side, in one run:
-#   TMLS   write_point_cloud on a 24 M point paper-260m survey (read scan.las, every
-#          point with its own pose, chainage tiles LAS 1.4 format 6 + chainage bytes);
-#   CloudCompare  one static rigid transform of the same points (binary PLY in and
-#          out: this Debian build of CloudCompare has no LAS support);
-#   cp     of the scan's bytes: the I/O floor.
-# Each is run 3 times, interleaved, after `sync`, page cache warm; the best of each
-# is reported, with peak memory (/usr/bin/time). Also `tmls process` of the survey
-# when the CLI has it.
-#
-# CloudCompare (Debian package `cloudcompare`) is a benchmark-only tool: nothing in
-# TMLS builds, links or tests against it, and scripts/install-deps does not list it.
-# Run headless: QT_QPA_PLATFORM=offscreen, -SILENT, -AUTO_SAVE OFF.
+# The whole survey against the speed of the disk, in one paired run:
+#   tmls process          the whole chain on a 24 M point paper-260m survey with its
+#                         targets extracted from the scan, report included;
+#   tmls process --no-html
+#   CloudCompare          one static rigid transform of the same points (binary PLY in
+#                         and out, its fastest path: this Debian build has no LAS);
+#   cp                    of scan.las: the I/O floor.
+# The commands run in turn, round after round (A B C D A B C D ...), page cache warm, so
+# that a drift of the machine's speed hits all of them alike. Each figure is the
+# minimum over the rounds (the least disturbed run), with the median beside it; the
+# ratios are of the minima. Wall time, CPU time (user + sys) and peak memory are from
+# /usr/bin/time. The machine's load (uptime) is printed before and after: on a busy
+# machine read the CPU seconds and the ratios, not the wall times.
 #
 #   bash bench/cloudcompare_compare.sh [BUILD/bin/tmls]   (bench/run-all passes the tmls path)
-#   TMLS_SCAN_BENCH_DATA=DIR keeps the prepared survey in DIR between runs.
+#   TMLS_SCAN_BENCH_DATA=DIR   keeps the prepared survey in DIR between runs
+#   TMLS_BENCH_ROUNDS=N        rounds (default 3)
+#
+# CloudCompare (Debian package `cloudcompare`) is a benchmark-only tool: nothing in
+# TMLS builds, links or tests against it, and scripts/install-deps does not install it.
+# Without it the comparison says so and runs TMLS and cp only. It runs headless:
+# QT_QPA_PLATFORM=offscreen, -SILENT, -AUTO_SAVE OFF.
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 tmls="${1:-$here/build/bin/tmls}"
 bin=$(dirname "$tmls")
 bench="$bin/scan_bench"
-[ -x "$bench" ] || { echo "cloudcompare_compare: $bench is not built" >&2; exit 1; }
-command -v /usr/bin/time >/dev/null || { echo "cloudcompare_compare: needs /usr/bin/time (package time)" >&2; exit 1; }
+rounds="${TMLS_BENCH_ROUNDS:-3}"
+[ -x "$tmls" ] || { echo "cloudcompare_compare: $tmls is not built" >&2; exit 1; }
+[ -x "$bench" ] || { echo "cloudcompare_compare: $bench is not built (it prepares the survey)" >&2; exit 1; }
+[ -x /usr/bin/time ] || { echo "cloudcompare_compare: needs /usr/bin/time (Debian package time)" >&2; exit 1; }
 have_cc=1
-command -v CloudCompare >/dev/null || { echo "cloudcompare_compare: CloudCompare not installed; TMLS and cp only" >&2; have_cc=0; }
+if ! command -v CloudCompare >/dev/null; then
+  echo "cloudcompare_compare: CloudCompare is not installed (Debian package cloudcompare): TMLS and cp only" >&2
+  have_cc=0
+fi
 
 if [ -n "${TMLS_SCAN_BENCH_DATA:-}" ]; then
   data="$TMLS_SCAN_BENCH_DATA"
@@ -39,63 +50,86 @@ las="$data/survey/scan.las"
 ply="$data/scan.ply"
 work="$data/run"
 export QT_QPA_PLATFORM=offscreen
+timing="$work/timing"
 
-warm() { cat "$las" "$ply" > /dev/null; }
-# best_of VAR SECONDS: keeps the smaller.
-best() { if [ -z "${!1}" ] || [ "$(echo "$2 < ${!1}" | bc -l)" = 1 ]; then printf -v "$1" '%s' "$2"; fi; }
+# run NAME COMMAND...: one timed run; appends "wall cpu peak_kb" to $work/NAME.runs.
+run() {
+  local name=$1
+  shift
+  rm -rf "$work/out"
+  mkdir -p "$work/out"
+  cat "$las" "$ply" > /dev/null 2>&1 || true  # page cache warm for everyone
+  if ! /usr/bin/time -o "$timing" -f "%e %U %S %M" "$@" > "$work/$name.log" 2>&1; then
+    echo "cloudcompare_compare: $name failed:" >&2
+    tail -5 "$work/$name.log" >&2
+    exit 1
+  fi
+  awk '{ printf "%s %.2f %s\n", $1, $2 + $3, $4 }' "$timing" >> "$work/$name.runs"
+  rm -rf "$work/out"
+}
 
-tm_s=""; tm_mb=""; cc_s=""; cc_mb=""; cp_s=""; points=""
-for round in 1 2 3; do
-  rm -rf "$work"; mkdir -p "$work"; sync; warm
-  t0=$(date +%s.%N); cp "$las" "$work/copy.las"; t1=$(date +%s.%N)
-  best cp_s "$(echo "$t1 - $t0" | bc -l)"
-  rm -f "$work/copy.las"; sync
+# stat NAME COLUMN: "min median" of a column (1 wall, 2 cpu, 3 peak kB) over the runs.
+stat() {
+  sort -g -k"$2","$2" "$work/$1.runs" | awk -v c="$2" '{ v[NR] = $c } END {
+    m = (NR % 2) ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2; print v[1], m }'
+}
 
-  line=$(/usr/bin/time -f "TIME %e %M" "$bench" cloud "$data" "$work/tmls" 2>&1)
-  points=$(echo "$line" | sed -n 's/^points \([0-9]*\) .*/\1/p')
-  s=$(echo "$line" | sed -n 's/^points [0-9]* seconds \([0-9.]*\) .*/\1/p')
-  mb=$(echo "$line" | sed -n 's/^TIME [0-9.]* \([0-9]*\)$/\1/p')
-  best tm_s "$s"; tm_mb=$(( mb / 1024 ))
-  rm -rf "$work/tmls"; sync
-
+rm -rf "$work"
+mkdir -p "$work"
+names="process no_html cp"
+[ "$have_cc" = 1 ] && names="process no_html cloudcompare cp"
+load_before=$(uptime)
+for ((round = 1; round <= rounds; ++round)); do
+  run process "$tmls" --quiet process "$data/survey" --out "$work/out/process"
+  run no_html "$tmls" --quiet process "$data/survey" --out "$work/out/process" --no-html
   if [ "$have_cc" = 1 ]; then
-    ( cd "$work" && /usr/bin/time -f "TIME %e %M" CloudCompare -SILENT -AUTO_SAVE OFF -NO_TIMESTAMP -O "$ply" \
-        -APPLY_TRANS "$data/matrix.txt" -C_EXPORT_FMT PLY -PLY_EXPORT_FMT BINARY_LE -SAVE_CLOUDS FILE "$work/cc.ply" \
-        > "$work/cc.log" 2>&1 ) || { echo "CloudCompare failed:"; tail -5 "$work/cc.log"; exit 1; }
-    s=$(sed -n 's/^TIME \([0-9.]*\) \([0-9]*\)$/\1/p' "$work/cc.log")
-    mb=$(sed -n 's/^TIME \([0-9.]*\) \([0-9]*\)$/\2/p' "$work/cc.log")
-    best cc_s "$s"; cc_mb=$(( mb / 1024 ))
-    rm -f "$work/cc.ply"; sync
+    run cloudcompare sh -c "cd '$work/out' && exec CloudCompare -SILENT -AUTO_SAVE OFF -NO_TIMESTAMP -O '$ply' \
+      -APPLY_TRANS '$data/matrix.txt' -C_EXPORT_FMT PLY -PLY_EXPORT_FMT BINARY_LE -SAVE_CLOUDS FILE '$work/out/cc.ply'"
   fi
+  run cp cp "$las" "$work/out/copy.las"
 done
+load_after=$(uptime)
 
-las_mb=$(( $(stat -c %s "$las") / 1000000 ))
-ply_mb=$(( $(stat -c %s "$ply") / 1000000 ))
-echo "georeferencing, ${points} points (paper-260m, $(nproc) cores), best of 3 interleaved runs"
-printf '  %-34s %7.2f s  %6.2f M points/s  peak %5s MB\n' "TMLS point cloud (LAS ${las_mb} MB in)" \
-  "$tm_s" "$(echo "$points / $tm_s / 1000000" | bc -l)" "$tm_mb"
-if [ "$have_cc" = 1 ]; then
-  printf '  %-34s %7.2f s  %6.2f M points/s  peak %5s MB\n' "CloudCompare -APPLY_TRANS (PLY ${ply_mb} MB)" \
-    "$cc_s" "$(echo "$points / $cc_s / 1000000" | bc -l)" "$cc_mb"
-fi
-printf '  %-34s %7.2f s  %6.2f M points/s\n' "cp of scan.las (I/O floor)" "$cp_s" "$(echo "$points / $cp_s / 1000000" | bc -l)"
-if [ "$have_cc" = 1 ]; then
-  printf '  TMLS / CloudCompare speed: %.2fx\n' "$(echo "$cc_s / $tm_s" | bc -l)"
-fi
-printf '  TMLS time / cp time:       %.2fx\n' "$(echo "$tm_s / $cp_s" | bc -l)"
+# Stages of one more run (report.json), for the report's share of the run.
+"$tmls" --quiet process "$data/survey" --out "$work/stages" > /dev/null 2>&1
+points=$(awk '/"points": \{/ { on = 1 } on && /"in":/ { gsub(/[^0-9]/, "", $2); print $2; exit }' "$work/stages/report.json")
 
-# The whole chain, when the CLI has it (the lead's pipeline).
-if [ -x "$tmls" ] && "$tmls" process --help > /dev/null 2>&1; then
-  rm -rf "$work/process"; sync; warm
-  if out=$(/usr/bin/time -f "TIME %e %M" "$tmls" process "$data/survey" --out "$work/process" 2>&1); then
-    s=$(echo "$out" | sed -n 's/^TIME \([0-9.]*\) \([0-9]*\)$/\1/p')
-    mb=$(echo "$out" | sed -n 's/^TIME \([0-9.]*\) \([0-9]*\)$/\2/p')
-    printf '  tmls process (whole chain): %.2f s, peak %s MB\n' "$s" "$(( mb / 1024 ))"
-  else
-    echo "  tmls process: failed (exit code $?); last lines:"; echo "$out" | tail -3
-  fi
-  rm -rf "$work/process"
-else
-  echo "  tmls process: not available in $tmls"
+echo "the whole survey, $(( $(stat -c %s "$las") / 1000000 )) MB scan.las, ${points:-?} points (paper-260m), $(nproc) cores"
+echo "  before: $load_before"
+echo "  after:  $load_after"
+echo "  $rounds rounds, commands in turn; min (median) of the rounds"
+printf '  %-32s %16s %16s %14s\n' "" "wall s" "cpu s" "peak MB"
+for n in $names; do
+  read -r w_min w_med < <(stat "$n" 1)
+  read -r c_min c_med < <(stat "$n" 2)
+  read -r m_min _ < <(stat "$n" 3)
+  case $n in
+    process) label="tmls process (report)" ;;
+    no_html) label="tmls process --no-html" ;;
+    cloudcompare) label="CloudCompare -APPLY_TRANS (PLY)" ;;
+    cp) label="cp scan.las" ;;
+  esac
+  printf '  %-32s %7.2f (%6.2f) %7.2f (%6.2f) %14d\n' "$label" "$w_min" "$w_med" "$c_min" "$c_med" $((m_min / 1024))
+done
+ratio() {  # ratio A B COLUMN
+  local a b
+  a=$(stat "$1" "$3" | cut -d' ' -f1)
+  b=$(stat "$2" "$3" | cut -d' ' -f1)
+  awk -v a="$a" -v b="$b" 'BEGIN { if (b > 0) printf "%.2fx", a / b; else print "n/a" }'
+}
+echo "  ratios of the minima (wall; goals in brackets):"
+if [ "$have_cc" = 1 ]; then
+  echo "    tmls process / CloudCompare transform:   $(ratio process cloudcompare 1)   [<= 0.25x]"
+  echo "    tmls process --no-html / CloudCompare:   $(ratio no_html cloudcompare 1)"
 fi
+echo "    tmls process / cp:                       $(ratio process cp 1)   [<= 5x]"
+echo "    tmls process --no-html / cp:             $(ratio no_html cp 1)   [<= 3x]"
+echo "  stages of one run (report.json), share of their sum:"
+awk '
+  /"stages": \[/ { on = 1; next }
+  on && /^  \]/ { on = 0 }
+  on && /"name":/ { sub(/^[^:]*: *"/, ""); sub(/",? *$/, ""); name[++n] = $0 }
+  on && /"seconds":/ { v = $2; gsub(/,/, "", v); sec[n] = v; total += v }
+  END { for (i = 1; i <= n; ++i) printf "    %-26s %8.3f s  %5.1f %%\n", name[i], sec[i], 100 * sec[i] / total }
+' "$work/stages/report.json"
 rm -rf "$work"

@@ -14,6 +14,10 @@ int main(int argc, char** argv) {
   using namespace tmls::cli;
   CLI::App app{"TMLS: georeferenced tunnel point clouds from a rail trolley without GNSS"};
   app.require_subcommand(1);
+  // Global options (--quiet, --version) are accepted anywhere on the command line:
+  // an option a subcommand does not know falls through to the app. Set before the
+  // subcommands are added, which inherit it.
+  app.fallthrough();
   app.set_version_flag("--version", "tmls 0.1.0");
   Context ctx;
   app.add_flag("-q,--quiet", ctx.quiet, "No progress and no warnings on stderr");

@@ -3,9 +3,15 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <limits>
+#include <random>
+#include <string>
+
 #include "io_test_util.hpp"
 #include "tmls/core/angles.hpp"
 #include "tmls/core/error.hpp"
+#include "tmls/io/fixed_text.hpp"
 
 namespace tmls {
 namespace {
@@ -35,6 +41,41 @@ void expect_same(const Trajectory& a, const Trajectory& b, std::size_t ia, std::
   EXPECT_NEAR(wrap_pi(b.attitude[ib].heading - a.attitude[ia].heading), 0.0, deg_to_rad(6e-8));
   EXPECT_NEAR(b.attitude[ib].pitch, a.attitude[ia].pitch, deg_to_rad(6e-8));
   EXPECT_NEAR(b.attitude[ib].roll, a.attitude[ia].roll, deg_to_rad(6e-8));
+}
+
+// append_fixed gives fmt's "{:.Nf}" characters exactly: random values of every
+// magnitude the files hold, exact halves, values just beside a rounding half, signs,
+// zero, NaN, infinities and values too large for the fast path.
+TEST(FixedText, SameCharactersAsFmt) {
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  std::vector<double> values = {0.0, -0.0, 0.5, -0.5, 1.5, 2.5, 0.125, 1e-12, -1e-12, 0.00005, 0.00015,
+                                359.99999995, 4400000.12345, 1e15, 1e17, -3e300,
+                                std::numeric_limits<double>::quiet_NaN(),
+                                std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()};
+  for (int k = 0; k < 50000; ++k) {
+    const double magnitude = std::pow(10.0, static_cast<double>(k % 14) - 6.0);
+    values.push_back(unit(rng) * magnitude);
+  }
+  for (int d = 0; d <= 9; ++d) {
+    // Halves at this precision and their neighbours.
+    for (int k = 0; k < 2000; ++k) {
+      const double half = (static_cast<double>(k) + 0.5) / std::pow(10.0, d);
+      values.push_back(half);
+      values.push_back(std::nextafter(half, 0.0));
+      values.push_back(std::nextafter(half, 1e300));
+    }
+  }
+  std::size_t checked = 0;
+  for (int d = 0; d <= 9; ++d) {
+    for (double v : values) {
+      std::string ours;
+      append_fixed(ours, v, d);
+      ASSERT_EQ(ours, fmt::format("{:.{}f}", v, d)) << "value " << fmt::format("{:.17g}", v) << " decimals " << d;
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, 500000u);
 }
 
 TEST(TrajectoryCsv, RoundTripWithSigma) {

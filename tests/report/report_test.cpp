@@ -1,11 +1,15 @@
 // report.html from an output folder, on the fixture of fixture.hpp.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 
 #include "fixture.hpp"
+#include "tmls/core/error.hpp"
+#include "tmls/io/atomic_file.hpp"
+#include "tmls/io/las.hpp"
 #include "tmls/report/cloud_views.hpp"
 #include "tmls/report/figures.hpp"
 #include "tmls/report/gnuplot.hpp"
@@ -301,4 +305,85 @@ TEST(ReportOptionsTest, Validates) {
   EXPECT_FALSE(o.validate(&why));
   EXPECT_NE(why.find("tolerance_vertical_m"), std::string::npos);
   EXPECT_THROW(write_html_report(fresh_dir("opt"), o), std::invalid_argument);
+}
+
+// The views gathered while the points stream past (as the point stage does) are the
+// views read from the tiles; stored as diagnostics/cloud_views.json they come back
+// (to whole intensity units) and the report uses them instead of the tiles, unless
+// they do not match cloud/.
+TEST(ReportCloud, StreamedViewsEqualTheTilesAndAreStored) {
+  const fs::path dir = fresh_dir("stored-views");
+  auto o = light();
+  o.length_m = 60.0;
+  fixture::write_fixture_output(dir, o);
+  const OutputFolder f = read_output_folder(dir);
+  ASSERT_FALSE(f.tiles.empty());
+  TrackLine track;
+  track.time_s = *f.trajectory.column("time_s");
+  track.chainage_m = *f.trajectory.column("chainage_m");
+  track.east_m = *f.trajectory.column("east_m");
+  track.north_m = *f.trajectory.column("north_m");
+  track.height_m = *f.trajectory.column("height_m");
+  track.heading_deg = *f.trajectory.column("heading_deg");
+  const CloudViewRequest req = plan_cloud_views(track, f.targets);
+  EXPECT_FALSE(req.section_chainages_m.empty());
+  EXPECT_GT(req.zoom_to_m, req.zoom_from_m);
+  const CloudViews from_tiles = build_cloud_views(f.tiles, req);
+  ASSERT_TRUE(from_tiles.available);
+
+  // The same points in odd-sized chunks, as a stream.
+  std::uint64_t total = 0;
+  for (const auto& t : f.tiles) total += tmls::LasReader(t).header().point_count;
+  CloudViewBuilder builder(req, total, true);
+  std::vector<tmls::LasPoint> chunk;
+  for (const auto& t : f.tiles) {
+    tmls::LasReader reader(t);
+    while (reader.read(chunk, 777) > 0) builder.add(chunk);
+  }
+  CloudViews streamed = builder.finish();
+  streamed.tiles_read = f.tiles.size();
+  ASSERT_EQ(streamed.points_read, from_tiles.points_read);
+  ASSERT_EQ(streamed.overview.value.size(), from_tiles.overview.value.size());
+  for (std::size_t k = 0; k < streamed.overview.value.size(); ++k) {
+    const float a = streamed.overview.value[k], b = from_tiles.overview.value[k];
+    ASSERT_TRUE((std::isnan(a) && std::isnan(b)) || a == b) << "cell " << k;
+  }
+  ASSERT_EQ(streamed.sections.size(), from_tiles.sections.size());
+  ASSERT_EQ(streamed.marks.size(), from_tiles.marks.size());
+
+  const fs::path stored = dir / "diagnostics" / "cloud_views.json";
+  write_cloud_views_json(stored, streamed);
+  const CloudViews back = read_cloud_views_json(stored);
+  EXPECT_TRUE(back.gathered_in_stream);
+  EXPECT_EQ(back.points_read, streamed.points_read);
+  EXPECT_EQ(back.tiles_read, f.tiles.size());
+  ASSERT_EQ(back.overview.width, streamed.overview.width);
+  ASSERT_EQ(back.overview.height, streamed.overview.height);
+  EXPECT_DOUBLE_EQ(back.overview.x0, streamed.overview.x0);
+  for (std::size_t k = 0; k < back.overview.value.size(); ++k) {
+    const float a = back.overview.value[k], b = streamed.overview.value[k];
+    ASSERT_TRUE((std::isnan(a) && std::isnan(b)) || std::fabs(a - b) <= 0.5f) << "cell " << k;
+  }
+  ASSERT_EQ(back.sections.size(), streamed.sections.size());
+  ASSERT_EQ(back.marks.size(), streamed.marks.size());
+  EXPECT_EQ(back.marks[0].id, streamed.marks[0].id);
+  EXPECT_DOUBLE_EQ(back.marks[0].angle_deg, streamed.marks[0].angle_deg);
+
+  // The report takes the stored views...
+  const ReportStats with_stored = write_html_report(dir, ReportOptions{});
+  EXPECT_NE(slurp(dir / "report.html").find("Gathered while the point stage wrote"), std::string::npos);
+  EXPECT_EQ(with_stored.cloud_points, streamed.points_read);
+  // ...but not views of another cloud: it reads the tiles then.
+  CloudViews other = streamed;
+  other.points_read += 1;
+  write_cloud_views_json(stored, other);
+  write_html_report(dir, ReportOptions{});
+  const std::string html = slurp(dir / "report.html");
+  EXPECT_EQ(html.find("Gathered while the point stage wrote"), std::string::npos);
+  EXPECT_NE(html.find("<p class=\"note\">Read "), std::string::npos);
+  // A damaged file is named, not fatal.
+  tmls::write_file_atomically(stored, "{\"format\": 1, \"overview\": ");
+  EXPECT_THROW(read_cloud_views_json(stored), tmls::InputError);
+  write_html_report(dir, ReportOptions{});
+  EXPECT_EQ(slurp(dir / "report.html").find("Gathered while the point stage wrote"), std::string::npos);
 }

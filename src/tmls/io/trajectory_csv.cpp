@@ -10,6 +10,7 @@
 #include "tmls/core/error.hpp"
 #include "tmls/io/atomic_file.hpp"
 #include "tmls/io/csv.hpp"
+#include "tmls/io/fixed_text.hpp"
 
 namespace tmls {
 namespace {
@@ -36,17 +37,32 @@ void write_trajectory_csv(const std::filesystem::path& path, const Trajectory& t
   fmt::memory_buffer out;
   fmt::format_to(std::back_inserter(out), "time_s,{}east_m,north_m,height_m,heading_deg,pitch_deg,roll_deg{}\n",
                  chainage ? "chainage_m," : "", sigma ? ",sigma_east_m,sigma_north_m,sigma_height_m" : "");
+  // Columns in fixed point (docs/formats.md#trajectory): the fast formatter gives the
+  // same characters as "{:.Nf}" at a fraction of the cost (io/fixed_text.hpp).
   auto row = [&](std::size_t i) {
     const Vec3& p = trajectory.position_nav[i];
     const Attitude& a = trajectory.attitude[i];
-    auto it = std::back_inserter(out);
-    it = fmt::format_to(it, "{:.6f},", trajectory.time_s[i]);
-    if (chainage) it = fmt::format_to(it, "{:.4f},", trajectory.chainage_m[i]);
-    it = fmt::format_to(it, "{:.4f},{:.4f},{:.4f},{:.7f},{:.7f},{:.7f}", p.x(), p.y(), p.z(),
-                        heading_deg_for_file(a.heading), rad_to_deg(a.pitch), rad_to_deg(a.roll));
+    append_fixed(out, trajectory.time_s[i], 6);
+    out.push_back(',');
+    if (chainage) {
+      append_fixed(out, trajectory.chainage_m[i], 4);
+      out.push_back(',');
+    }
+    for (int k = 0; k < 3; ++k) {
+      append_fixed(out, p[k], 4);
+      out.push_back(',');
+    }
+    append_fixed(out, heading_deg_for_file(a.heading), 7);
+    out.push_back(',');
+    append_fixed(out, rad_to_deg(a.pitch), 7);
+    out.push_back(',');
+    append_fixed(out, rad_to_deg(a.roll), 7);
     if (sigma) {
       const Vec3& s = trajectory.sigma_nav[i];
-      it = fmt::format_to(it, ",{:.5f},{:.5f},{:.5f}", s.x(), s.y(), s.z());
+      for (int k = 0; k < 3; ++k) {
+        out.push_back(',');
+        append_fixed(out, s[k], 5);
+      }
     }
     out.push_back('\n');
     if (out.size() > (1u << 20)) {

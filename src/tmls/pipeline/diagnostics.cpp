@@ -4,9 +4,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 
 #include "tmls/core/angles.hpp"
 #include "tmls/io/atomic_file.hpp"
+#include "tmls/io/fixed_text.hpp"
 #include "tmls/io/trajectory_csv.hpp"
 
 namespace tmls::pipeline {
@@ -47,12 +49,16 @@ void write_error_states(const std::filesystem::path& path, const nav::SolverResu
     if (r.trajectory.has_chainage() && !r.trajectory.empty()) {
       chainage = interpolate_pose(r.trajectory, t, &hint).chainage_m;
     }
-    out += fmt::format("{:.4f},{:.4f}", t, chainage);
+    append_fixed(out, t, 4);
+    out += ',';
+    append_fixed(out, chainage, 4);
     for (const nav::NamedSeries& s : r.states) {
-      out += fmt::format(",{:.9g}", k < s.value.size() ? s.value[k] : std::nan(""));
-      if (!s.sigma.empty()) out += fmt::format(",{:.9g}", k < s.sigma.size() ? s.sigma[k] : std::nan(""));
+      fmt::format_to(std::back_inserter(out), ",{:.9g}", k < s.value.size() ? s.value[k] : std::nan(""));
+      if (!s.sigma.empty()) {
+        fmt::format_to(std::back_inserter(out), ",{:.9g}", k < s.sigma.size() ? s.sigma[k] : std::nan(""));
+      }
     }
-    out += "\n";
+    out += '\n';
   }
   write_file_atomically(path, out);
 }
@@ -65,9 +71,12 @@ void write_roll(const std::filesystem::path& path, const nav::RollDiagnostics& r
   // At most ~20000 rows: a long survey's inclinometer stream is decimated.
   const std::size_t step = std::max<std::size_t>(1, roll.time_s.size() / 20000);
   for (std::size_t k = 0; k < roll.time_s.size(); k += step) {
-    out += fmt::format("{:.4f},{:.6f},{:.6f},{:.6f},{}\n", roll.time_s[k], rad_to_deg(roll.imu_roll_rad[k]),
-                       rad_to_deg(roll.inclinometer_roll_rad[k]), rad_to_deg(roll.corrected_roll_rad[k]),
-                       roll.is_static[k] ? 1 : 0);
+    append_fixed(out, roll.time_s[k], 4);
+    for (double v : {roll.imu_roll_rad[k], roll.inclinometer_roll_rad[k], roll.corrected_roll_rad[k]}) {
+      out += ',';
+      append_fixed(out, rad_to_deg(v), 6);
+    }
+    out += roll.is_static[k] ? ",1\n" : ",0\n";
   }
   write_file_atomically(path, out);
 }
@@ -80,9 +89,12 @@ void write_smoothing(const std::filesystem::path& path, const nav::SmoothingWind
   for (std::size_t k = 0; k < w.time_s.size(); ++k) {
     const Attitude& r = w.raw[k];
     const Attitude& s = w.smoothed[k];
-    out += fmt::format("{:.5f},{:.7f},{:.7f},{:.7f},{:.7f},{:.7f},{:.7f}\n", w.time_s[k], rad_to_deg(r.heading),
-                       rad_to_deg(s.heading), rad_to_deg(r.pitch), rad_to_deg(s.pitch), rad_to_deg(r.roll),
-                       rad_to_deg(s.roll));
+    append_fixed(out, w.time_s[k], 5);
+    for (double v : {r.heading, s.heading, r.pitch, s.pitch, r.roll, s.roll}) {
+      out += ',';
+      append_fixed(out, rad_to_deg(v), 7);
+    }
+    out += '\n';
   }
   write_file_atomically(path, out);
 }

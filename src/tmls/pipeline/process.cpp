@@ -21,7 +21,9 @@
 #include "tmls/pipeline/diagnostics.hpp"
 #include "tmls/pipeline/target_table.hpp"
 #include "tmls/pipeline/report_json.hpp"
+#include "tmls/report/cloud_views.hpp"
 #include "tmls/report/html_report.hpp"
+#include "tmls/report/output_folder.hpp"
 #include "tmls/scan/cloud.hpp"
 #include "tmls/scan/targets.hpp"
 
@@ -121,6 +123,42 @@ void check_points_inside_trajectory(const SurveyConfig& config, const scan::Clou
                                  "calibration.scanner_time_offset_s and the time base)",
                                  it->second, cloud.points_in));
   }
+// The report's views of the cloud (report/cloud_views.hpp), gathered while the point
+// stage streams the points past, from the trajectory and targets.csv just written.
+class ViewObserver : public scan::PointObserver {
+ public:
+  ViewObserver(report::CloudViewRequest request, std::uint64_t total_points)
+      : builder_(std::move(request), total_points, true) {}
+  void observe(std::span<const LasPoint> points) override { builder_.add(points); }
+  report::CloudViews finish() { return builder_.finish(); }
+
+ private:
+  report::CloudViewBuilder builder_;
+};
+
+// At most ~20000 epochs of the trajectory, as the report reads trajectory.csv.
+report::TrackLine track_line(const Trajectory& t) {
+  report::TrackLine line;
+  if (!t.has_chainage()) return line;
+  const std::size_t n = t.size();
+  const std::size_t stride = std::max<std::size_t>(1, n / 20000);
+  auto add = [&](std::size_t i) {
+    line.time_s.push_back(t.time_s[i]);
+    line.chainage_m.push_back(t.chainage_m[i]);
+    line.east_m.push_back(t.position_nav[i].x());
+    line.north_m.push_back(t.position_nav[i].y());
+    line.height_m.push_back(t.position_nav[i].z());
+    line.heading_deg.push_back(rad_to_deg(wrap_two_pi(t.attitude[i].heading)));
+  };
+  for (std::size_t i = 0; i < n; i += stride) add(i);
+  if (n > 0 && (n - 1) % stride != 0) add(n - 1);
+  return line;
+}
+
+std::uint64_t scan_point_count(const SurveyConfig& config) {
+  std::uint64_t total = 0;
+  for (const auto& path : config.files.scan) total += LasReader(path).header().point_count;
+  return total;
 }
 
 }  // namespace
@@ -217,7 +255,21 @@ ProcessSummary run_process(const ProcessOptions& options, Feedback& outer_feedba
     cloud_options.unrolled = options.unrolled;
     cloud_options.laz = options.laz;
     cloud_options.point_source_id = options.survey_number;
+    std::unique_ptr<ViewObserver> views;
+    if (options.write_html) {
+      report::TrackLine track = track_line(trajectory);
+      std::vector<report::TargetRow> rows = report::read_targets_csv(out / "targets.csv");
+      for (auto& row : rows) row.chainage_m = report::interpolate(track.time_s, track.chainage_m, row.time_s);
+      views = std::make_unique<ViewObserver>(report::plan_cloud_views(std::move(track), rows),
+                                             scan_point_count(config));
+      cloud_options.observer = views.get();
+    }
     cloud = scan::write_point_cloud(config, trajectory, cloud_options, feedback);
+    if (views) {
+      report::CloudViews gathered = views->finish();
+      gathered.tiles_read = cloud.tiles.size();
+      report::write_cloud_views_json(out / "diagnostics" / "cloud_views.json", gathered);
+    }
     cl_clock.done(static_cast<double>(cloud.points_in));
     summary.points_in = cloud.points_in;
     summary.points_out = cloud.points_out;

@@ -7,8 +7,14 @@
 #include <cmath>
 #include <limits>
 
+#include <fstream>
+#include <nlohmann/json.hpp>
+
 #include "tmls/core/angles.hpp"
+#include "tmls/core/error.hpp"
+#include "tmls/io/atomic_file.hpp"
 #include "tmls/io/las.hpp"
+#include "tmls/report/output_folder.hpp"
 
 namespace tmls::report {
 namespace {
@@ -124,70 +130,111 @@ Raster rasterise_section(const SectionWork& s) {
 }  // namespace
 
 double unrolled_angle_deg(double scan_angle_deg) {
-  // scan angle 180 (up) -> 0; +90 (the right wall, toward -y) -> -90; 0 (down) -> 180.
-  return rad_to_deg(wrap_pi(deg_to_rad(scan_angle_deg + 180.0)));
+  // scan angle 180 (up) -> 0; +90 (the right wall, toward -y) -> -90; 0 (down) -> 180;
+  // wrapped into (-180, 180] in degrees (the point stage calls this for every point).
+  const double a = scan_angle_deg + 180.0;
+  if (a > -180.0 && a <= 180.0) return a;
+  if (a > 180.0 && a <= 540.0) return a - 360.0;
+  double w = std::fmod(a + 180.0, 360.0);
+  if (w <= 0.0) w += 360.0;
+  return w - 180.0;
 }
 
-CloudViews build_cloud_views(const std::vector<std::filesystem::path>& tiles, const CloudViewRequest& req,
-                             Feedback& feedback) {
-  const auto start = std::chrono::steady_clock::now();
-  CloudViews views;
-  if (tiles.empty()) {
-    views.notes.push_back("no LAS tiles in cloud/");
-    return views;
+CloudViewRequest plan_cloud_views(TrackLine track, const std::vector<TargetRow>& targets) {
+  CloudViewRequest req;
+  req.track = std::move(track);
+  const TargetRow* focus = nullptr;
+  for (const auto& t : targets) {
+    if (!t.found() || !std::isfinite(t.chainage_m)) continue;
+    req.targets.push_back({t.id, t.role, t.status, t.east_m, t.north_m, t.height_m, t.chainage_m});
+    if (!focus || (t.role == "check" && focus->role != "check")) focus = &t;
   }
-  const TrackLine& track = req.track;
-  const bool have_track = track.usable();
-
-  // Headers first: point counts and whether tiles carry chainage.
-  std::uint64_t total = 0;
-  bool all_chainage = true;
-  std::vector<std::filesystem::path> readable;
-  for (const auto& path : tiles) {
-    try {
-      LasReader reader(path);
-      total += reader.header().point_count;
-      all_chainage = all_chainage && reader.header().has_chainage;
-      readable.push_back(path);
-    } catch (const std::exception& e) {
-      views.notes.push_back(fmt::format("{}: {}", path.filename().string(), e.what()));
+  double c0 = std::numeric_limits<double>::quiet_NaN(), c1 = c0;
+  if (req.track.usable()) {
+    const auto [lo, hi] = std::minmax_element(req.track.chainage_m.begin(), req.track.chainage_m.end());
+    c0 = *lo;
+    c1 = *hi;
+  }
+  if (focus) {
+    req.section_chainages_m.push_back(focus->chainage_m);
+    req.zoom_from_m = focus->chainage_m - 6.0;
+    req.zoom_to_m = focus->chainage_m + 6.0;
+  }
+  if (std::isfinite(c0)) {
+    for (double q : {0.3, 0.7, 0.5}) {
+      if (req.section_chainages_m.size() >= 3) break;
+      const double c = c0 + q * (c1 - c0);
+      bool near = false;
+      for (double s : req.section_chainages_m) near = near || std::fabs(s - c) < 10.0;
+      if (!near) req.section_chainages_m.push_back(c);
+    }
+    std::sort(req.section_chainages_m.begin(), req.section_chainages_m.end());
+    if (!focus) {
+      req.zoom_from_m = 0.5 * (c0 + c1) - 6.0;
+      req.zoom_to_m = 0.5 * (c0 + c1) + 6.0;
     }
   }
-  if (readable.empty()) return views;
-  if (!all_chainage && !have_track) {
-    views.notes.push_back("tiles without chainage and no trajectory.csv: cannot place points along the tunnel");
-    return views;
-  }
-  views.chainage_from_tiles = all_chainage;
-  const std::uint64_t stride = std::max<std::uint64_t>(1, (total + req.max_points - 1) / std::max<std::uint64_t>(1, req.max_points));
+  return req;
+}
 
-  // Chainage span: from the trajectory, else from the tile headers is not known; use points.
+namespace {
+struct MarkWork {
+  TargetMark mark;
+  double east = 0.0, north = 0.0, height = 0.0;
+  double best = 0.25;  // only points closer than this count
+  bool hit = false;
+};
+}  // namespace
+
+struct CloudViewBuilder::State {
+  CloudViewRequest req;
+  bool all_chainage = true;
+  bool have_track = false;
+  std::uint64_t stride = 1;
+  std::uint64_t index = 0;
+  std::size_t hint = 0;
+  bool want_zoom = false;
+  Accumulator overview, zoom;
+  std::vector<SectionWork> sections;
+  std::vector<MarkWork> marks;
+  CloudViews views;
+};
+
+CloudViewBuilder::CloudViewBuilder(CloudViewRequest request, std::uint64_t total, bool points_have_chainage)
+    : state_(std::make_shared<State>()) {
+  State& st = *state_;
+  st.req = std::move(request);
+  const CloudViewRequest& req = st.req;
+  const TrackLine& track = req.track;
+  st.have_track = track.usable();
+  st.all_chainage = points_have_chainage;
+  st.views.chainage_from_tiles = points_have_chainage;
+  st.stride = std::max<std::uint64_t>(1, (total + req.max_points - 1) / std::max<std::uint64_t>(1, req.max_points));
+
+  // Chainage span from the trajectory; without one, 50 m per 100 k points is a guess
+  // that only sets the image's width.
   double c_min = 0.0, c_max = 0.0;
-  if (have_track) {
+  if (st.have_track) {
     const auto [lo, hi] = std::minmax_element(track.chainage_m.begin(), track.chainage_m.end());
     c_min = *lo;
     c_max = *hi;
   }
   if (!(c_max > c_min)) {
-    // Tiles carry chainage: one quick pass over the first points would do, but the
-    // tile names already give it; fall back to 0..(50 m per tile).
     c_min = 0.0;
-    c_max = 50.0 * static_cast<double>(readable.size());
+    c_max = std::max(50.0, 50.0 * static_cast<double>(total) / 1e5);
   }
   const double step = req.angle_step_deg > 0 ? req.angle_step_deg : 1.0;
   const int rows = static_cast<int>(std::lround(360.0 / step));
-  Accumulator overview;
-  const int columns = std::clamp(static_cast<int>(std::ceil((c_max - c_min) / 0.05)), 1, std::max(1, req.overview_columns));
-  overview.init(c_min, c_max, columns, -180.0, 180.0, rows);
-  Accumulator zoom;
-  const bool want_zoom = req.zoom_to_m > req.zoom_from_m;
-  if (want_zoom) {
+  const int columns =
+      std::clamp(static_cast<int>(std::ceil((c_max - c_min) / 0.05)), 1, std::max(1, req.overview_columns));
+  st.overview.init(c_min, c_max, columns, -180.0, 180.0, rows);
+  st.want_zoom = req.zoom_to_m > req.zoom_from_m;
+  if (st.want_zoom) {
     const int zc = std::clamp(static_cast<int>(std::ceil((req.zoom_to_m - req.zoom_from_m) / 0.02)), 1, 2000);
-    zoom.init(req.zoom_from_m, req.zoom_to_m, zc, -180.0, 180.0, rows);
+    st.zoom.init(req.zoom_from_m, req.zoom_to_m, zc, -180.0, 180.0, rows);
   }
 
-  std::vector<SectionWork> sections;
-  if (have_track) {
+  if (st.have_track) {
     for (double c : req.section_chainages_m) {
       const std::size_t i = epoch_at_chainage(track, c);
       if (i >= track.chainage_m.size()) continue;
@@ -202,16 +249,9 @@ CloudViews build_cloud_views(const std::vector<std::filesystem::path>& tiles, co
       const double heading = deg_to_rad(track.heading_deg[i]);
       s.fwd_e = std::sin(heading);
       s.fwd_n = std::cos(heading);
-      sections.push_back(std::move(s));
+      st.sections.push_back(std::move(s));
     }
   }
-  struct MarkWork {
-    TargetMark mark;
-    double east, north, height;
-    double best = 0.25;  // only points closer than this count
-    bool hit = false;
-  };
-  std::vector<MarkWork> marks;
   for (const auto& t : req.targets) {
     MarkWork m;
     m.mark.id = t.id;
@@ -221,82 +261,261 @@ CloudViews build_cloud_views(const std::vector<std::filesystem::path>& tiles, co
     m.east = t.east_m;
     m.north = t.north_m;
     m.height = t.height_m;
-    marks.push_back(std::move(m));
+    st.marks.push_back(std::move(m));
   }
+}
 
-  ProgressScope progress(feedback, "report: reading the cloud", total);
-  std::vector<LasPoint> chunk;
-  std::uint64_t index = 0;
-  for (const auto& path : readable) {
-    try {
-      LasReader reader(path);
-      std::size_t hint = 0;
-      while (reader.read(chunk, 1 << 18) > 0) {
-        for (const LasPoint& p : chunk) {
-          if ((index++ % stride) != 0) continue;
-          double c = p.chainage_m;
-          if (!all_chainage || !std::isfinite(c)) {
-            if (!have_track) continue;
-            // Points are in time order within a tile: walk the trajectory with a hint.
-            const auto& ts = track.time_s;
-            if (hint + 1 >= ts.size() || p.gps_time < ts[hint]) hint = 0;
-            while (hint + 2 < ts.size() && ts[hint + 1] <= p.gps_time) ++hint;
-            const double t0 = ts[hint], t1 = ts[hint + 1];
-            const double f = std::clamp(t1 > t0 ? (p.gps_time - t0) / (t1 - t0) : 0.0, 0.0, 1.0);
-            c = track.chainage_m[hint] + f * (track.chainage_m[hint + 1] - track.chainage_m[hint]);
-          }
-          ++views.points_used;
-          const double angle = unrolled_angle_deg(p.scan_angle_deg);
-          overview.add(c, angle, p.intensity);
-          if (want_zoom) zoom.add(c, angle, p.intensity);
-          for (auto& s : sections) {
-            if (std::fabs(c - s.chainage_m) > 3.0) continue;
-            const double de = p.x - s.east, dn = p.y - s.north;
-            const double along = de * s.fwd_e + dn * s.fwd_n;
-            if (std::fabs(along) > 0.5 * req.section_thickness_m) continue;
-            ++s.seen;
-            if (s.right.size() >= kSectionCap) continue;
-            s.right.push_back(static_cast<float>(de * s.fwd_n - dn * s.fwd_e));
-            s.up.push_back(static_cast<float>(p.z - s.height));
-            s.intensity.push_back(static_cast<float>(p.intensity));
-          }
-          for (auto& m : marks) {
-            if (std::fabs(c - m.mark.chainage_m) > 1.0) continue;
-            const double d = std::sqrt((p.x - m.east) * (p.x - m.east) + (p.y - m.north) * (p.y - m.north) +
-                                       (p.z - m.height) * (p.z - m.height));
-            if (d < m.best) {
-              m.best = d;
-              m.hit = true;
-              m.mark.angle_deg = angle;
-              m.mark.distance_m = d;
-            }
-          }
-        }
-        views.points_read += chunk.size();
-        progress.update(views.points_read);
+void CloudViewBuilder::add(std::span<const LasPoint> points) {
+  State& st = *state_;
+  const CloudViewRequest& req = st.req;
+  const TrackLine& track = req.track;
+  const double half_thickness = 0.5 * req.section_thickness_m;
+  for (const LasPoint& p : points) {
+    if (st.stride > 1 && (st.index++ % st.stride) != 0) continue;
+    double c = p.chainage_m;
+    if (!st.all_chainage || !std::isfinite(c)) {
+      if (!st.have_track) continue;
+      // Points are in time order: walk the trajectory with a hint.
+      const auto& ts = track.time_s;
+      std::size_t& hint = st.hint;
+      if (hint + 1 >= ts.size() || p.gps_time < ts[hint]) hint = 0;
+      while (hint + 2 < ts.size() && ts[hint + 1] <= p.gps_time) ++hint;
+      const double t0 = ts[hint], t1 = ts[hint + 1];
+      const double f = std::clamp(t1 > t0 ? (p.gps_time - t0) / (t1 - t0) : 0.0, 0.0, 1.0);
+      c = track.chainage_m[hint] + f * (track.chainage_m[hint + 1] - track.chainage_m[hint]);
+    }
+    ++st.views.points_used;
+    const double angle = unrolled_angle_deg(p.scan_angle_deg);
+    st.overview.add(c, angle, p.intensity);
+    if (st.want_zoom) st.zoom.add(c, angle, p.intensity);
+    for (auto& s : st.sections) {
+      if (std::fabs(c - s.chainage_m) > 3.0) continue;
+      const double de = p.x - s.east, dn = p.y - s.north;
+      const double along = de * s.fwd_e + dn * s.fwd_n;
+      if (std::fabs(along) > half_thickness) continue;
+      ++s.seen;
+      if (s.right.size() >= kSectionCap) continue;
+      s.right.push_back(static_cast<float>(de * s.fwd_n - dn * s.fwd_e));
+      s.up.push_back(static_cast<float>(p.z - s.height));
+      s.intensity.push_back(static_cast<float>(p.intensity));
+    }
+    for (auto& m : st.marks) {
+      if (std::fabs(c - m.mark.chainage_m) > 1.0) continue;
+      const double d = std::sqrt((p.x - m.east) * (p.x - m.east) + (p.y - m.north) * (p.y - m.north) +
+                                 (p.z - m.height) * (p.z - m.height));
+      if (d < m.best) {
+        m.best = d;
+        m.hit = true;
+        m.mark.angle_deg = angle;
+        m.mark.distance_m = d;
       }
-      ++views.tiles_read;
-    } catch (const std::exception& e) {
-      views.notes.push_back(fmt::format("{}: {}", path.filename().string(), e.what()));
     }
   }
+  st.views.points_read += points.size();
+}
 
-  views.overview = overview.finish(4);
-  if (want_zoom) views.zoom = zoom.finish(6);
-  for (const auto& s : sections) {
+CloudViews CloudViewBuilder::finish() {
+  State& st = *state_;
+  CloudViews views = std::move(st.views);
+  views.overview = st.overview.finish(4);
+  if (st.want_zoom) views.zoom = st.zoom.finish(6);
+  for (const auto& s : st.sections) {
     CrossSection cs;
     cs.chainage_m = s.chainage_m;
     cs.points = s.seen;
     cs.image = rasterise_section(s);
     if (!cs.image.empty()) views.sections.push_back(std::move(cs));
   }
-  for (const auto& m : marks) {
+  for (const auto& m : st.marks) {
     if (m.hit) views.marks.push_back(m.mark);
   }
   views.available = views.points_used > 0;
   if (!views.available) views.notes.push_back("no points could be placed along the tunnel");
+  return views;
+}
+
+CloudViews build_cloud_views(const std::vector<std::filesystem::path>& tiles, const CloudViewRequest& req,
+                             Feedback& feedback) {
+  const auto start = std::chrono::steady_clock::now();
+  CloudViews views;
+  if (tiles.empty()) {
+    views.notes.push_back("no LAS tiles in cloud/");
+    return views;
+  }
+  // Headers first: point counts and whether tiles carry chainage.
+  std::uint64_t total = 0;
+  bool all_chainage = true;
+  std::vector<std::filesystem::path> readable;
+  std::vector<std::string> notes;
+  for (const auto& path : tiles) {
+    try {
+      LasReader reader(path);
+      total += reader.header().point_count;
+      all_chainage = all_chainage && reader.header().has_chainage;
+      readable.push_back(path);
+    } catch (const std::exception& e) {
+      notes.push_back(fmt::format("{}: {}", path.filename().string(), e.what()));
+    }
+  }
+  if (readable.empty()) {
+    views.notes = std::move(notes);
+    return views;
+  }
+  if (!all_chainage && !req.track.usable()) {
+    views.notes = std::move(notes);
+    views.notes.push_back("tiles without chainage and no trajectory.csv: cannot place points along the tunnel");
+    return views;
+  }
+
+  CloudViewBuilder builder(req, total, all_chainage);
+  ProgressScope progress(feedback, "report: reading the cloud", total);
+  std::vector<LasPoint> chunk;
+  std::uint64_t read = 0;
+  std::size_t tiles_read = 0;
+  for (const auto& path : readable) {
+    try {
+      LasReader reader(path);
+      while (reader.read(chunk, 1 << 18) > 0) {
+        builder.add(chunk);
+        read += chunk.size();
+        progress.update(read);
+      }
+      ++tiles_read;
+    } catch (const std::exception& e) {
+      notes.push_back(fmt::format("{}: {}", path.filename().string(), e.what()));
+    }
+  }
+  views = builder.finish();
+  views.tiles_read = tiles_read;
+  views.notes.insert(views.notes.begin(), notes.begin(), notes.end());
   views.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return views;
+}
+
+// diagnostics/cloud_views.json ------------------------------------------------------
+
+namespace {
+
+constexpr int kViewsFormat = 1;
+
+nlohmann::json raster_json(const Raster& r) {
+  nlohmann::json j;
+  j["width"] = r.width;
+  j["height"] = r.height;
+  j["x0"] = r.x0;
+  j["dx"] = r.dx;
+  j["y0"] = r.y0;
+  j["dy"] = r.dy;
+  // Whole intensity units (0..65535), row-major, row j = y; null = no point.
+  nlohmann::json values = nlohmann::json::array();
+  values.get_ref<nlohmann::json::array_t&>().reserve(r.value.size());
+  for (float v : r.value) {
+    if (std::isnan(v)) {
+      values.push_back(nullptr);
+    } else {
+      values.push_back(static_cast<std::int64_t>(std::lround(v)));
+    }
+  }
+  j["values"] = std::move(values);
+  return j;
+}
+
+Raster raster_from_json(const nlohmann::json& j, const std::string& file, const std::string& what) {
+  Raster r;
+  if (j.is_null()) return r;
+  r.width = j.at("width").get<int>();
+  r.height = j.at("height").get<int>();
+  r.x0 = j.at("x0").get<double>();
+  r.dx = j.at("dx").get<double>();
+  r.y0 = j.at("y0").get<double>();
+  r.dy = j.at("dy").get<double>();
+  const auto& values = j.at("values");
+  if (r.width < 0 || r.height < 0 || !values.is_array() ||
+      values.size() != static_cast<std::size_t>(r.width) * static_cast<std::size_t>(r.height) ||
+      !(r.dx > 0.0) || !(r.dy > 0.0)) {
+    throw InputError(file, 0, what, "raster size does not match its values");
+  }
+  r.value.reserve(values.size());
+  for (const auto& v : values) {
+    r.value.push_back(v.is_null() ? kEmpty : v.get<float>());
+  }
+  return r;
+}
+
+}  // namespace
+
+void write_cloud_views_json(const std::filesystem::path& path, const CloudViews& views) {
+  nlohmann::json j;
+  j["format"] = kViewsFormat;
+  j["available"] = views.available;
+  j["points_read"] = views.points_read;
+  j["points_used"] = views.points_used;
+  j["tiles"] = views.tiles_read;
+  j["chainage_from_points"] = views.chainage_from_tiles;
+  j["notes"] = views.notes;
+  j["overview"] = views.overview.empty() ? nlohmann::json() : raster_json(views.overview);
+  j["zoom"] = views.zoom.empty() ? nlohmann::json() : raster_json(views.zoom);
+  j["sections"] = nlohmann::json::array();
+  for (const CrossSection& s : views.sections) {
+    j["sections"].push_back({{"chainage_m", s.chainage_m}, {"points", s.points}, {"image", raster_json(s.image)}});
+  }
+  j["marks"] = nlohmann::json::array();
+  for (const TargetMark& m : views.marks) {
+    j["marks"].push_back({{"id", m.id},
+                          {"role", m.role},
+                          {"status", m.status},
+                          {"chainage_m", m.chainage_m},
+                          {"angle_deg", m.angle_deg},
+                          {"distance_m", m.distance_m}});
+  }
+  write_file_atomically(path, j.dump() + "\n");
+}
+
+CloudViews read_cloud_views_json(const std::filesystem::path& path) {
+  const std::string file = path.string();
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(file, 0, "", "cannot open");
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(in);
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(file, 0, "", fmt::format("not JSON ({})", e.what()));
+  }
+  CloudViews v;
+  try {
+    if (j.at("format").get<int>() != kViewsFormat) {
+      throw InputError(file, 0, "format", fmt::format("format {} is not {}", j.at("format").dump(), kViewsFormat));
+    }
+    v.available = j.at("available").get<bool>();
+    v.gathered_in_stream = true;
+    v.points_read = j.at("points_read").get<std::uint64_t>();
+    v.points_used = j.at("points_used").get<std::uint64_t>();
+    v.tiles_read = j.at("tiles").get<std::size_t>();
+    v.chainage_from_tiles = j.at("chainage_from_points").get<bool>();
+    v.notes = j.at("notes").get<std::vector<std::string>>();
+    v.overview = raster_from_json(j.at("overview"), file, "overview");
+    v.zoom = raster_from_json(j.at("zoom"), file, "zoom");
+    for (const auto& s : j.at("sections")) {
+      CrossSection cs;
+      cs.chainage_m = s.at("chainage_m").get<double>();
+      cs.points = s.at("points").get<std::uint64_t>();
+      cs.image = raster_from_json(s.at("image"), file, "sections");
+      v.sections.push_back(std::move(cs));
+    }
+    for (const auto& m : j.at("marks")) {
+      TargetMark mark;
+      mark.id = m.at("id").get<std::string>();
+      mark.role = m.at("role").get<std::string>();
+      mark.status = m.at("status").get<std::string>();
+      mark.chainage_m = m.at("chainage_m").get<double>();
+      mark.angle_deg = m.at("angle_deg").get<double>();
+      mark.distance_m = m.at("distance_m").get<double>();
+      v.marks.push_back(std::move(mark));
+    }
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(file, 0, "", fmt::format("unexpected content ({})", e.what()));
+  }
+  return v;
 }
 
 }  // namespace tmls::report

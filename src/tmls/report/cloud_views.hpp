@@ -1,14 +1,22 @@
 #pragma once
-// Views of the point cloud for the report, from the LAS tiles in one streaming pass
-// (io LasReader, chunks; never the whole cloud in memory): an unrolled intensity
-// image of the lining (chainage across, angle round the tunnel up), a zoom of it
-// around a target, a few cross-sections, and where each target sits in the image.
+// Views of the point cloud for the report: an unrolled intensity image of the lining
+// (chainage across, angle round the tunnel up), a zoom of it around a target, a few
+// cross-sections, and where each target sits in the image.
+//
+// They are gathered while the points stream past once (CloudViewBuilder, never the
+// whole cloud in memory): `tmls process` feeds the builder during the point stage and
+// stores the result as diagnostics/cloud_views.json (docs/formats.md#cloud-views), so
+// that the report does not read the tiles again; build_cloud_views reads the LAS
+// tiles of a folder that has no stored views.
 #include <cstdint>
 #include <filesystem>
+#include <memory>
+#include <span>
 #include <string>
 #include <vector>
 
 #include "tmls/core/feedback.hpp"
+#include "tmls/io/las.hpp"
 
 namespace tmls::report {
 
@@ -27,6 +35,8 @@ struct TrackLine {
   std::vector<double> time_s, chainage_m, east_m, north_m, height_m, heading_deg;
   bool usable() const { return time_s.size() >= 2 && chainage_m.size() == time_s.size(); }
 };
+
+struct TargetRow;
 
 struct TargetSpot {
   std::string id, role, status;
@@ -59,6 +69,7 @@ struct CrossSection {
 
 struct CloudViews {
   bool available = false;
+  bool gathered_in_stream = false;     // by the point stage (stored), not by reading the tiles
   std::vector<std::string> notes;      // what could not be read, and why
   std::uint64_t points_read = 0;       // all points in the tiles
   std::uint64_t points_used = 0;       // after subsampling
@@ -76,7 +87,34 @@ struct CloudViews {
 // positive toward -y, the right).
 double unrolled_angle_deg(double scan_angle_deg);
 
+// The views the report shows for a survey: a cross-section at the first found check
+// target (else the first found target) with a zoom of 12 m around it, and sections at
+// 30 % and 70 % (or 50 %) of the chainage span. `targets`: rows of targets.csv.
+CloudViewRequest plan_cloud_views(TrackLine track, const std::vector<TargetRow>& targets);
+
+// Accumulates the views over points given in chunks, in time order (SPEC 3 point
+// order within the stream). `total_points` sets the subsampling (request.max_points);
+// `points_have_chainage`: the points carry chainage_m (else it is taken from the
+// track at each point's time).
+class CloudViewBuilder {
+ public:
+  CloudViewBuilder(CloudViewRequest request, std::uint64_t total_points, bool points_have_chainage);
+  void add(std::span<const LasPoint> points);
+  // Rasters and marks; call once.
+  CloudViews finish();
+
+ private:
+  struct State;
+  std::shared_ptr<State> state_;
+};
+
+// Reads the LAS tiles in one streaming pass (io LasReader, chunks).
 CloudViews build_cloud_views(const std::vector<std::filesystem::path>& tiles, const CloudViewRequest& request,
                              Feedback& feedback = null_feedback());
+
+// diagnostics/cloud_views.json (docs/formats.md#cloud-views), written atomically;
+// the reader throws InputError (file, what) on a file it cannot use.
+void write_cloud_views_json(const std::filesystem::path& path, const CloudViews& views);
+CloudViews read_cloud_views_json(const std::filesystem::path& path);
 
 }  // namespace tmls::report

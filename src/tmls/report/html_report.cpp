@@ -524,46 +524,35 @@ ReportStats write_html_report(const fs::path& out_dir, const ReportOptions& opti
   stats.verdict = verdict.word;
   const CheckFigures checks = check_figures(f);
 
-  // The cloud: one streaming pass for all views.
+  // The cloud: the views the point stage gathered (diagnostics/cloud_views.json), else
+  // one streaming pass over the tiles.
   CloudViews cloud;
   if (options.read_cloud && !f.tiles.empty()) {
-    CloudViewRequest req;
-    req.track = track_line(f.trajectory);
-    const TargetRow* focus = nullptr;
-    for (const auto& t : f.targets) {
-      if (!t.found() || !std::isfinite(t.chainage_m)) continue;
-      req.targets.push_back({t.id, t.role, t.status, t.east_m, t.north_m, t.height_m, t.chainage_m});
-      if (!focus || (t.role == "check" && focus->role != "check")) focus = &t;
-    }
-    double c0 = kNaN, c1 = kNaN;
-    if (req.track.usable()) {
-      const auto [lo, hi] = std::minmax_element(req.track.chainage_m.begin(), req.track.chainage_m.end());
-      c0 = *lo;
-      c1 = *hi;
-    }
-    if (focus) {
-      req.section_chainages_m.push_back(focus->chainage_m);
-      req.zoom_from_m = focus->chainage_m - 6.0;
-      req.zoom_to_m = focus->chainage_m + 6.0;
-    }
-    if (std::isfinite(c0)) {
-      for (double q : {0.3, 0.7, 0.5}) {
-        if (req.section_chainages_m.size() >= 3) break;
-        const double c = c0 + q * (c1 - c0);
-        bool near = false;
-        for (double s : req.section_chainages_m) near = near || std::fabs(s - c) < 10.0;
-        if (!near) req.section_chainages_m.push_back(c);
+    const auto views_start = std::chrono::steady_clock::now();
+    const std::filesystem::path stored = out_dir / "diagnostics" / "cloud_views.json";
+    bool have_stored = false;
+    std::error_code ec;
+    if (std::filesystem::exists(stored, ec)) {
+      try {
+        cloud = read_cloud_views_json(stored);
+        // Only for these tiles: the point counts in their headers must add up.
+        std::uint64_t in_tiles = 0;
+        for (const auto& tile : f.tiles) in_tiles += LasReader(tile).header().point_count;
+        have_stored = in_tiles == cloud.points_read && cloud.tiles_read == f.tiles.size();
+        if (!have_stored) feedback.info("report: diagnostics/cloud_views.json does not match cloud/; reading the tiles");
+      } catch (const std::exception& e) {
+        feedback.info(fmt::format("report: {}; reading the tiles", e.what()));
       }
-      std::sort(req.section_chainages_m.begin(), req.section_chainages_m.end());
-      if (!focus) {
-        req.zoom_from_m = 0.5 * (c0 + c1) - 6.0;
-        req.zoom_to_m = 0.5 * (c0 + c1) + 6.0;
-      }
+      cloud.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - views_start).count();
     }
-    try {
-      cloud = build_cloud_views(f.tiles, req, feedback);
-    } catch (const std::exception& e) {
-      cloud.notes.push_back(e.what());
+    if (!have_stored) {
+      const CloudViewRequest req = plan_cloud_views(track_line(f.trajectory), f.targets);
+      try {
+        cloud = build_cloud_views(f.tiles, req, feedback);
+      } catch (const std::exception& e) {
+        cloud = CloudViews{};
+        cloud.notes.push_back(e.what());
+      }
     }
     stats.cloud_seconds = cloud.seconds;
     stats.cloud_points = cloud.points_read;
@@ -647,8 +636,10 @@ ReportStats write_html_report(const fs::path& out_dir, const ReportOptions& opti
       for (const auto& s : cloud.sections) {
         page.figure(section_figure(s), fmt::format("{}: slice {:.0f} mm thick, brightest return per cell.", format_chainage(s.chainage_m), CloudViewRequest{}.section_thickness_m * 1000.0), "small");
       }
-      h += fmt::format("<p class=\"note\">Read {} points from {} tile(s) in {:.1f} s{}; chainage {}.</p>\n", thousands(static_cast<double>(cloud.points_read)),
-                       cloud.tiles_read, cloud.seconds,
+      h += fmt::format("<p class=\"note\">{} {} points from {} tile(s){}{}; chainage {}.</p>\n",
+                       cloud.gathered_in_stream ? "Gathered while the point stage wrote" : "Read",
+                       thousands(static_cast<double>(cloud.points_read)), cloud.tiles_read,
+                       cloud.gathered_in_stream ? "" : fmt::format(" in {:.1f} s", cloud.seconds),
                        cloud.points_used < cloud.points_read ? fmt::format(", {} used", thousands(static_cast<double>(cloud.points_used))) : "",
                        cloud.chainage_from_tiles ? "from the tiles' chainage field" : "from the trajectory at each point's time");
     }

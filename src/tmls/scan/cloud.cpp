@@ -295,16 +295,24 @@ CloudResult write_point_cloud(const SurveyConfig& config, const Trajectory& traj
                 return b;
               }) &
           // 3. Write (serial, in order: tiles keep time order).
+          tbb::make_filter<Batch*, Batch*>(tbb::filter_mode::serial_in_order,
+                                           [&](Batch* b) -> Batch* {
+                                             write_runs(tiles, b->points, b->tile);
+                                             if (unrolled_tiles) write_runs(*unrolled_tiles, b->unrolled, b->tile);
+                                             result.points_in += b->read;
+                                             result.points_out += b->points.size();
+                                             result.outside_trajectory += b->outside + b->dropped_outside;
+                                             if (b->dropped_range) result.filtered["min_range"] += b->dropped_range;
+                                             if (b->dropped_outside) {
+                                               result.filtered["outside_trajectory"] += b->dropped_outside;
+                                             }
+                                             written += b->read;
+                                             progress.update(written);
+                                             return b;
+                                           }) &
+          // 4. Observe (serial, in order), beside the writing of the next batch.
           tbb::make_filter<Batch*, void>(tbb::filter_mode::serial_in_order, [&](Batch* b) {
-            write_runs(tiles, b->points, b->tile);
-            if (unrolled_tiles) write_runs(*unrolled_tiles, b->unrolled, b->tile);
-            result.points_in += b->read;
-            result.points_out += b->points.size();
-            result.outside_trajectory += b->outside + b->dropped_outside;
-            if (b->dropped_range) result.filtered["min_range"] += b->dropped_range;
-            if (b->dropped_outside) result.filtered["outside_trajectory"] += b->dropped_outside;
-            written += b->read;
-            progress.update(written);
+            if (options.observer) options.observer->observe(b->points);
             pool.put(b);
           }));
 

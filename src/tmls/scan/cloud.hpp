@@ -5,11 +5,13 @@
 #include <cstdint>
 #include <filesystem>
 #include <map>
+#include <span>
 #include <string>
 #include <vector>
 
 #include "tmls/core/feedback.hpp"
 #include "tmls/core/trajectory.hpp"
+#include "tmls/io/las.hpp"
 #include "tmls/io/survey.hpp"
 
 namespace tmls::scan {
@@ -17,6 +19,16 @@ namespace tmls::scan {
 // p_n = r_n(t) + C_b^n(t) (l_b + C_s^b p_s), t = scanner time + offset (SPEC 1, Han 2022 eq. 33).
 Vec3 georeference_point(const Trajectory& trajectory, const Calibration& calibration,
                         double scanner_time_s, const Vec3& position_scanner);
+
+// Sees every georeferenced point once, during the point stage's single pass, in scan
+// order (n frame, survey time, chainage_m set; filtered points left out): what else
+// needs the whole cloud (the report's views) gathers it here instead of reading the
+// tiles again. Called from one thread at a time, batch after batch.
+class PointObserver {
+ public:
+  virtual ~PointObserver() = default;
+  virtual void observe(std::span<const LasPoint> points) = 0;
+};
 
 struct CloudOptions {
   std::filesystem::path out_dir;       // tiles go to out_dir/cloud/
@@ -35,6 +47,7 @@ struct CloudOptions {
   // (backing up, out and back) is copied into a new writer (CloudResult::tiles_reopened).
   int max_open_tiles = 8;
   bool laz = false;                    // tiles as LAZ (.laz, docs/formats.md#laz) instead of LAS
+  PointObserver* observer = nullptr;   // optional; must outlive the call
   bool validate(std::string* error) const;
 };
 

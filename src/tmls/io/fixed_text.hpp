@@ -1,0 +1,79 @@
+#pragma once
+// Fixed-point decimal text of a double for the CSV writers (trajectory.csv and the
+// diagnostics, docs/formats.md): the same characters as fmt's "{:.Nf}" / printf's
+// "%.Nf" (correctly rounded, "-" kept on a negative value that rounds to zero, "nan",
+// "inf"), at a few nanoseconds a number instead of the general formatter's tens.
+//
+// The value is scaled by 10^N and rounded to an integer; the product's own rounding
+// error is at most half an ulp, so the result can differ from the correctly rounded
+// one only when the scaled value lies within a few ulps of a half: those rare cases,
+// and values too large for an exact integer, go to fmt.
+#include <fmt/format.h>
+
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <iterator>
+#include <string>
+
+namespace tmls {
+
+namespace detail {
+
+inline constexpr double kPow10[] = {1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9};
+
+// Decimal digits of v into the end of `out` (no sign).
+inline char* write_uint(char* out, std::uint64_t v) {
+  char buf[24];
+  char* p = buf + sizeof buf;
+  do {
+    *--p = static_cast<char>('0' + v % 10);
+    v /= 10;
+  } while (v != 0);
+  const std::size_t n = static_cast<std::size_t>(buf + sizeof buf - p);
+  std::memcpy(out, p, n);
+  return out + n;
+}
+
+}  // namespace detail
+
+// Writes `value` with `decimals` (0..9) digits after the point at `out` (room for at
+// least 32 characters) and returns the end; nullptr (nothing written) when the fast
+// path cannot decide and fmt must.
+inline char* write_fixed(char* out, double value, int decimals) {
+  const double scaled = std::fabs(value) * detail::kPow10[decimals];
+  constexpr double kExact = 4503599627370496.0;  // 2^52: integers and halves exact below
+  if (!(scaled < kExact)) return nullptr;         // NaN, inf, huge
+  const double whole = std::floor(scaled);
+  const double frac = scaled - whole;
+  // 4 ulps of margin around the half (the product is within half an ulp of exact).
+  if (std::fabs(frac - 0.5) <= 4.0 * 2.220446049250313e-16 * scaled) return nullptr;
+  const std::uint64_t r = static_cast<std::uint64_t>(whole) + (frac > 0.5 ? 1 : 0);
+  if (std::signbit(value)) *out++ = '-';
+  const std::uint64_t unit = static_cast<std::uint64_t>(detail::kPow10[decimals]);
+  out = detail::write_uint(out, r / unit);
+  if (decimals > 0) {
+    *out++ = '.';
+    std::uint64_t f = r % unit;
+    for (int k = decimals - 1; k >= 0; --k) {
+      out[k] = static_cast<char>('0' + f % 10);
+      f /= 10;
+    }
+    out += decimals;
+  }
+  return out;
+}
+
+// Appends `value` as "{:.<decimals>f}" to a text buffer (fmt::memory_buffer or
+// std::string).
+template <typename Buffer>
+void append_fixed(Buffer& buffer, double value, int decimals) {
+  char tmp[48];
+  if (char* end = write_fixed(tmp, value, decimals)) {
+    buffer.append(tmp, end);
+  } else {
+    fmt::format_to(std::back_inserter(buffer), "{:.{}f}", value, decimals);
+  }
+}
+
+}  // namespace tmls
