@@ -26,6 +26,7 @@ struct Accumulator {
   Raster r;
   std::vector<double> sum;
   std::vector<std::uint32_t> count;
+  double inv_dx = 1.0, inv_dy = 1.0;
 
   void init(double x0, double x1, int width, double y0, double y1, int height) {
     r.width = std::max(1, width);
@@ -34,13 +35,16 @@ struct Accumulator {
     r.y0 = y0;
     r.dx = (x1 - x0) / r.width;
     r.dy = (y1 - y0) / r.height;
+    inv_dx = 1.0 / r.dx;
+    inv_dy = 1.0 / r.dy;
     sum.assign(static_cast<std::size_t>(r.width) * r.height, 0.0);
     count.assign(sum.size(), 0);
   }
   void add(double x, double y, double v) {
     if (r.empty()) return;
-    const double fi = std::floor((x - r.x0) / r.dx);
-    const double fj = std::floor((y - r.y0) / r.dy);
+    const double fi = (x - r.x0) * inv_dx;
+    const double fj = (y - r.y0) * inv_dy;
+    // Also false for NaN; truncation is floor for the non-negative values left.
     if (!(fi >= 0 && fi < r.width && fj >= 0 && fj < r.height)) return;
     const std::size_t k = static_cast<std::size_t>(fj) * r.width + static_cast<std::size_t>(fi);
     sum[k] += v;

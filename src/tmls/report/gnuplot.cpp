@@ -6,6 +6,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <future>
 #include <sstream>
 
 #include "tmls/report/child_process.hpp"
@@ -150,6 +151,77 @@ std::string Gnuplot::svg(const std::string& body, int width, int height, const s
   std::string result = clean_svg_for_html(read_all(out), id_prefix);
   if (result.empty()) return fail("gnuplot wrote no SVG");
   return result;
+}
+
+void Gnuplot::run_group(const std::vector<Job>& jobs, const std::vector<std::size_t>& which,
+                        std::vector<Result>& results) const {
+  TempDir dir;
+  bool ok = !dir.path().empty();
+  std::string script = "set encoding utf8\n";
+  for (std::size_t n = 0; ok && n < which.size(); ++n) {
+    const Job& job = jobs[which[n]];
+    const fs::path sub = dir.path() / fmt::format("p{}", n);
+    std::error_code ec;
+    fs::create_directory(sub, ec);
+    ok = !ec;
+    for (const auto& [name, bytes] : job.files) {
+      if (!ok) break;
+      if (name.empty() || name.find('/') != std::string::npos || name[0] == '.') {
+        ok = false;  // refused as in svg(); the single run below says so
+        break;
+      }
+      std::ofstream f(sub / name, std::ios::binary);
+      f.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+      ok = static_cast<bool>(f);
+    }
+    // Each plot from a clean state, as in its own process; "done" marks it finished.
+    script += fmt::format("reset session\nset terminal svg size {},{} noenhanced font 'sans,12' background '#ffffff'\n",
+                          job.width, job.height);
+    script += "cd " + gnuplot_quote(sub.string()) + "\nset output " + gnuplot_quote((sub / "plot.svg").string()) + "\n";
+    script += job.body + "\nunset output\n";
+    script += "set print " + gnuplot_quote((sub / "done").string()) + "\nprint 'done'\nunset print\n";
+  }
+  if (ok) {
+    const fs::path script_path = dir.path() / "plots.gp";
+    std::ofstream s(script_path, std::ios::binary);
+    s << script;
+    ok = static_cast<bool>(s);
+    s.close();
+    if (ok) {
+      const ChildResult r = run_child({program_, script_path.string()}, {}, {}, dir.path() / "stderr.txt",
+                                      timeout_s_ * static_cast<double>(which.size()));
+      ok = r.started && !r.timed_out;
+    }
+  }
+  for (std::size_t n = 0; n < which.size(); ++n) {
+    const Job& job = jobs[which[n]];
+    const fs::path sub = dir.path() / fmt::format("p{}", n);
+    std::error_code ec;
+    Result& out = results[which[n]];
+    if (ok && fs::exists(sub / "done", ec)) out.svg = clean_svg_for_html(read_all(sub / "plot.svg"), job.id_prefix);
+    if (out.svg.empty()) out.svg = svg(job.body, job.width, job.height, job.id_prefix, &out.error, job.files);
+  }
+}
+
+std::vector<Gnuplot::Result> Gnuplot::svg_batch(const std::vector<Job>& jobs) const {
+  std::vector<Result> results(jobs.size());
+  if (!available_) {
+    for (Result& r : results) r.error = "gnuplot is not installed";
+    return results;
+  }
+  // Two groups, alternating, so that both halves hold big and small plots.
+  std::vector<std::size_t> even, odd;
+  for (std::size_t k = 0; k < jobs.size(); ++k) (k % 2 == 0 ? even : odd).push_back(k);
+  if (jobs.size() < 4) {
+    std::vector<std::size_t> all(jobs.size());
+    for (std::size_t k = 0; k < all.size(); ++k) all[k] = k;
+    run_group(jobs, all, results);
+    return results;
+  }
+  auto second = std::async(std::launch::async, [&] { run_group(jobs, odd, results); });
+  run_group(jobs, even, results);
+  second.get();
+  return results;
 }
 
 }  // namespace tmls::report

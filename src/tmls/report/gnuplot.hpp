@@ -32,7 +32,25 @@ class Gnuplot {
   std::string svg(const std::string& body, int width, int height, const std::string& id_prefix, std::string* error,
                   const std::vector<std::pair<std::string, std::string>>& files = {}) const;
 
+  // Several plots in one gnuplot process each for up to two groups run side by side
+  // (a process start costs more than most plots): the same SVG as svg() for each job,
+  // in order. A plot the batch did not finish (a script error stops gnuplot) is run
+  // again on its own, so its error message is its own.
+  struct Job {
+    std::string body;
+    int width = 0, height = 0;
+    std::string id_prefix;
+    std::vector<std::pair<std::string, std::string>> files;
+  };
+  struct Result {
+    std::string svg;    // empty on failure
+    std::string error;
+  };
+  std::vector<Result> svg_batch(const std::vector<Job>& jobs) const;
+
  private:
+  void run_group(const std::vector<Job>& jobs, const std::vector<std::size_t>& which,
+                 std::vector<Result>& results) const;
   std::string program_;
   double timeout_s_;
   bool available_ = false;

@@ -195,6 +195,7 @@ class Page {
   Page(const Gnuplot& gp, ReportStats& stats) : gp_(gp), stats_(stats) {}
   std::string html;
 
+  // The plot is drawn by render(): a placeholder marks its place in the page.
   void figure(const FigureScript& fig, const std::string& caption, const std::string& css = "fig") {
     html += fmt::format("<figure class=\"{}\">", css);
     if (fig.body.empty()) {
@@ -204,23 +205,44 @@ class Page {
       html += "<div class=\"nodata\">No plot: gnuplot is not installed (Debian package gnuplot-nox); the tables are complete.</div>";
       ++stats_.figures_missing;
     } else {
-      std::string error;
-      const std::string svg = gp_.svg(fig.body, fig.width, fig.height, fmt::format("f{}-", ++count_), &error, fig.files);
-      if (svg.empty()) {
-        html += fmt::format("<div class=\"nodata\">No plot: {}.</div>", html_escape(error));
-        ++stats_.figures_missing;
-      } else {
-        html += svg;
-        ++stats_.figures;
-      }
+      jobs_.push_back({fig.body, fig.width, fig.height, fmt::format("f{}-", ++count_), fig.files});
+      html += placeholder(jobs_.size() - 1);
     }
     html += fmt::format("<figcaption>{}</figcaption></figure>\n", caption);
+  }
+
+  // All plots of the page in one batch (Gnuplot::svg_batch), put in their places.
+  void render() {
+    const std::vector<Gnuplot::Result> results = gp_.svg_batch(jobs_);
+    std::string out;
+    out.reserve(html.size());
+    std::size_t from = 0;
+    for (std::size_t k = 0; k < results.size(); ++k) {
+      const std::string mark = placeholder(k);
+      const std::size_t at = html.find(mark, from);
+      if (at == std::string::npos) continue;
+      out.append(html, from, at - from);
+      if (results[k].svg.empty()) {
+        out += fmt::format("<div class=\"nodata\">No plot: {}.</div>", html_escape(results[k].error));
+        ++stats_.figures_missing;
+      } else {
+        out += results[k].svg;
+        ++stats_.figures;
+      }
+      from = at + mark.size();
+    }
+    out.append(html, from, std::string::npos);
+    html = std::move(out);
+    jobs_.clear();
   }
 
  private:
   const Gnuplot& gp_;
   ReportStats& stats_;
   int count_ = 0;
+  std::vector<Gnuplot::Job> jobs_;
+  // Control characters cannot come from escaped text, so the mark is unique.
+  static std::string placeholder(std::size_t k) { return fmt::format("\x01plot {}\x01", k); }
 };
 
 const char* kCss = R"(
@@ -645,6 +667,7 @@ ReportStats write_html_report(const fs::path& out_dir, const ReportOptions& opti
     }
   }
 
+  page.render();
   h += "<h2>9. Processing time</h2>\n";
   const double before_stage_table = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   stage_table(h, f, before_stage_table);
