@@ -124,12 +124,16 @@ if [ "$have_cc" = 1 ]; then
 fi
 echo "    tmls process / cp:                       $(ratio process cp 1)   [<= 5x]"
 echo "    tmls process --no-html / cp:             $(ratio no_html cp 1)   [<= 3x]"
-echo "  stages of one run (report.json), share of their sum:"
+echo "  stages of one run (report.json): wall s, share of the run, cpu s, cores busy (cpu / wall)"
 awk '
   /"stages": \[/ { on = 1; next }
   on && /^  \]/ { on = 0 }
-  on && /"name":/ { sub(/^[^:]*: *"/, ""); sub(/",? *$/, ""); name[++n] = $0 }
-  on && /"seconds":/ { v = $2; gsub(/,/, "", v); sec[n] = v; total += v }
-  END { for (i = 1; i <= n; ++i) printf "    %-26s %8.3f s  %5.1f %%\n", name[i], sec[i], 100 * sec[i] / total }
+  on && /\{/ { name = ""; sec = 0; cpu = 0 }
+  on && /"name":/ { name = $0; sub(/^[^:]*: *"/, "", name); sub(/",? *$/, "", name) }
+  on && /"seconds":/ && !/cpu_seconds/ { v = $2; gsub(/,/, "", v); sec = v }
+  on && /"cpu_seconds":/ { v = $2; gsub(/,/, "", v); cpu = v }
+  on && /\}/ { ++n; nm[n] = name; t[n] = sec; c[n] = cpu; total += sec }
+  END { for (i = 1; i <= n; ++i)
+          printf "    %-24s %8.3f s %5.1f %%  %8.3f s  %4.2f\n", nm[i], t[i], 100 * t[i] / total, c[i], (t[i] > 0 ? c[i] / t[i] : 0) }
 ' "$work/stages/report.json"
 rm -rf "$work"

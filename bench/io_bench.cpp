@@ -13,6 +13,7 @@
 #include "tmls/io/csv.hpp"
 #include "tmls/io/las.hpp"
 #include "tmls/io/survey.hpp"
+#include "tmls/io/trajectory_csv.hpp"
 
 namespace {
 
@@ -133,6 +134,24 @@ void BM_LasRead(benchmark::State& state) {
   state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations() * fs::file_size(las_path())));
 }
 BENCHMARK(BM_LasRead)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// trajectory.csv of a 1 M epoch trajectory with sigmas (13 columns), rows per second.
+void BM_WriteTrajectoryCsv(benchmark::State& state) {
+  Trajectory t;
+  const std::size_t n = 1'000'000;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double s = static_cast<double>(i);
+    t.time_s.push_back(1000.0 + 0.005 * s);
+    t.chainage_m.push_back(0.0049 * s);
+    t.position_nav.emplace_back(500000.0 + 0.003 * s, 4400000.0 + 0.004 * s, 50.0 + 1e-5 * s);
+    t.attitude.push_back(Attitude{0.6 + 1e-7 * s, 0.01 * std::sin(1e-4 * s), 0.02 * std::cos(1e-4 * s)});
+    t.sigma_nav.emplace_back(0.001 + 1e-9 * s, 0.002, 0.003);
+  }
+  const fs::path path = bench_dir() / "trajectory.csv";
+  for (auto _ : state) write_trajectory_csv(path, t);
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(n));
+}
+BENCHMARK(BM_WriteTrajectoryCsv)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 

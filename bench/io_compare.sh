@@ -43,5 +43,6 @@ printf '  CSV  read_imu_csv (checks, radians) %7s M rows/s\n' "$(rate BM_ReadImu
 printf '  LAS  write                          %8s M points/s\n' "$(rate BM_LasWrite/chainage:0/real_time)"
 printf '  LAS  write + chainage extra bytes   %8s M points/s\n' "$(rate BM_LasWrite/chainage:1/real_time)"
 printf '  LAS  read                           %8s M points/s\n' "$(rate BM_LasRead/real_time)"
+printf '  CSV  write_trajectory_csv (13 columns) %6s M rows/s\n' "$(rate BM_WriteTrajectoryCsv/real_time)"
 awk -v p="$points" -v s="$size" -v ns="$best_ns" \
   'BEGIN { printf "  cp   of the same file (best of 3)   %8.2f M points/s (%.0f MB/s)\n", p / ns * 1e3, s / ns * 1e3 }'

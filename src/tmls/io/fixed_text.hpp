@@ -37,11 +37,13 @@ inline char* write_uint(char* out, std::uint64_t v) {
 
 }  // namespace detail
 
-// Writes `value` with `decimals` (0..9) digits after the point at `out` (room for at
-// least 32 characters) and returns the end; nullptr (nothing written) when the fast
-// path cannot decide and fmt must.
-inline char* write_fixed(char* out, double value, int decimals) {
-  const double scaled = std::fabs(value) * detail::kPow10[decimals];
+// Writes `value` with D (0..9) digits after the point at `out` (room for at least 32
+// characters) and returns the end; nullptr (nothing written) when the fast path
+// cannot decide and fmt must. D is a constant so that the divisions become products.
+template <int D>
+char* write_fixed(char* out, double value) {
+  static_assert(D >= 0 && D <= 9);
+  const double scaled = std::fabs(value) * detail::kPow10[D];
   constexpr double kExact = 4503599627370496.0;  // 2^52: integers and halves exact below
   if (!(scaled < kExact)) return nullptr;         // NaN, inf, huge
   const double whole = std::floor(scaled);
@@ -50,18 +52,38 @@ inline char* write_fixed(char* out, double value, int decimals) {
   if (std::fabs(frac - 0.5) <= 4.0 * 2.220446049250313e-16 * scaled) return nullptr;
   const std::uint64_t r = static_cast<std::uint64_t>(whole) + (frac > 0.5 ? 1 : 0);
   if (std::signbit(value)) *out++ = '-';
-  const std::uint64_t unit = static_cast<std::uint64_t>(detail::kPow10[decimals]);
-  out = detail::write_uint(out, r / unit);
-  if (decimals > 0) {
+  constexpr std::uint64_t kUnit = [] {
+    std::uint64_t u = 1;
+    for (int k = 0; k < D; ++k) u *= 10;
+    return u;
+  }();
+  out = detail::write_uint(out, r / kUnit);
+  if constexpr (D > 0) {
     *out++ = '.';
-    std::uint64_t f = r % unit;
-    for (int k = decimals - 1; k >= 0; --k) {
+    std::uint64_t f = r % kUnit;
+    for (int k = D - 1; k >= 0; --k) {
       out[k] = static_cast<char>('0' + f % 10);
       f /= 10;
     }
-    out += decimals;
+    out += D;
   }
   return out;
+}
+
+inline char* write_fixed(char* out, double value, int decimals) {
+  switch (decimals) {
+    case 0: return write_fixed<0>(out, value);
+    case 1: return write_fixed<1>(out, value);
+    case 2: return write_fixed<2>(out, value);
+    case 3: return write_fixed<3>(out, value);
+    case 4: return write_fixed<4>(out, value);
+    case 5: return write_fixed<5>(out, value);
+    case 6: return write_fixed<6>(out, value);
+    case 7: return write_fixed<7>(out, value);
+    case 8: return write_fixed<8>(out, value);
+    case 9: return write_fixed<9>(out, value);
+    default: return nullptr;
+  }
 }
 
 // Appends `value` as "{:.<decimals>f}" to a text buffer (fmt::memory_buffer or

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <sys/resource.h>
 
 #include "tmls/core/angles.hpp"
 #include "tmls/core/chainage.hpp"
@@ -50,19 +51,32 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
+// Processor seconds used so far by this process's threads and its finished children.
+double cpu_seconds_used() {
+  double total = 0.0;
+  for (int who : {RUSAGE_SELF, RUSAGE_CHILDREN}) {
+    rusage u{};
+    if (getrusage(who, &u) != 0) continue;
+    total += static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+             1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+  }
+  return total;
+}
+
 class StageClock {
  public:
   explicit StageClock(std::vector<StageTiming>& stages, std::string name)
-      : stages_(stages), name_(std::move(name)), start_(Clock::now()) {}
+      : stages_(stages), name_(std::move(name)), start_(Clock::now()), cpu_start_(cpu_seconds_used()) {}
   void done(double items = 0.0) {
     const double s = std::chrono::duration<double>(Clock::now() - start_).count();
-    stages_.push_back({name_, s, items > 0.0 && s > 0.0 ? items / s : 0.0});
+    stages_.push_back({name_, s, items > 0.0 && s > 0.0 ? items / s : 0.0, cpu_seconds_used() - cpu_start_});
   }
 
  private:
   std::vector<StageTiming>& stages_;
   std::string name_;
   Clock::time_point start_;
+  double cpu_start_;
 };
 
 // Warnings go to the user and into report.json.
@@ -299,11 +313,13 @@ ProcessSummary run_process(const ProcessOptions& options, Feedback& outer_feedba
   write_report_json(out / "report.json", inputs, options);
   if (options.write_html) {
     const auto t0 = Clock::now();
+    const double cpu0 = cpu_seconds_used();
     report::ReportOptions report_options;
     report_options.shown_out_dir = staged.final_path();
     report::write_html_report(out, report_options, feedback);
     summary.report_html = staged.final_path() / "report.html";
-    stages.push_back({"report", std::chrono::duration<double>(Clock::now() - t0).count(), 0.0});
+    stages.push_back(
+        {"report", std::chrono::duration<double>(Clock::now() - t0).count(), 0.0, cpu_seconds_used() - cpu0});
     // The stage list in report.json is final except for the report's own time.
     write_report_json(out / "report.json", inputs, options);
   }

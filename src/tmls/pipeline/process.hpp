@@ -36,6 +36,9 @@ struct StageTiming {
   std::string name;
   double seconds = 0.0;
   double items_per_s = 0.0;            // 0 when the stage has no natural item
+  // Processor time of the process (every thread, and the report's gnuplot runs) over
+  // the stage: cpu_seconds / seconds is the number of cores kept busy.
+  double cpu_seconds = 0.0;
 };
 
 struct ProcessSummary {

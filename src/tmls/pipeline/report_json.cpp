@@ -192,7 +192,8 @@ void write_report_json(const std::filesystem::path& path, const ReportInputs& in
   j["tiles"] = tiles;
   json stages = json::array();
   for (const StageTiming& s : in.summary.stages) {
-    stages.push_back({{"name", s.name}, {"seconds", s.seconds}, {"items_per_s", number_or_null(s.items_per_s, s.items_per_s > 0)}});
+    stages.push_back({{"name", s.name}, {"seconds", s.seconds}, {"items_per_s", number_or_null(s.items_per_s, s.items_per_s > 0)},
+                      {"cpu_seconds", s.cpu_seconds}});
   }
   j["stages"] = stages;
   j["warnings"] = in.summary.warnings;
