@@ -211,8 +211,9 @@ class Page {
     html += fmt::format("<figcaption>{}</figcaption></figure>\n", caption);
   }
 
-  // All plots of the page in one batch (Gnuplot::svg_batch), put in their places.
+  // All plots added so far in one batch (Gnuplot::svg_batch), put in their places.
   void render() {
+    if (jobs_.empty()) return;
     const std::vector<Gnuplot::Result> results = gp_.svg_batch(jobs_);
     std::string out;
     out.reserve(html.size());
@@ -691,6 +692,7 @@ ReportStats write_html_report(const fs::path& out_dir, const ReportOptions& opti
                    "Plots: {}. How to read this page: docs/report.md. Report generated in {:.1f} s.</footer>\n",
                    gp.available() ? html_escape(gp.version()) : "none (gnuplot not installed)", before_stage_table);
   h += "</main></body></html>\n";
+  page.render();  // plots added after section 9, if any
 
   write_file_atomically(stats.html, h);
   stats.bytes = h.size();
