@@ -137,6 +137,8 @@ void check_points_inside_trajectory(const SurveyConfig& config, const scan::Clou
                                  "calibration.scanner_time_offset_s and the time base)",
                                  it->second, cloud.points_in));
   }
+}
+
 // The report's views of the cloud (report/cloud_views.hpp), gathered while the point
 // stage streams the points past, from the trajectory and targets.csv just written.
 class ViewObserver : public scan::PointObserver {
