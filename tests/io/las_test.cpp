@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 
@@ -174,6 +175,28 @@ TEST(LasWriter, HeaderBytesPerR15) {
   EXPECT_EQ(b[eb + 54 + 2], 10);
   EXPECT_EQ(std::string(reinterpret_cast<const char*>(b.data() + eb + 54 + 4)), "chainage");
   EXPECT_EQ(b.size(), 375 + wkt_vlr + eb_vlr + 10 * 38);
+}
+
+// The same points give the same bytes on any day: no creation date unless
+// SOURCE_DATE_EPOCH gives one (header bytes 90-93: day of year, year).
+TEST(LasWriter, CreationDateOnlyFromSourceDateEpoch) {
+  ScratchDir dir;
+  auto write = [&](const char* name) {
+    LasWriter writer(dir / name);
+    writer.write(make_points(100, Vec3(10, 20, 30)));
+    writer.close();
+    return read_bytes(dir / name);
+  };
+  ::unsetenv("SOURCE_DATE_EPOCH");
+  const auto a = write("a.las");
+  EXPECT_EQ(at<std::uint16_t>(a, 90), 0);
+  EXPECT_EQ(at<std::uint16_t>(a, 92), 0);
+  EXPECT_EQ(a, write("b.las"));
+  ::setenv("SOURCE_DATE_EPOCH", "1797379200", 1);  // 2026-12-16 00:00:00 UTC: day 350
+  const auto c = write("c.las");
+  ::unsetenv("SOURCE_DATE_EPOCH");
+  EXPECT_EQ(at<std::uint16_t>(c, 90), 350);
+  EXPECT_EQ(at<std::uint16_t>(c, 92), 2026);
 }
 
 TEST(LasWriter, NoPointsNoOptions) {

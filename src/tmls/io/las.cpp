@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <stdexcept>
 #include <tuple>
@@ -38,12 +39,20 @@ inline double round_even(double v) {
   return (v + kMagic) - kMagic;
 }
 
-std::pair<std::uint16_t, std::uint16_t> today_day_and_year() {
+// The header's creation day and year (docs/formats.md#las): from SOURCE_DATE_EPOCH
+// (seconds since 1970, the reproducible-builds convention) when it is set, else 0 and 0
+// ("not given"), so that the same input gives the same bytes on any day.
+std::pair<std::uint16_t, std::uint16_t> creation_day_and_year() {
   using namespace std::chrono;
-  const auto now = floor<days>(system_clock::now());
-  const year_month_day ymd{now};
+  const char* env = std::getenv("SOURCE_DATE_EPOCH");
+  if (!env || !*env) return {0, 0};
+  char* end = nullptr;
+  const long long seconds = std::strtoll(env, &end, 10);
+  if (*end != '\0' || seconds < 0 || seconds > 253402300799LL) return {0, 0};  // not a date before year 10000
+  const auto day = floor<days>(sys_seconds{std::chrono::seconds{seconds}});
+  const year_month_day ymd{day};
   const auto jan1 = sys_days{ymd.year() / January / 1};
-  return {static_cast<std::uint16_t>((now - jan1).count() + 1),
+  return {static_cast<std::uint16_t>((day - jan1).count() + 1),
           static_cast<std::uint16_t>(static_cast<int>(ymd.year()))};
 }
 
@@ -205,7 +214,7 @@ void LasWriter::close() {
   h.global_encoding = kLasWkt | (m.options.adjusted_standard_gps_time ? kLasAdjustedStandardGpsTime : 0);
   h.system_identifier = m.options.system_identifier;
   h.generating_software = m.options.generating_software;
-  std::tie(h.creation_day, h.creation_year) = today_day_and_year();
+  std::tie(h.creation_day, h.creation_year) = creation_day_and_year();
   h.offset_to_point_data = m.offset_to_points;
   h.vlr_count = m.vlr_count;
   h.point_format = 6;
