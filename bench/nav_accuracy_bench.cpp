@@ -164,7 +164,6 @@ int main(int argc, char** argv) {
       }
       const auto d = nav::summarize(nav::compute_deviations(r.trajectory, s.truth));
       const Extra x = extra(r, s.truth);
-      if (std::getenv("TMLS_DEBUG")) std::fprintf(stderr, "dof %d s0 %.3f lo %.2f hi %.2f scaled %d scale %.3f crab %d %.3f +- %.3f\n", r.statistics.degrees_of_freedom, r.statistics.variance_factor, r.statistics.chi_square_lower, r.statistics.chi_square_upper, (int)r.statistics.sigmas_scaled, r.statistics.sigma_scale, (int)r.statistics.crab_per_curvature_m.estimated, r.statistics.crab_per_curvature_m.value, r.statistics.crab_per_curvature_m.sigma);
       row(label.c_str(), seed, nav::to_string(m), d, &x);
       all[nav::to_string(m)].push_back(d);
       extras[nav::to_string(m)].push_back(x);

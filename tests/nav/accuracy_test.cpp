@@ -23,9 +23,14 @@ struct SimRun {
   Trajectory truth;
 };
 
-SimRun simulate(const std::string& scenario, std::uint64_t seed) {
+// config_file: a scenario file applied on top of the scenario (e.g. the realistic trolley).
+SimRun simulate(const std::string& scenario, std::uint64_t seed, const fs::path& config_file = {}) {
   const fs::path out = fs::path(TMLS_BINARY_DIR) / "nav_accuracy" / (scenario + "-" + std::to_string(seed));
   sim::ScenarioConfig c = sim::make_scenario(scenario, seed);
+  if (!config_file.empty()) {
+    sim::apply_scenario_file(c, config_file);
+    c.seed = seed;
+  }
   c.write_scan = false;
   c.write_target_observations = true;
   c.write_calibration_files = false;
@@ -102,6 +107,107 @@ TEST(AccuracySlow, Paper260mBothMethodsWithin3mmMeanAnd10mmMax) {
   std::printf("paper-260m  mean NEES/dof default %.2f (95 %% band %.2f to %.2f)\n", nees_default, 1.0 - nees_band,
               1.0 + nees_band);
   EXPECT_NEAR(nees_default, 1.0, nees_band);
+}
+
+// rms of error / sigma on the lateral and vertical axes at the filter nodes (sigma from
+// the smoothed position covariance, on the truth's axes).
+std::pair<double, double> rms_z(const SolverResult& r, const Trajectory& truth) {
+  double sl = 0.0, sv = 0.0;
+  int n = 0;
+  for (std::size_t k = 0; k < r.state_time_s.size(); ++k) {
+    const Pose est = interpolate_pose(r.trajectory, r.state_time_s[k]);
+    const Pose tru = interpolate_pose(truth, r.state_time_s[k]);
+    const Vec3 left(-std::cos(tru.attitude.heading), std::sin(tru.attitude.heading), 0.0);
+    const Vec3 e = est.position_nav - tru.position_nav;
+    const Mat3& P = r.position_covariance_nav[k];
+    sl += e.dot(left) * e.dot(left) / left.dot(P * left);
+    sv += e.z() * e.z() / P(2, 2);
+    ++n;
+  }
+  return {std::sqrt(sl / n), std::sqrt(sv / n)};
+}
+
+// The realistic trolley (scenarios/realistic-trolley.toml): the odometer wheel on the
+// left rail, slips, a wandering odometer scale, a 20 ms odometer lag, crab and INS
+// attitude wander. Over 5 seeds the default method keeps 2 mm mean lateral and
+// vertical, at least a third below the paper's method, rejects no good control, gives
+// sigmas with rms(error / sigma) in 0.8-1.25, and finds the crab per curvature
+// (0.13 m) within 3 sigma.
+TEST(AccuracySlow, RealisticTrolleyPaper260mDefaultBeatsPaperWithHonestSigmas) {
+  const fs::path trolley = fs::path(TMLS_SOURCE_DIR) / "scenarios" / "realistic-trolley.toml";
+  double lat_def = 0.0, lat_paper = 0.0, vert_def = 0.0, vert_paper = 0.0, zl = 0.0, zv = 0.0;
+  const int seeds = 5;
+  for (std::uint64_t seed = 1; seed <= static_cast<std::uint64_t>(seeds); ++seed) {
+    const SimRun s = simulate("paper-260m", seed, trolley);
+    SolverOptions o;
+    o.method = Method::Paper;
+    const SolverResult paper = solve_trajectory(s.config, s.data, s.data.target_observations, o);
+    o.method = Method::Default;
+    const SolverResult def = solve_trajectory(s.config, s.data, s.data.target_observations, o);
+    const DeviationStats dp = summarize(compute_deviations(paper.trajectory, s.truth));
+    const DeviationStats dd = summarize(compute_deviations(def.trajectory, s.truth));
+    print("realistic", seed, "paper", dp);
+    print("realistic", seed, "default", dd);
+    lat_def += dd.lateral.mean_abs / seeds;
+    vert_def += dd.vertical.mean_abs / seeds;
+    lat_paper += dp.lateral.mean_abs / seeds;
+    vert_paper += dp.vertical.mean_abs / seeds;
+    const auto [l, v] = rms_z(def, s.truth);
+    zl += l / seeds;
+    zv += v / seeds;
+    EXPECT_LE(dd.lateral.mean_abs, 0.0025) << seed;
+    EXPECT_LE(dd.vertical.mean_abs, 0.0025) << seed;
+    EXPECT_TRUE(def.rejected_controls.empty()) << seed << ": " << def.rejected_controls.front().id;
+    const EstimatedQuantity& crab = def.statistics.crab_per_curvature_m;
+    ASSERT_TRUE(crab.estimated) << seed;
+    EXPECT_NEAR(crab.value, 0.13, 3.0 * crab.sigma) << seed;
+  }
+  std::printf("realistic mean of %d seeds: lateral %.2f (paper %.2f) vertical %.2f (paper %.2f) mm, rms z %.2f %.2f\n",
+              seeds, lat_def * 1e3, lat_paper * 1e3, vert_def * 1e3, vert_paper * 1e3, zl, zv);
+  EXPECT_LE(lat_def, 0.002);
+  EXPECT_LE(vert_def, 0.002);
+  EXPECT_LE(lat_def, lat_paper * 2.0 / 3.0);
+  EXPECT_LE(vert_def, vert_paper * 2.0 / 3.0);
+  EXPECT_GE(zl, 0.8);
+  EXPECT_LE(zl, 1.25);
+  EXPECT_GE(zv, 0.8);
+  EXPECT_LE(zv, 1.25);
+}
+
+// A 4 cm typo in a control of the realistic trolley's survey is found: in height at
+// the first, a middle and the last control, and across the track at a middle one;
+// that control and no other is rejected. Across the track at the first or the last
+// control the same typo is not found: with the INS and crab wander, the adjustment
+// without that control predicts it only to about 20 mm (docs/estimator.md section 10).
+TEST(AccuracySlow, RealisticTrolleyTypoInAControlIsRejected) {
+  const fs::path trolley = fs::path(TMLS_SOURCE_DIR) / "scenarios" / "realistic-trolley.toml";
+  const SimRun s = simulate("paper-260m", 1, trolley);
+  std::vector<std::size_t> controls;
+  for (std::size_t i = 0; i < s.data.targets.size(); ++i)
+    if (s.data.targets[i].role == TargetRole::Control) controls.push_back(i);
+  ASSERT_GE(controls.size(), 3u);
+  // Across the track: horizontal and perpendicular to the truth's heading nearest the target.
+  auto across = [&](std::size_t target) {
+    const Vec3 p = s.data.targets[target].position_nav;
+    std::size_t nearest = 0;
+    for (std::size_t k = 0; k < s.truth.size(); k += 10)
+      if ((s.truth.position_nav[k] - p).head<2>().norm() < (s.truth.position_nav[nearest] - p).head<2>().norm())
+        nearest = k;
+    const double h = s.truth.attitude[nearest].heading;
+    return Vec3(-std::cos(h), std::sin(h), 0.0);
+  };
+  const std::size_t first = controls.front(), middle = controls[controls.size() / 2], last = controls.back();
+  const std::vector<std::pair<std::size_t, Vec3>> typos = {{first, Vec3(0.0, 0.0, 0.04)},
+                                                           {middle, Vec3(0.0, 0.0, 0.04)},
+                                                           {last, Vec3(0.0, 0.0, 0.04)},
+                                                           {middle, 0.04 * across(middle)}};
+  for (const auto& [pick, typo] : typos) {
+    SurveyData data = s.data;
+    data.targets[pick].position_nav += typo;
+    const SolverResult r = solve_trajectory(s.config, data, data.target_observations, SolverOptions{});
+    ASSERT_EQ(r.rejected_controls.size(), 1u) << data.targets[pick].id << " typo " << typo.transpose();
+    EXPECT_EQ(r.rejected_controls.front().id, data.targets[pick].id);
+  }
 }
 
 TEST(AccuracySlow, Metro2kmBothMethodsWithin5mmMean) {
