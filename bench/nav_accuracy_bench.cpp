@@ -8,7 +8,7 @@
 // scenarios/realistic-trolley.toml for the realistic trolley).
 // --controls-every K keeps every K-th control target position (K = 3 on metro-2km:
 // pairs every 450 m instead of 150 m). Prints a Markdown table in millimetres.
-// Uses $TMPDIR/tmls_nav_accuracy/ as scratch for the simulator's output (removed after reading).
+// Uses $TMPDIR/tmls_nav_accuracy-PID/ as scratch for the simulator's output (removed after reading).
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -18,6 +18,8 @@
 #include <sstream>
 #include <string>
 #include <vector>
+
+#include <unistd.h>
 
 #include "tmls/io/survey.hpp"
 #include "tmls/nav/evaluation.hpp"
@@ -36,7 +38,8 @@ struct Survey {
 };
 
 Survey simulate(const std::string& scenario, std::uint64_t seed, const std::string& config_file) {
-  const fs::path out = fs::temp_directory_path() / "tmls_nav_accuracy" / (scenario + "-" + std::to_string(seed));
+  const fs::path out = fs::temp_directory_path() / ("tmls_nav_accuracy-" + std::to_string(::getpid())) /
+                       (scenario + "-" + std::to_string(seed));
   sim::ScenarioConfig c = sim::make_scenario(scenario, seed);
   if (!config_file.empty()) {
     sim::apply_scenario_file(c, config_file);
@@ -51,6 +54,8 @@ Survey simulate(const std::string& scenario, std::uint64_t seed, const std::stri
   s.data = read_survey_data(s.config);
   s.truth = read_reference_csv(sum.truth_dir / "trajectory.csv");
   fs::remove_all(out);
+  std::error_code ec;
+  fs::remove(out.parent_path(), ec);  // when empty
   return s;
 }
 

@@ -25,7 +25,9 @@ struct SimRun {
 
 // config_file: a scenario file applied on top of the scenario (e.g. the realistic trolley).
 SimRun simulate(const std::string& scenario, std::uint64_t seed, const fs::path& config_file = {}) {
-  const fs::path out = fs::path(TMLS_BINARY_DIR) / "nav_accuracy" / (scenario + "-" + std::to_string(seed));
+  // A folder of its own per test (ctest runs the tests of this file side by side).
+  const std::string test = ::testing::UnitTest::GetInstance()->current_test_info()->name();
+  const fs::path out = fs::path(TMLS_BINARY_DIR) / "nav_accuracy" / (test + "-" + scenario + "-" + std::to_string(seed));
   sim::ScenarioConfig c = sim::make_scenario(scenario, seed);
   if (!config_file.empty()) {
     sim::apply_scenario_file(c, config_file);
