@@ -2,9 +2,12 @@
 // methods and the dead reckoning alone. Slow: the AddressSanitizer run skips it.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
+#include <map>
 #include <string>
 
 #include "tmls/io/survey.hpp"
@@ -24,7 +27,9 @@ struct SimRun {
 };
 
 // config_file: a scenario file applied on top of the scenario (e.g. the realistic trolley).
-SimRun simulate(const std::string& scenario, std::uint64_t seed, const fs::path& config_file = {}) {
+// tweak: changes to the scenario after the file.
+SimRun simulate(const std::string& scenario, std::uint64_t seed, const fs::path& config_file = {},
+                const std::function<void(sim::ScenarioConfig&)>& tweak = {}) {
   // A folder of its own per test (ctest runs the tests of this file side by side).
   const std::string test = ::testing::UnitTest::GetInstance()->current_test_info()->name();
   const fs::path out = fs::path(TMLS_BINARY_DIR) / "nav_accuracy" / (test + "-" + scenario + "-" + std::to_string(seed));
@@ -33,6 +38,7 @@ SimRun simulate(const std::string& scenario, std::uint64_t seed, const fs::path&
     sim::apply_scenario_file(c, config_file);
     c.seed = seed;
   }
+  if (tweak) tweak(c);
   c.write_scan = false;
   c.write_target_observations = true;
   c.write_calibration_files = false;
@@ -174,6 +180,84 @@ TEST(AccuracySlow, RealisticTrolleyPaper260mDefaultBeatsPaperWithHonestSigmas) {
   EXPECT_LE(zl, 1.25);
   EXPECT_GE(zv, 0.8);
   EXPECT_LE(zv, 1.25);
+}
+
+// The ideal trolley with its odometer wheel on the left rail (scenarios/wheel-on-rail.toml):
+// the declared lever arm turns wheel distance into track distance, and both axes keep
+// 1.5 mm mean over 5 seeds.
+TEST(AccuracySlow, WheelOnARailPaper260mWithin1p5mmMean) {
+  const fs::path wheel = fs::path(TMLS_SOURCE_DIR) / "scenarios" / "wheel-on-rail.toml";
+  double lat = 0.0, vert = 0.0;
+  for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+    const SimRun s = simulate("paper-260m", seed, wheel);
+    ASSERT_DOUBLE_EQ(s.config.calibration.odometer_lever_arm_body.y(), 0.75);
+    const SolverResult r = solve_trajectory(s.config, s.data, s.data.target_observations, SolverOptions{});
+    const DeviationStats d = summarize(compute_deviations(r.trajectory, s.truth));
+    print("wheel-rail", seed, "default", d);
+    lat += d.lateral.mean_abs / 5.0;
+    vert += d.vertical.mean_abs / 5.0;
+    EXPECT_TRUE(r.rejected_controls.empty()) << seed;
+  }
+  EXPECT_LE(lat, 0.0015);
+  EXPECT_LE(vert, 0.0015);
+}
+
+// Each control of paper-260m with a partner on the other wall (a pair, as metro
+// surveys place them), so that one control of a pair is checked by the other.
+void add_partner_controls(sim::ScenarioConfig& c) {
+  std::vector<sim::TargetPlacement> partners;
+  for (const sim::TargetPlacement& t : c.targets)
+    if (t.control) {
+      sim::TargetPlacement p = t;
+      p.id = t.id + "b";
+      p.chainage_m = t.chainage_m + 0.5;  // half a metre on: its crossing follows
+      p.side = t.side == sim::TargetSide::Left ? sim::TargetSide::Right : sim::TargetSide::Left;
+      partners.push_back(p);
+    }
+  c.targets.insert(c.targets.end(), partners.begin(), partners.end());
+  // In chainage order: the observations are written in the targets' order and must rise in time.
+  std::stable_sort(c.targets.begin(), c.targets.end(),
+                   [](const sim::TargetPlacement& a, const sim::TargetPlacement& b) { return a.chainage_m < b.chainage_m; });
+}
+
+// A 40 mm spin of the odometer wheel between the second and the third control pair
+// of paper-260m is named: one wheel slip between those pairs, its size within 3 sigma
+// of the truth, and no control rejected; the same survey without it names none. (With
+// controls 85 m apart the along-track innovation has a sigma of about 10 mm, mostly
+// the odometer scale's wander, so slips from about 33 mm on are named. With single
+// controls a slip and a gross error in the control beside it look alike, and the
+// control is rejected instead: docs/estimator.md section 10.)
+TEST(AccuracySlow, WheelSlipBetweenControlPairsIsNamed) {
+  const SimRun plain = simulate("paper-260m", 1, {}, add_partner_controls);
+  const SolverResult r0 = solve_trajectory(plain.config, plain.data, plain.data.target_observations, SolverOptions{});
+  EXPECT_TRUE(r0.statistics.steps.empty());
+  EXPECT_TRUE(r0.rejected_controls.empty());
+  // The pairs' crossing times, in time order (scanner time = survey time here).
+  std::map<std::string, TargetRole> role;
+  for (const Target& t : plain.data.targets) role[t.id] = t.role;
+  std::vector<double> pair_times;
+  for (const TargetObservation& ob : plain.data.target_observations)
+    if (role[ob.id] == TargetRole::Control) pair_times.push_back(ob.time_s);
+  std::sort(pair_times.begin(), pair_times.end());
+  std::vector<double> pairs;
+  for (double t : pair_times)
+    if (pairs.empty() || t - pairs.back() > 5.0) pairs.push_back(t);
+  ASSERT_GE(pairs.size(), 4u);
+  const SimRun s = simulate("paper-260m", 1, {}, [&](sim::ScenarioConfig& c) {
+    add_partner_controls(c);
+    c.odometer.slip_events.push_back({0.5 * (pairs[1] + pairs[2]), 0.040, 0.2});
+  });
+  const SolverResult r = solve_trajectory(s.config, s.data, s.data.target_observations, SolverOptions{});
+  EXPECT_TRUE(r.rejected_controls.empty());
+  ASSERT_EQ(r.statistics.steps.size(), 1u);
+  const DetectedStep& step = r.statistics.steps.front();
+  EXPECT_EQ(step.kind, DetectedStep::Kind::WheelSlip);
+  EXPECT_NEAR(step.size, 0.040, 3.0 * step.sigma);
+  EXPECT_NEAR(step.time_s, pairs[2], 5.0);
+  EXPECT_LT(step.from_chainage_m, step.chainage_m);
+  bool named = false;
+  for (const std::string& w : r.warnings) named = named || w.find("wheel slip") != std::string::npos;
+  EXPECT_TRUE(named);
 }
 
 // A 4 cm typo in a control of the realistic trolley's survey is found: in height at

@@ -71,6 +71,7 @@ struct DetectedStep {
   enum class Kind { WheelSlip, HeadingStep } kind = Kind::WheelSlip;
   double time_s = 0.0;
   double chainage_m = 0.0;
+  double from_chainage_m = 0.0;  // a slip: the chainage of the control before it (the step lies between)
   double size = 0.0;        // m (slip) or rad (heading)
   double sigma = 0.0;
 };

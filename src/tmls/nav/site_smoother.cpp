@@ -1,6 +1,7 @@
 #include "tmls/nav/site_smoother.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 #include <map>
 #include <set>
@@ -103,6 +104,21 @@ class SiteChain : public KalmanChain {
       const MatX S = in.S.block(r, r, h, h);
       out_.site_nis[used_[k]] = nu.dot(S.ldlt().solve(nu));
       out_.site_dof[used_[k]] = h;
+      // Along the track: the rows are the model's E/N/U axes in that order.
+      const Site& site = sites_[used_[k]];
+      if (site.is_position()) {
+        Vec3 mask;
+        m_.position_rows(&mask);
+        const Vec3 forward(std::sin(site.attitude_dr.heading), std::cos(site.attitude_dr.heading), 0.0);
+        VecX f(h);
+        int row = 0;
+        for (int a = 0; a < 3 && row < h; ++a)
+          if (mask(a) != 0.0) f(row++) = forward(a);
+        if (row == h && f.norm() > 0.5) {
+          out_.site_along_m[used_[k]] = f.dot(nu);
+          out_.site_along_sigma_m[used_[k]] = std::sqrt(std::max(f.dot(S * f), 0.0));
+        }
+      }
       r += h;
     }
   }
@@ -129,6 +145,8 @@ SmoothedSites smooth_sites(const FilterModel& m, const std::vector<std::size_t>&
   SmoothedSites out;
   out.site_nis.assign(sites.size(), std::numeric_limits<double>::quiet_NaN());
   out.site_dof.assign(sites.size(), 0);
+  out.site_along_m.assign(sites.size(), std::numeric_limits<double>::quiet_NaN());
+  out.site_along_sigma_m.assign(sites.size(), std::numeric_limits<double>::quiet_NaN());
   SiteChain chain(m, step_node, transition, sites, active, lin, anchor, out);
   const int n = m.size();
   KalmanSmoothed sm = kalman_rts(VecX::Zero(n), MatX::Identity(n, n), chain);

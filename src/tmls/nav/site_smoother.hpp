@@ -40,6 +40,10 @@ struct SmoothedSites {
   std::vector<MatX> P;
   std::vector<double> site_nis;    // forward innovation nu' S^-1 nu per site (NaN if none)
   std::vector<int> site_dof;
+  // The forward innovation's component along the site's forward axis (sin h, cos h, 0)
+  // and its sigma, m (NaN where the model has no horizontal position rows).
+  std::vector<double> site_along_m;
+  std::vector<double> site_along_sigma_m;
 };
 
 // KF + RTS over steps at the grid nodes `step_node`; the active, filled sites at those

@@ -6,7 +6,7 @@
 //   roll        eq. 32 from the static spans (attitude_filters);
 //   adjustment  the method's filters (filter_model) on the chain of observation
 //               nodes (chain_adjustment, site_smoother): secondary filtering, gross
-//               errors and statistics (gross_errors);
+//               errors and statistics (gross_errors), wheel slips (wheel_slips);
 //   grid        the same filters once on the full node grid for the smoothed states;
 //   pass 2      stream the dead reckoning again and correct it (correction_pass).
 #include "tmls/nav/solver.hpp"
@@ -30,6 +30,7 @@
 #include "tmls/nav/gross_errors.hpp"
 #include "tmls/nav/observation_sites.hpp"
 #include "tmls/nav/site_smoother.hpp"
+#include "tmls/nav/wheel_slips.hpp"
 
 namespace tmls::nav {
 
@@ -259,6 +260,7 @@ SolverResult solve_trajectory(const SurveyConfig& config, const SurveyData& data
     if (after_rejection > 0) result.iterations = after_rejection;
     if (adj.control_labels().size() < 3) warn("fewer than 3 controls: gross errors in the controls cannot be detected");
     fill_statistics(adj, sites, config, result.statistics, warn);
+    result.statistics.steps = find_wheel_slips(adj, sites, config, options.gross_error_probability, warn);
     AdjustmentStatistics& st = result.statistics;
     // Scaled up only: a factor below its bound over a few degrees of freedom is as
     // often chance or a pessimistic prior as a real over-estimate, and shrinking the

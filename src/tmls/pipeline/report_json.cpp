@@ -127,6 +127,7 @@ json adjustment_json(const nav::AdjustmentStatistics& st) {
               {"time_s", number_or_null(s.time_s)},
               {"chainage_m", number_or_null(s.chainage_m)}};
     if (slip) {
+      j["from_chainage_m"] = number_or_null(s.from_chainage_m);
       j["size_m"] = number_or_null(s.size);
       j["sigma_m"] = number_or_null(s.sigma);
     } else {

@@ -326,6 +326,7 @@ CloudViews CloudViewBuilder::finish() {
   for (const auto& s : st.sections) {
     CrossSection cs;
     cs.chainage_m = s.chainage_m;
+    cs.thickness_m = st.req.section_thickness_m;
     cs.points = s.seen;
     cs.image = rasterise_section(s);
     if (!cs.image.empty()) views.sections.push_back(std::move(cs));
@@ -461,7 +462,10 @@ void write_cloud_views_json(const std::filesystem::path& path, const CloudViews&
   j["zoom"] = views.zoom.empty() ? nlohmann::json() : raster_json(views.zoom);
   j["sections"] = nlohmann::json::array();
   for (const CrossSection& s : views.sections) {
-    j["sections"].push_back({{"chainage_m", s.chainage_m}, {"points", s.points}, {"image", raster_json(s.image)}});
+    j["sections"].push_back({{"chainage_m", s.chainage_m},
+                             {"thickness_m", s.thickness_m},
+                             {"points", s.points},
+                             {"image", raster_json(s.image)}});
   }
   j["marks"] = nlohmann::json::array();
   for (const TargetMark& m : views.marks) {
@@ -502,6 +506,7 @@ CloudViews read_cloud_views_json(const std::filesystem::path& path) {
     for (const auto& s : j.at("sections")) {
       CrossSection cs;
       cs.chainage_m = s.at("chainage_m").get<double>();
+      cs.thickness_m = s.value("thickness_m", cs.thickness_m);
       cs.points = s.at("points").get<std::uint64_t>();
       cs.image = raster_from_json(s.at("image"), file, "sections");
       v.sections.push_back(std::move(cs));

@@ -63,6 +63,7 @@ struct TargetMark {
 
 struct CrossSection {
   double chainage_m = 0.0;
+  double thickness_m = 0.10;  // of the slice the points were taken from
   Raster image;             // x = offset right of the track centre, y = height above it
   std::uint64_t points = 0;
 };

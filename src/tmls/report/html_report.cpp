@@ -657,7 +657,7 @@ ReportStats write_html_report(const fs::path& out_dir, const ReportOptions& opti
       h += "<h3>Cross-sections</h3>\n";
       if (cloud.sections.empty()) h += "<p class=\"notice\">No points near the chosen chainages.</p>\n";
       for (const auto& s : cloud.sections) {
-        page.figure(section_figure(s), fmt::format("{}: slice {:.0f} mm thick, brightest return per cell.", format_chainage(s.chainage_m), CloudViewRequest{}.section_thickness_m * 1000.0), "small");
+        page.figure(section_figure(s), fmt::format("{}: slice {:.0f} mm thick, brightest return per cell.", format_chainage(s.chainage_m), s.thickness_m * 1000.0), "small");
       }
       h += fmt::format("<p class=\"note\">{} {} points from {} tile(s){}{}; chainage {}.</p>\n",
                        cloud.gathered_in_stream ? "Gathered while the point stage wrote" : "Read",
