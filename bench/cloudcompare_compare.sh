@@ -68,8 +68,8 @@ run() {
   rm -rf "$work/out"
 }
 
-# stat NAME COLUMN: "min median" of a column (1 wall, 2 cpu, 3 peak kB) over the runs.
-stat() {
+# run_stats NAME COLUMN: "min median" of a column (1 wall, 2 cpu, 3 peak kB) over the runs.
+run_stats() {
   sort -g -k"$2","$2" "$work/$1.runs" | awk -v c="$2" '{ v[NR] = $c } END {
     m = (NR % 2) ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2; print v[1], m }'
 }
@@ -100,9 +100,9 @@ echo "  after:  $load_after"
 echo "  $rounds rounds, commands in turn; min (median) of the rounds"
 printf '  %-32s %16s %16s %14s\n' "" "wall s" "cpu s" "peak MB"
 for n in $names; do
-  read -r w_min w_med < <(stat "$n" 1)
-  read -r c_min c_med < <(stat "$n" 2)
-  read -r m_min _ < <(stat "$n" 3)
+  read -r w_min w_med < <(run_stats "$n" 1)
+  read -r c_min c_med < <(run_stats "$n" 2)
+  read -r m_min _ < <(run_stats "$n" 3)
   case $n in
     process) label="tmls process (report)" ;;
     no_html) label="tmls process --no-html" ;;
@@ -113,8 +113,8 @@ for n in $names; do
 done
 ratio() {  # ratio A B COLUMN
   local a b
-  a=$(stat "$1" "$3" | cut -d' ' -f1)
-  b=$(stat "$2" "$3" | cut -d' ' -f1)
+  a=$(run_stats "$1" "$3" | cut -d' ' -f1)
+  b=$(run_stats "$2" "$3" | cut -d' ' -f1)
   awk -v a="$a" -v b="$b" 'BEGIN { if (b > 0) printf "%.2fx", a / b; else print "n/a" }'
 }
 echo "  ratios of the minima (wall; goals in brackets):"

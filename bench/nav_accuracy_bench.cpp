@@ -81,12 +81,14 @@ std::vector<TargetObservation> thin_controls(const Survey& s, int k) {
 struct Extra {
   double z_lateral = 0.0, z_vertical = 0.0;
   int rejected = 0;
+  int slips = 0;  // wheel slips named
   double variance_factor = 0.0;
 };
 
 Extra extra(const nav::SolverResult& r, const Trajectory& truth) {
   Extra x;
   x.rejected = static_cast<int>(r.rejected_controls.size());
+  x.slips = static_cast<int>(r.statistics.steps.size());
   x.variance_factor = r.statistics.variance_factor;
   double sl = 0.0, sv = 0.0;
   int n = 0;
@@ -118,9 +120,10 @@ void row(const char* scenario, std::uint64_t seed, const char* method, const nav
               static_cast<unsigned long long>(seed), method, d.lateral.mean_abs * 1e3, d.lateral.max_abs * 1e3,
               d.vertical.mean_abs * 1e3, d.vertical.max_abs * 1e3, d.along.mean_abs * 1e3, d.along.max_abs * 1e3);
   if (x)
-    std::printf(" %.2f | %.2f | %d | %.2f |\n", x->z_lateral, x->z_vertical, x->rejected, x->variance_factor);
+    std::printf(" %.2f | %.2f | %d | %d | %.2f |\n", x->z_lateral, x->z_vertical, x->rejected, x->slips,
+                x->variance_factor);
   else
-    std::printf(" | | | |\n");
+    std::printf(" | | | | |\n");
 }
 
 }  // namespace
@@ -149,8 +152,8 @@ int main(int argc, char** argv) {
     }
   }
   std::printf("| scenario | seed | method | lateral mean mm | lateral max mm | vertical mean mm | vertical max mm | "
-              "along mean mm | along max mm | rms lat/sigma | rms vert/sigma | rejected | s0^2 |\n");
-  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+              "along mean mm | along max mm | rms lat/sigma | rms vert/sigma | rejected | slips named | s0^2 |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   std::string label = every > 1 ? scenario + " (controls every " + std::to_string(every) + ")" : scenario;
   if (!config_file.empty()) label += " + " + fs::path(config_file).stem().string();
   std::map<std::string, std::vector<nav::DeviationStats>> all;
@@ -190,9 +193,10 @@ int main(int argc, char** argv) {
       mx.z_lateral += x.z_lateral / static_cast<double>(xs.size());
       mx.z_vertical += x.z_vertical / static_cast<double>(xs.size());
       mx.rejected += x.rejected;
+      mx.slips += x.slips;
       mx.variance_factor += x.variance_factor / static_cast<double>(xs.size());
     }
-    row(label.c_str(), 0, (method + " (all seeds: mean of means, max of max, total rejected)").c_str(), mean,
+    row(label.c_str(), 0, (method + " (all seeds: mean of means, max of max, totals of rejected and slips)").c_str(), mean,
         xs.empty() ? nullptr : &mx);
   }
   return 0;

@@ -14,14 +14,26 @@ Vec3 J_forward_pitch(const Attitude& a) {
   return Vec3(-std::sin(a.heading) * std::sin(a.pitch), -std::cos(a.heading) * std::sin(a.pitch), std::cos(a.pitch));
 }
 
-BlockIntegrator::BlockIntegrator(const NoiseDensities& q)
-    : inv_T_w_(q.attitude_wander_correlation_s > 0.0 ? 1.0 / q.attitude_wander_correlation_s : 0.0),
-      inv_D_c_(q.crab_wander_correlation_m > 0.0 ? 1.0 / q.crab_wander_correlation_m : 0.0) {}
+BlockIntegrator::BlockIntegrator(const NoiseDensities& q) {
+  attitude_decay_.inv_length = q.attitude_wander_correlation_s > 0.0 ? 1.0 / q.attitude_wander_correlation_s : 0.0;
+  crab_decay_.inv_length = q.crab_wander_correlation_m > 0.0 ? 1.0 / q.crab_wander_correlation_m : 0.0;
+}
+
+double BlockIntegrator::Decay::advance(double step) {
+  if (inv_length == 0.0) return 1.0;
+  if (step != last_step) {
+    last_step = step;
+    last_factor = std::exp(-step * inv_length);
+  }
+  return value * last_factor;
+}
 
 void BlockIntegrator::reset(const DeadReckoningEpoch& node) {
   t_a_ = node.time_s;
   heading_a_ = node.heading_unwrapped;
   sums_ = BlockSums{};
+  attitude_decay_.value = 1.0;
+  crab_decay_.value = 1.0;
 }
 
 void BlockIntegrator::step(const DeadReckoningEpoch& prev, const DeadReckoningEpoch& cur) {
@@ -42,9 +54,12 @@ void BlockIntegrator::step(const DeadReckoningEpoch& prev, const DeadReckoningEp
   s.J_pos_pitch += w * (q0 + q1);
   s.J_pos_gyro_y -= w * (tau0 * q0 + tau1 * q1);       // dp(t) = dp_a - b_y tau
   // Wander: the state at a decays along the block (error_model.hpp).
-  const double phi0 = std::exp(-tau0 * inv_T_w_), phi1 = std::exp(-tau1 * inv_T_w_);
-  const double S0 = s.distance_abs_m, S1 = S0 + std::abs(cur.step_m);
-  const double psi0 = std::exp(-S0 * inv_D_c_), psi1 = std::exp(-S1 * inv_D_c_);
+  // phi = exp(-tau / T_w), psi = exp(-S / D_c) at the two epochs of the step.
+  const double S1 = s.distance_abs_m + std::abs(cur.step_m);
+  const double phi0 = attitude_decay_.value, phi1 = attitude_decay_.advance(tau1 - tau0);
+  const double psi0 = crab_decay_.value, psi1 = crab_decay_.advance(std::abs(cur.step_m));
+  attitude_decay_.value = phi1;
+  crab_decay_.value = psi1;
   s.J_pos_heading_wander += w * (phi0 * g0 + phi1 * g1);
   s.J_pos_pitch_wander += w * (phi0 * q0 + phi1 * q1);
   s.J_pos_crab_wander += w * (psi0 * g0 + psi1 * g1);

@@ -119,8 +119,15 @@ class BlockIntegrator {
   const BlockSums& sums() const { return sums_; }
 
  private:
+  // exp(-x / L) along the block, multiplied up step by step (one exp per new step size).
+  struct Decay {
+    double inv_length = 0.0;  // 1 / L; 0: no decay
+    double value = 1.0;       // at the previous epoch
+    double last_step = -1.0, last_factor = 1.0;
+    double advance(double step);  // the value one step on
+  };
   double t_a_ = 0.0, heading_a_ = 0.0;
-  double inv_T_w_ = 0.0, inv_D_c_ = 0.0;
+  Decay attitude_decay_, crab_decay_;
   BlockSums sums_;
 };
 
