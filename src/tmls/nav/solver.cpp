@@ -53,6 +53,9 @@ bool SolverOptions::validate(std::string* error) const {
   if (min_dof_sigma_scaling < 1) return fail("min_dof_sigma_scaling must be >= 1");
   if (!(odometer_scale_walk_m > 0.0) || !(gyro_bias_walk_s > 0.0)) return fail("walk lengths must be > 0");
   if (!(lever_arm_prior_sigma_m > 0.0)) return fail("lever_arm_prior_sigma_m must be > 0");
+  if (!(crab_prior_sigma_m > 0.0)) return fail("crab_prior_sigma_m must be > 0");
+  if (!(lever_arm_min_heading_change_rad >= 0.0) || !(crab_min_heading_change_rad >= 0.0))
+    return fail("the minimum heading changes must be >= 0");
   return true;
 }
 
