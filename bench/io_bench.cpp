@@ -15,32 +15,15 @@
 #include "tmls/io/survey.hpp"
 #include "tmls/io/trajectory_csv.hpp"
 
+#include "bench_dir.hpp"
+
 namespace {
 
 namespace fs = std::filesystem;
 using namespace tmls;
 
-// $TMLS_BENCH_DIR (kept: io_compare.sh copies the LAS from it), or a temporary
-// folder removed when the benchmark exits.
-struct BenchDir {
-  fs::path path;
-  bool owned = false;
-  BenchDir() {
-    const char* env = std::getenv("TMLS_BENCH_DIR");
-    owned = !(env && *env);
-    path = owned ? fs::temp_directory_path() / fmt::format("tmls-io-bench-{}", ::getpid()) : fs::path(env);
-    fs::create_directories(path);
-  }
-  ~BenchDir() {
-    std::error_code ec;
-    if (owned) fs::remove_all(path, ec);
-  }
-};
-
-fs::path bench_dir() {
-  static const BenchDir dir;
-  return dir.path;
-}
+// $TMLS_BENCH_DIR (io_compare.sh copies the LAS from it) or a temporary folder (bench_dir.hpp).
+const fs::path& bench_dir() { return bench::bench_dir("tmls-io-bench"); }
 
 constexpr std::size_t kCsvRows = 1'000'000;
 constexpr std::size_t kLasPoints = 4'000'000;

@@ -13,29 +13,15 @@
 #include "tmls/io/las.hpp"
 #include "tmls/io/laz/layered_chunk.hpp"
 
+#include "bench_dir.hpp"
+
 namespace {
 
 namespace fs = std::filesystem;
 using namespace tmls;
 
-struct BenchDir {
-  fs::path path;
-  bool owned = false;
-  BenchDir() {
-    const char* env = std::getenv("TMLS_BENCH_DIR");
-    owned = !(env && *env);
-    path = owned ? fs::temp_directory_path() / fmt::format("tmls-laz-bench-{}", ::getpid()) : fs::path(env);
-    fs::create_directories(path);
-  }
-  ~BenchDir() {
-    std::error_code ec;
-    if (owned) fs::remove_all(path, ec);
-  }
-};
-const fs::path& bench_dir() {
-  static const BenchDir dir;
-  return dir.path;
-}
+// $TMLS_BENCH_DIR or a temporary folder (bench_dir.hpp).
+const fs::path& bench_dir() { return bench::bench_dir("tmls-laz-bench"); }
 
 constexpr std::size_t kPoints = 4'000'000;
 

@@ -90,27 +90,10 @@ Extra extra(const nav::SolverResult& r, const Trajectory& truth) {
   x.rejected = static_cast<int>(r.rejected_controls.size());
   x.slips = static_cast<int>(r.statistics.steps.size());
   x.variance_factor = r.statistics.variance_factor;
-  double sl = 0.0, sv = 0.0;
-  int n = 0;
-  std::size_t h1 = 0, h2 = 0;
-  for (std::size_t k = 0; k < r.state_time_s.size() && k < r.position_covariance_nav.size(); ++k) {
-    const double t = r.state_time_s[k];
-    const Pose est = interpolate_pose(r.trajectory, t, &h1);
-    const Pose tru = interpolate_pose(truth, t, &h2);
-    const double h = tru.attitude.heading;
-    const Vec3 left(-std::cos(h), std::sin(h), 0.0);
-    const Vec3 e = est.position_nav - tru.position_nav;
-    const Mat3& P = r.position_covariance_nav[k];  // scaled with the trajectory sigmas
-    const double vl = left.dot(P * left), vv = P(2, 2);
-    if (!(vl > 0.0) || !(vv > 0.0)) continue;
-    sl += e.dot(left) * e.dot(left) / vl;
-    sv += e.z() * e.z() / vv;
-    ++n;
-  }
-  if (n > 0) {
-    x.z_lateral = std::sqrt(sl / n);
-    x.z_vertical = std::sqrt(sv / n);
-  }
+  const nav::NormalisedErrorRms z =
+      nav::normalised_error_rms(r.trajectory, truth, r.state_time_s, r.position_covariance_nav);
+  x.z_lateral = z.lateral;
+  x.z_vertical = z.vertical;
   return x;
 }
 

@@ -6,10 +6,8 @@
 set -euo pipefail
 source_dir=$2
 build_dir=$3
-fail() { echo "FAIL: $*" >&2; exit 1; }
-command -v node >/dev/null || fail "node is not installed (scripts/install-deps installs it)"
-"$source_dir/scripts/test-npm-deps" || fail "cannot install the npm test readers (scripts/test-npm-deps)"
-cache="${TMLS_NPM_CACHE:-$source_dir/.cache/npm}"
+# fail() and $cache; node and the npm readers checked
+source "$source_dir/tests/cli/lib/npm_readers.sh"
 tests="$build_dir/bin/tmls_io_tests"
 [ -x "$tests" ] || fail "$tests is not built"
 work=$(mktemp -d "$build_dir/io_lazperf.XXXXXX")

@@ -117,24 +117,6 @@ TEST(AccuracySlow, Paper260mBothMethodsWithin3mmMeanAnd10mmMax) {
   EXPECT_NEAR(nees_default, 1.0, nees_band);
 }
 
-// rms of error / sigma on the lateral and vertical axes at the filter nodes (sigma from
-// the smoothed position covariance, on the truth's axes).
-std::pair<double, double> rms_z(const SolverResult& r, const Trajectory& truth) {
-  double sl = 0.0, sv = 0.0;
-  int n = 0;
-  for (std::size_t k = 0; k < r.state_time_s.size(); ++k) {
-    const Pose est = interpolate_pose(r.trajectory, r.state_time_s[k]);
-    const Pose tru = interpolate_pose(truth, r.state_time_s[k]);
-    const Vec3 left(-std::cos(tru.attitude.heading), std::sin(tru.attitude.heading), 0.0);
-    const Vec3 e = est.position_nav - tru.position_nav;
-    const Mat3& P = r.position_covariance_nav[k];
-    sl += e.dot(left) * e.dot(left) / left.dot(P * left);
-    sv += e.z() * e.z() / P(2, 2);
-    ++n;
-  }
-  return {std::sqrt(sl / n), std::sqrt(sv / n)};
-}
-
 // The realistic trolley (scenarios/realistic-trolley.toml): the odometer wheel on the
 // left rail, slips, a wandering odometer scale, a 20 ms odometer lag, crab and INS
 // attitude wander. Over 5 seeds the default method keeps 2 mm mean lateral and
@@ -160,9 +142,10 @@ TEST(AccuracySlow, RealisticTrolleyPaper260mDefaultBeatsPaperWithHonestSigmas) {
     vert_def += dd.vertical.mean_abs / seeds;
     lat_paper += dp.lateral.mean_abs / seeds;
     vert_paper += dp.vertical.mean_abs / seeds;
-    const auto [l, v] = rms_z(def, s.truth);
-    zl += l / seeds;
-    zv += v / seeds;
+    const NormalisedErrorRms z =
+        normalised_error_rms(def.trajectory, s.truth, def.state_time_s, def.position_covariance_nav);
+    zl += z.lateral / seeds;
+    zv += z.vertical / seeds;
     EXPECT_LE(dd.lateral.mean_abs, 0.0025) << seed;
     EXPECT_LE(dd.vertical.mean_abs, 0.0025) << seed;
     EXPECT_TRUE(def.rejected_controls.empty()) << seed << ": " << def.rejected_controls.front().id;

@@ -1,5 +1,12 @@
 #include "tmls/nav/adjustment_statistics.hpp"
 
+#include <algorithm>
+#include <cmath>
+
+#include <fmt/format.h>
+
+#include "tmls/core/sample_statistics.hpp"
+
 namespace tmls::nav {
 
 const char* to_string(FindingCause cause) {
@@ -17,43 +24,6 @@ const char* to_string(FindingCause cause) {
   }
   return "none";
 }
-
-}  // namespace tmls::nav
-
-#include <algorithm>
-#include <fmt/format.h>
-
-namespace tmls::nav {
-
-namespace {
-
-// Correlation coefficient of y against x (0 when either does not vary).
-double correlation(const std::vector<double>& x, const std::vector<double>& y) {
-  const std::size_t n = x.size();
-  if (n < 3) return 0.0;
-  double mx = 0.0, my = 0.0;
-  for (std::size_t i = 0; i < n; ++i) {
-    mx += x[i];
-    my += y[i];
-  }
-  mx /= static_cast<double>(n);
-  my /= static_cast<double>(n);
-  double sxy = 0.0, sxx = 0.0, syy = 0.0;
-  for (std::size_t i = 0; i < n; ++i) {
-    sxy += (x[i] - mx) * (y[i] - my);
-    sxx += (x[i] - mx) * (x[i] - mx);
-    syy += (y[i] - my) * (y[i] - my);
-  }
-  return sxx > 0.0 && syy > 0.0 ? sxy / std::sqrt(sxx * syy) : 0.0;
-}
-
-double rms(const std::vector<double>& v) {
-  double s = 0.0;
-  for (double x : v) s += x * x;
-  return v.empty() ? 0.0 : std::sqrt(s / static_cast<double>(v.size()));
-}
-
-}  // namespace
 
 void assess_adjustment(AdjustmentStatistics& st, int used_controls) {
   st.findings.clear();

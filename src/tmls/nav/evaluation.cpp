@@ -142,4 +142,30 @@ std::string format_evaluation(const Evaluation& ev) {
   return s;
 }
 
+NormalisedErrorRms normalised_error_rms(const Trajectory& estimate, const Trajectory& reference,
+                                        const std::vector<double>& time_s,
+                                        const std::vector<Eigen::Matrix3d>& position_covariance_nav) {
+  NormalisedErrorRms out;
+  double sl = 0.0, sv = 0.0;
+  std::size_t h1 = 0, h2 = 0;
+  for (std::size_t k = 0; k < time_s.size() && k < position_covariance_nav.size(); ++k) {
+    const Pose est = interpolate_pose(estimate, time_s[k], &h1);
+    const Pose ref = interpolate_pose(reference, time_s[k], &h2);
+    const double h = ref.attitude.heading;
+    const Vec3 left(-std::cos(h), std::sin(h), 0.0);  // SPEC 1
+    const Vec3 e = est.position_nav - ref.position_nav;
+    const Eigen::Matrix3d& P = position_covariance_nav[k];
+    const double vl = left.dot(P * left), vv = P(2, 2);
+    if (!(vl > 0.0) || !(vv > 0.0)) continue;
+    sl += e.dot(left) * e.dot(left) / vl;
+    sv += e.z() * e.z() / vv;
+    ++out.epochs;
+  }
+  if (out.epochs > 0) {
+    out.lateral = std::sqrt(sl / out.epochs);
+    out.vertical = std::sqrt(sv / out.epochs);
+  }
+  return out;
+}
+
 }  // namespace tmls::nav

@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Dense>
+
 #include "tmls/core/trajectory.hpp"
 
 namespace tmls::nav {
@@ -58,5 +60,17 @@ Evaluation evaluate_trajectory(const Trajectory& corrected, const Trajectory* de
 
 // The printed form: the table in millimetres, then mean |.|, max |.| and RMS.
 std::string format_evaluation(const Evaluation& evaluation);
+
+// How honest the sigmas are: the rms of error / sigma on the reference's lateral
+// (left) and vertical axes at the epochs `time_s`, with the position covariance
+// (E/N/U) of the estimate at each; epochs without a positive variance are skipped.
+// About 1 for honest sigmas.
+struct NormalisedErrorRms {
+  double lateral = 0.0, vertical = 0.0;
+  int epochs = 0;
+};
+NormalisedErrorRms normalised_error_rms(const Trajectory& estimate, const Trajectory& reference,
+                                        const std::vector<double>& time_s,
+                                        const std::vector<Eigen::Matrix3d>& position_covariance_nav);
 
 }  // namespace tmls::nav
