@@ -167,6 +167,20 @@ s=$(fresh nocontrols); sed -i -E 's/,control$/,check/' "$s/targets.csv"
 expect_refusal "no control" "0 usable control target.*lists no target with role 'control'" -- \
   "$tmls" process "$s" --out "$work/out" --no-cloud --no-html
 
+# Two controls that disagree beyond their bound: a 5 cm height typo in C03 (C02 is not
+# seen in the sample's scan, so C01 and C03 are the only controls). Neither can be
+# singled out, so neither is used, and the run is refused rather than tilted onto the typo.
+s=$(fresh pair); awk -F, 'BEGIN{OFS=","} $1=="C03"{$4=sprintf("%.4f",$4+0.05)}1' "$sample/targets.csv" >"$s/targets.csv"
+expect_refusal "two controls that disagree" \
+  "0 usable control target.*C01 rejected: disagrees with control C03: .*chi-square [0-9.]+ > [0-9.]+; with two controls neither can be singled out.*C03 rejected: disagrees with control C01" -- \
+  "$tmls" process "$s" --out "$work/out" --no-cloud --no-html
+"$tmls" process "$s" --out "$work/unref" --no-cloud --no-html --unreferenced --quiet 2>/dev/null ||
+  fail "two controls that disagree, --unreferenced: exit $?"
+if grep -qE '^C0[13],control,used' "$work/unref/targets.csv" 2>/dev/null; then
+  fail "two controls that disagree: listed as used in targets.csv"
+fi
+rm -rf "$work/unref"
+
 # Output paths that cannot be written: exit 2 naming the path and the reason.
 s=$(fresh outputs)
 touch "$work/afile"
@@ -176,6 +190,36 @@ mkdir -p "$work/keep" && echo precious >"$work/keep/notes.txt"
 expect_refusal "--out a folder of other files" "keep: the folder is not empty and holds no earlier output" -- \
   "$tmls" process "$s" --out "$work/keep"
 [ "$(cat "$work/keep/notes.txt")" = precious ] || fail "a foreign folder was changed"
+
+# A full disk: a 12 MB file system (tmpfs in a private mount namespace) holds a first run
+# without cloud; a second run with the cloud fills it. The second is exit 2 naming the
+# tile in the output folder (not the staging folder) and the reason, and the first run's
+# output is left exactly as it was, with no staging folder beside it.
+if unshare --mount true 2>/dev/null; then ns=(unshare --mount)
+elif unshare --user --map-root-user --mount true 2>/dev/null; then ns=(unshare --user --map-root-user --mount)
+else ns=(); fi
+if [ ${#ns[@]} -gt 0 ]; then
+  mkdir -p "$work/small"
+  disk_log=$("${ns[@]}" bash -c '
+    set -u
+    mount -t tmpfs -o size=12m tmpfs "$2" || { echo "mount failed"; exit 3; }
+    "$1" process "$3" --out "$2/out" --no-cloud --no-html --quiet || { echo "first run: exit $?"; exit 3; }
+    before=$(cd "$2/out" && find . -type f | sort | xargs md5sum)
+    err=$("$1" process "$3" --out "$2/out" --no-html --quiet 2>&1 >/dev/null); rc=$?
+    echo "rc=$rc"
+    echo "err=$err"
+    [ "$(cd "$2/out" && find . -type f | sort | xargs md5sum)" = "$before" ] && echo "unchanged" || echo "changed"
+    ls -A "$2"
+  ' _ "$tmls" "$work/small" "$s" 2>&1)
+  grep -q '^rc=2$' <<<"$disk_log" || fail "full disk: not exit 2: $disk_log"
+  grep -qE "^err=error: cannot write (.*/)?$work/small/out/cloud/.*: No space left on device; (.*/)?$work/small/out is left as it was" \
+    <<<"$disk_log" || fail "full disk: message: $disk_log"
+  grep -q '^unchanged$' <<<"$disk_log" || fail "full disk: the earlier output was changed: $disk_log"
+  grep -q 'staging' <<<"$disk_log" && fail "full disk: a staging folder was left: $disk_log"
+  grep -q '^rc=2$' <<<"$disk_log" && echo "ok: full disk: $(grep '^err=' <<<"$disk_log" | head -c 300)"
+else
+  echo "SKIP: full disk: no private mount namespace on this machine (unshare --mount refused)"
+fi
 
 # calibrate --apply never writes a value the reader refuses.
 s=$(fresh apply)

@@ -77,6 +77,20 @@ TEST(StagedFolder, StagingOfAKilledRunIsRemovedByTheNextRun) {
   EXPECT_TRUE(fs::exists(other));
 }
 
+TEST(StagedFolder, AnErrorInsideTheStagingFolderNamesTheDestination) {
+  ScratchDir dir;
+  const fs::path out = dir / "out";
+  StagedFolder staged(out);
+  const OutputError inside((staged.path() / "cloud" / "K0+000.las").string(), "No space left on device");
+  const OutputError shown = staged.shown_as_final(inside);
+  EXPECT_EQ(shown.path(), (staged.final_path() / "cloud" / "K0+000.las").string());
+  EXPECT_THAT(shown.reason(), ::testing::StartsWith("No space left on device; "));
+  EXPECT_THAT(shown.reason(), ::testing::EndsWith(staged.final_path().string() + " is left as it was"));
+  const OutputError elsewhere("/somewhere/else.csv", "Permission denied");
+  EXPECT_EQ(staged.shown_as_final(elsewhere).path(), "/somewhere/else.csv");
+  EXPECT_EQ(staged.shown_as_final(elsewhere).reason(), "Permission denied");
+}
+
 TEST(StagedFolder, RefusesWhatItMustNotReplace) {
   ScratchDir dir;
   write_text(dir / "file", "x");

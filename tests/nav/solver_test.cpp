@@ -8,6 +8,7 @@
 
 #include "nav_test_util.hpp"
 #include "tmls/core/angles.hpp"
+#include "tmls/nav/chi_square.hpp"
 #include "tmls/nav/evaluation.hpp"
 #include "tmls/nav/synthetic.hpp"
 
@@ -88,6 +89,59 @@ TEST(Solver, GrossErrorInAControlIsDetectedAndReported) {
       EXPECT_EQ(r.used_controls.size(), 3u);
       EXPECT_TRUE(fb.warned(bad));
       EXPECT_LT(after(r, s).lateral.mean_abs, 0.003) << bad << " " << to_string(m);
+    }
+  }
+}
+
+// No control left in the adjustment lies beyond its leave-one-out bound.
+void expect_used_controls_within_bound(const SolverResult& r, const char* what) {
+  for (const ControlResidual& c : r.statistics.controls)
+    if (!c.rejected && c.dof > 0)
+      EXPECT_LE(c.chi_square, chi_square_quantile(c.dof, SolverOptions{}.gross_error_probability)) << what << " " << c.id;
+}
+
+TEST(Solver, UsedControlsNeverLieBeyondTheirBound) {
+  for (const char* bad : {"", "C1", "C2", "C4"}) {
+    SyntheticSurvey s = make_synthetic_survey(fast());
+    for (Target& t : s.data.targets)
+      if (t.id == bad) t.position_nav.z() += 0.04;
+    for (Method m : {Method::Default, Method::Paper}) {
+      const SolverResult r = solve_trajectory(s.config, s.data, s.observations, with(m));
+      expect_used_controls_within_bound(r, bad);
+      for (const ControlResidual& c : r.statistics.controls)
+        EXPECT_EQ(c.rejected, c.id == std::string(bad)) << bad << " " << c.id;
+    }
+  }
+}
+
+// Two controls predict each other: when they disagree beyond the bound, nothing tells
+// which is wrong, so both are rejected by name; when they agree, both are used.
+TEST(Solver, TwoControlsThatDisagreeAreBothRejected) {
+  SyntheticOptions o = fast();
+  o.control_at_m = {40.0, 160.0};
+  for (const double typo : {0.0, 0.10}) {  // 10 cm: beyond the bound over these 120 m
+    SyntheticSurvey s = make_synthetic_survey(o);
+    ASSERT_GE(s.data.targets.size(), 2u);
+    Target* last = nullptr;
+    for (Target& t : s.data.targets)
+      if (t.role == TargetRole::Control) last = &t;
+    ASSERT_NE(last, nullptr);
+    last->position_nav.z() += typo;
+    const std::string moved = last->id;
+    testing::RecordingFeedback fb;
+    const SolverResult r = solve_trajectory(s.config, s.data, s.observations, SolverOptions{}, fb);
+    expect_used_controls_within_bound(r, moved.c_str());
+    if (typo == 0.0) {
+      EXPECT_EQ(r.used_controls.size(), 2u);
+      EXPECT_TRUE(r.rejected_controls.empty());
+    } else {
+      EXPECT_TRUE(r.used_controls.empty());
+      ASSERT_EQ(r.rejected_controls.size(), 2u);
+      for (const RejectedControl& c : r.rejected_controls) {
+        EXPECT_NE(c.reason.find("disagrees with control"), std::string::npos) << c.reason;
+        EXPECT_NE(c.reason.find("neither can be singled out"), std::string::npos) << c.reason;
+        EXPECT_TRUE(fb.warned(c.id));
+      }
     }
   }
 }

@@ -164,4 +164,11 @@ void check_output_folder_against_inputs(const fs::path& out_dir, const fs::path&
   }
 }
 
+OutputError StagedFolder::shown_as_final(const OutputError& error) const {
+  const std::string staging = staging_.string(), path = error.path();
+  if (path.compare(0, staging.size(), staging) != 0) return error;
+  const std::string shown = final_.string() + path.substr(staging.size());
+  return OutputError(shown, error.reason() + "; " + final_.string() + " is left as it was");
+}
+
 }  // namespace tmls

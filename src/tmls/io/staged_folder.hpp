@@ -12,6 +12,8 @@
 #include <filesystem>
 #include <vector>
 
+#include "tmls/core/error.hpp"
+
 namespace tmls {
 
 class StagedFolder {
@@ -30,6 +32,9 @@ class StagedFolder {
   const std::filesystem::path& final_path() const { return final_; }  // absolute
   // Syncs the staging folder, swaps it in, removes the previous output.
   void commit();
+  // `error` with a path inside the staging folder given as the same path in the
+  // destination, and the reason saying that the destination is unchanged.
+  OutputError shown_as_final(const OutputError& error) const;
 
  private:
   std::filesystem::path final_;

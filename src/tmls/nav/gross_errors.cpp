@@ -65,7 +65,44 @@ int reject_gross_errors(ChainAdjustment& adj, const std::vector<Site>& sites, co
     adj.set_anchor();
     iterations = adj.iterate();
   }
+  if (reject_disagreeing_pair(adj, sites, config, options, rejected, statistics, warn)) iterations = 0;
   return iterations;
+}
+
+bool reject_disagreeing_pair(ChainAdjustment& adj, const std::vector<Site>& sites, const SurveyConfig& config,
+                             const SolverOptions& options, std::vector<RejectedControl>& rejected,
+                             AdjustmentStatistics& statistics, const WarnFn& warn) {
+  const std::set<std::string> labels = adj.control_labels();
+  if (labels.size() != 2) return false;
+  // Two controls predict each other: their leave-one-out statistics test the one
+  // difference between them, so either beyond its bound means the pair disagrees, and
+  // nothing tells which of the two is wrong (docs/estimator.md section 9, item 4).
+  std::vector<std::pair<std::string, LeaveOneOut>> pair;
+  bool beyond = false;
+  for (const std::string& label : labels) {
+    pair.emplace_back(label, adj.leave_one_out(label));
+    const LeaveOneOut& l = pair.back().second;
+    if (l.dof > 0 && l.chi_square > chi_square_quantile(l.dof, options.gross_error_probability)) beyond = true;
+  }
+  if (!beyond) return false;
+  for (std::size_t k = 0; k < 2; ++k) {
+    const auto& [label, l] = pair[k];
+    const std::string& other = pair[1 - k].first;
+    const double bound = chi_square_quantile(std::max(l.dof, 1), options.gross_error_probability);
+    const Vec3& r = l.residual_nav;
+    const std::string reason = fmt::format(
+        "disagrees with control {}: predicted from it, residual {:.1f} mm (E {:.1f}, N {:.1f}, H {:.1f}), "
+        "chi-square {:.1f} > {:.1f}; with two controls neither can be singled out as the wrong one (check both "
+        "coordinates, or add a third control)",
+        other, r.norm() * 1e3, r(0) * 1e3, r(1) * 1e3, r(2) * 1e3, l.chi_square, bound);
+    rejected.push_back({label, reason});
+    warn(fmt::format("control {} rejected: {}", label, reason));
+    ControlResidual c = control_residual(label, l, sites[l.site], config);
+    c.rejected = true;
+    statistics.controls.push_back(c);
+  }
+  for (const auto& [label, l] : pair) adj.deactivate(label);
+  return true;
 }
 
 void fill_statistics(const ChainAdjustment& adj, const std::vector<Site>& sites, const SurveyConfig& config,

@@ -18,11 +18,18 @@ ControlResidual control_residual(const std::string& label, const LeaveOneOut& l,
 
 // With 3 or more controls: the worst control whose leave-one-out statistic exceeds its
 // chi-square bound is rejected (named in `rejected` and the warnings, its residual
-// appended to statistics.controls), and the adjustment rerun, until none does.
-// Returns the secondary-filtering passes of the last run.
+// appended to statistics.controls), and the adjustment rerun, until none does; then
+// reject_disagreeing_pair. Returns the secondary-filtering passes of the last run.
 int reject_gross_errors(ChainAdjustment& adjustment, const std::vector<Site>& sites, const SurveyConfig& config,
                         const SolverOptions& options, std::vector<RejectedControl>& rejected,
                         AdjustmentStatistics& statistics, const WarnFn& warn);
+
+// With exactly 2 controls left: when either's leave-one-out statistic exceeds its bound,
+// both are rejected (the pair disagrees and nothing singles out one), so that no control
+// kept in the adjustment lies beyond its bound. Returns whether it rejected them.
+bool reject_disagreeing_pair(ChainAdjustment& adjustment, const std::vector<Site>& sites, const SurveyConfig& config,
+                             const SolverOptions& options, std::vector<RejectedControl>& rejected,
+                             AdjustmentStatistics& statistics, const WarnFn& warn);
 
 // Variance factor and its bounds, every remaining control's normalised residual, and
 // the findings (assess_adjustment).

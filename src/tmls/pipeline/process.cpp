@@ -199,133 +199,138 @@ ProcessSummary run_process(const ProcessOptions& options, Feedback& outer_feedba
   // end (io/staged_folder.hpp): out_dir holds one run's complete output, old or new.
   check_output_folder_against_inputs(options.out_dir, config.folder, survey_input_files(config));
   StagedFolder staged(options.out_dir);
-  const std::filesystem::path& out = staged.path();
+  try {
+    const std::filesystem::path& out = staged.path();
 
-  // 2.-3. Target observations: manual picks, or extracted from the scan with a
-  // first (dead-reckoned) trajectory.
-  std::vector<TargetObservation> observations = data.target_observations;
-  scan::ExtractionResult extraction;
-  const bool extract = observations.empty() && !config.files.scan.empty();
-  if (extract) {
-    StageClock dr_clock(stages, "dead reckoning");
-    const Trajectory coarse = nav::dead_reckon(config, data, null_feedback());
-    dr_clock.done(static_cast<double>(coarse.size()));
+    // 2.-3. Target observations: manual picks, or extracted from the scan with a
+    // first (dead-reckoned) trajectory.
+    std::vector<TargetObservation> observations = data.target_observations;
+    scan::ExtractionResult extraction;
+    const bool extract = observations.empty() && !config.files.scan.empty();
+    if (extract) {
+      StageClock dr_clock(stages, "dead reckoning");
+      const Trajectory coarse = nav::dead_reckon(config, data, null_feedback());
+      dr_clock.done(static_cast<double>(coarse.size()));
 
-    StageClock ex_clock(stages, "target extraction");
-    extraction = scan::extract_targets(config, data, coarse, feedback);
-    observations = extraction.observations;
-    ex_clock.done(static_cast<double>(extraction.points_read));
-    feedback.info(fmt::format("targets: {} found in the scan and matched, {} bright clusters unmatched",
-                              extraction.found.size(), extraction.unmatched.size()));
-  }
-
-  // 4. The estimator: filter, smoother, secondary filtering, roll, smoothing.
-  StageClock nav_clock(stages, "trajectory estimation");
-  const nav::SolverResult nav_result = nav::solve_trajectory(
-      config, data, control_observations(data.targets, observations), options.solver, feedback);
-  nav_clock.done(static_cast<double>(nav_result.trajectory.size()));
-  const Trajectory& trajectory = nav_result.trajectory;
-  if (trajectory.empty()) throw InputError(config.files.imu.string(), 0, "", "no trajectory could be computed");
-  if (nav_result.used_controls.size() < 2) {
-    const std::string why = unusable_controls_message(data.targets, observations, nav_result);
-    if (!options.unreferenced) throw InputError(config.files.targets.string(), 0, "", why);
-    feedback.warn("unreferenced output (--unreferenced): the trajectory and cloud are dead-reckoned from the "
-                  "survey's first pose, not tied to the grid; " + why);
-  }
-
-  summary.controls_used = nav_result.used_controls;
-  summary.controls_rejected = nav_result.rejected_controls;
-  summary.duration_s = trajectory.time_s.back() - trajectory.time_s.front();
-  if (trajectory.has_chainage()) {
-    summary.length_m = std::fabs(trajectory.chainage_m.back() - trajectory.chainage_m.front());
-  }
-
-  // 5. Targets found in the cloud against their surveyed coordinates (SPEC 3).
-  StageClock tg_clock(stages, "target check");
-  const TargetTable targets =
-      build_target_table(config, data, observations, extraction, nav_result, trajectory);
-  write_targets_csv(out / "targets.csv", targets);
-  summary.checks_found = targets.checks_found;
-  summary.checks_total = targets.checks_total;
-  summary.check_horizontal_mean_m = targets.check_horizontal_mean_m;
-  summary.check_vertical_mean_m = targets.check_vertical_mean_m;
-  tg_clock.done();
-
-  // trajectory.csv and the diagnostics the report reads (docs/architecture.md).
-  StageClock wr_clock(stages, "write trajectory");
-  write_trajectory_csv(out / "trajectory.csv", trajectory);
-  if (!config.survey.crs.empty()) {  // docs/formats.md#trajectory-sbet
-    write_trajectory_sbet(out / "trajectory.sbet", trajectory, Crs::resolve(config.survey.crs, config.toml_path.string()));
-  }
-  write_diagnostics(out / "diagnostics", nav_result);
-  wr_clock.done(static_cast<double>(trajectory.size()));
-
-  // 6. The point cloud.
-  scan::CloudResult cloud;
-  if (options.write_cloud && !config.files.scan.empty()) {
-    StageClock cl_clock(stages, "point cloud");
-    scan::CloudOptions cloud_options;
-    cloud_options.out_dir = out;
-    cloud_options.drop_outside_trajectory = true;  // counted under "outside_trajectory", never placed
-    cloud_options.tile_length_m = options.tile_length_m;
-    cloud_options.unrolled = options.unrolled;
-    cloud_options.laz = options.laz;
-    cloud_options.point_source_id = options.survey_number;
-    std::unique_ptr<ViewObserver> views;
-    if (options.write_html) {
-      report::TrackLine track = track_line(trajectory);
-      std::vector<report::TargetRow> rows = report::read_targets_csv(out / "targets.csv");
-      for (auto& row : rows) row.chainage_m = report::interpolate(track.time_s, track.chainage_m, row.time_s);
-      views = std::make_unique<ViewObserver>(report::plan_cloud_views(std::move(track), rows),
-                                             scan_point_count(config));
-      cloud_options.observer = views.get();
+      StageClock ex_clock(stages, "target extraction");
+      extraction = scan::extract_targets(config, data, coarse, feedback);
+      observations = extraction.observations;
+      ex_clock.done(static_cast<double>(extraction.points_read));
+      feedback.info(fmt::format("targets: {} found in the scan and matched, {} bright clusters unmatched",
+                                extraction.found.size(), extraction.unmatched.size()));
     }
-    cloud = scan::write_point_cloud(config, trajectory, cloud_options, feedback);
-    if (views) {
-      report::CloudViews gathered = views->finish();
-      gathered.tiles_read = cloud.tiles.size();
-      report::write_cloud_views_json(out / "diagnostics" / "cloud_views.json", gathered);
-    }
-    cl_clock.done(static_cast<double>(cloud.points_in));
-    summary.points_in = cloud.points_in;
-    summary.points_out = cloud.points_out;
-    check_points_inside_trajectory(config, cloud);
-    if (cloud.points_out != cloud.points_in && cloud.filtered.empty()) {
-      throw std::runtime_error(fmt::format("point cloud lost {} points without a reason",
-                                           cloud.points_in - cloud.points_out));
-    }
-  }
 
-  // 7. Evaluation against the reference trajectory (SPEC 2 `reference`).
-  Evaluation evaluation;
-  if (data.reference && !data.reference->empty()) {
-    StageClock ev_clock(stages, "evaluation");
-    evaluation = nav::evaluate_trajectory(trajectory, &nav_result.dead_reckoning, *data.reference, kEvaluationStepM);
-    write_deviations_csv(out / "diagnostics" / "deviations.csv", evaluation);
-    summary.has_reference = true;
-    summary.lateral_mean_abs_m = evaluation.after_stats.lateral.mean_abs;
-    summary.lateral_max_abs_m = evaluation.after_stats.lateral.max_abs;
-    summary.vertical_mean_abs_m = evaluation.after_stats.vertical.mean_abs;
-    summary.vertical_max_abs_m = evaluation.after_stats.vertical.max_abs;
-    ev_clock.done(static_cast<double>(evaluation.after.size()));
-  }
+    // 4. The estimator: filter, smoother, secondary filtering, roll, smoothing.
+    StageClock nav_clock(stages, "trajectory estimation");
+    const nav::SolverResult nav_result = nav::solve_trajectory(
+        config, data, control_observations(data.targets, observations), options.solver, feedback);
+    nav_clock.done(static_cast<double>(nav_result.trajectory.size()));
+    const Trajectory& trajectory = nav_result.trajectory;
+    if (trajectory.empty()) throw InputError(config.files.imu.string(), 0, "", "no trajectory could be computed");
+    if (nav_result.used_controls.size() < 2) {
+      const std::string why = unusable_controls_message(data.targets, observations, nav_result);
+      if (!options.unreferenced) throw InputError(config.files.targets.string(), 0, "", why);
+      feedback.warn("unreferenced output (--unreferenced): the trajectory and cloud are dead-reckoned from the "
+                    "survey's first pose, not tied to the grid; " + why);
+    }
 
-  // 8. report.json, then report.html from the folder.
-  ReportInputs inputs{config, data, nav_result, targets, extraction, cloud, evaluation, summary};
-  write_report_json(out / "report.json", inputs, options);
-  if (options.write_html) {
-    const auto t0 = Clock::now();
-    const double cpu0 = cpu_seconds_used();
-    report::ReportOptions report_options;
-    report_options.shown_out_dir = staged.final_path();
-    report::write_html_report(out, report_options, feedback);
-    summary.report_html = staged.final_path() / "report.html";
-    stages.push_back(
-        {"report", std::chrono::duration<double>(Clock::now() - t0).count(), 0.0, cpu_seconds_used() - cpu0});
-    // The stage list in report.json is final except for the report's own time.
+    summary.controls_used = nav_result.used_controls;
+    summary.controls_rejected = nav_result.rejected_controls;
+    summary.duration_s = trajectory.time_s.back() - trajectory.time_s.front();
+    if (trajectory.has_chainage()) {
+      summary.length_m = std::fabs(trajectory.chainage_m.back() - trajectory.chainage_m.front());
+    }
+
+    // 5. Targets found in the cloud against their surveyed coordinates (SPEC 3).
+    StageClock tg_clock(stages, "target check");
+    const TargetTable targets =
+        build_target_table(config, data, observations, extraction, nav_result, trajectory);
+    write_targets_csv(out / "targets.csv", targets);
+    summary.checks_found = targets.checks_found;
+    summary.checks_total = targets.checks_total;
+    summary.check_horizontal_mean_m = targets.check_horizontal_mean_m;
+    summary.check_vertical_mean_m = targets.check_vertical_mean_m;
+    tg_clock.done();
+
+    // trajectory.csv and the diagnostics the report reads (docs/architecture.md).
+    StageClock wr_clock(stages, "write trajectory");
+    write_trajectory_csv(out / "trajectory.csv", trajectory);
+    if (!config.survey.crs.empty()) {  // docs/formats.md#trajectory-sbet
+      write_trajectory_sbet(out / "trajectory.sbet", trajectory, Crs::resolve(config.survey.crs, config.toml_path.string()));
+    }
+    write_diagnostics(out / "diagnostics", nav_result);
+    wr_clock.done(static_cast<double>(trajectory.size()));
+
+    // 6. The point cloud.
+    scan::CloudResult cloud;
+    if (options.write_cloud && !config.files.scan.empty()) {
+      StageClock cl_clock(stages, "point cloud");
+      scan::CloudOptions cloud_options;
+      cloud_options.out_dir = out;
+      cloud_options.drop_outside_trajectory = true;  // counted under "outside_trajectory", never placed
+      cloud_options.tile_length_m = options.tile_length_m;
+      cloud_options.unrolled = options.unrolled;
+      cloud_options.laz = options.laz;
+      cloud_options.point_source_id = options.survey_number;
+      std::unique_ptr<ViewObserver> views;
+      if (options.write_html) {
+        report::TrackLine track = track_line(trajectory);
+        std::vector<report::TargetRow> rows = report::read_targets_csv(out / "targets.csv");
+        for (auto& row : rows) row.chainage_m = report::interpolate(track.time_s, track.chainage_m, row.time_s);
+        views = std::make_unique<ViewObserver>(report::plan_cloud_views(std::move(track), rows),
+                                               scan_point_count(config));
+        cloud_options.observer = views.get();
+      }
+      cloud = scan::write_point_cloud(config, trajectory, cloud_options, feedback);
+      if (views) {
+        report::CloudViews gathered = views->finish();
+        gathered.tiles_read = cloud.tiles.size();
+        report::write_cloud_views_json(out / "diagnostics" / "cloud_views.json", gathered);
+      }
+      cl_clock.done(static_cast<double>(cloud.points_in));
+      summary.points_in = cloud.points_in;
+      summary.points_out = cloud.points_out;
+      check_points_inside_trajectory(config, cloud);
+      if (cloud.points_out != cloud.points_in && cloud.filtered.empty()) {
+        throw std::runtime_error(fmt::format("point cloud lost {} points without a reason",
+                                             cloud.points_in - cloud.points_out));
+      }
+    }
+
+    // 7. Evaluation against the reference trajectory (SPEC 2 `reference`).
+    Evaluation evaluation;
+    if (data.reference && !data.reference->empty()) {
+      StageClock ev_clock(stages, "evaluation");
+      evaluation = nav::evaluate_trajectory(trajectory, &nav_result.dead_reckoning, *data.reference, kEvaluationStepM);
+      write_deviations_csv(out / "diagnostics" / "deviations.csv", evaluation);
+      summary.has_reference = true;
+      summary.lateral_mean_abs_m = evaluation.after_stats.lateral.mean_abs;
+      summary.lateral_max_abs_m = evaluation.after_stats.lateral.max_abs;
+      summary.vertical_mean_abs_m = evaluation.after_stats.vertical.mean_abs;
+      summary.vertical_max_abs_m = evaluation.after_stats.vertical.max_abs;
+      ev_clock.done(static_cast<double>(evaluation.after.size()));
+    }
+
+    // 8. report.json, then report.html from the folder.
+    ReportInputs inputs{config, data, nav_result, targets, extraction, cloud, evaluation, summary};
     write_report_json(out / "report.json", inputs, options);
+    if (options.write_html) {
+      const auto t0 = Clock::now();
+      const double cpu0 = cpu_seconds_used();
+      report::ReportOptions report_options;
+      report_options.shown_out_dir = staged.final_path();
+      report::write_html_report(out, report_options, feedback);
+      summary.report_html = staged.final_path() / "report.html";
+      stages.push_back(
+          {"report", std::chrono::duration<double>(Clock::now() - t0).count(), 0.0, cpu_seconds_used() - cpu0});
+      // The stage list in report.json is final except for the report's own time.
+      write_report_json(out / "report.json", inputs, options);
+    }
+    staged.commit();
+  } catch (const OutputError& e) {
+    // Name the path the user asked for, not the staging folder beside it.
+    throw staged.shown_as_final(e);
   }
-  staged.commit();
   return summary;
 }
 
