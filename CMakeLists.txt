@@ -58,7 +58,7 @@ add_custom_target(tmls_tests)
 
 # Layers, each depending only on those below it (docs/architecture.md).
 tmls_add_module(core     DEPS Eigen3::Eigen fmt::fmt)
-tmls_add_module(io       DEPS tmls_core PkgConfig::TOMLPP PkgConfig::PROJ)
+tmls_add_module(io       DEPS tmls_core PkgConfig::TOMLPP PkgConfig::PROJ TBB::tbb)
 # The LAZ codec lives in its own folder of the io layer (src/tmls/io/laz).
 file(GLOB TMLS_LAZ_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/tmls/io/laz/*.cpp)
 target_sources(tmls_io PRIVATE ${TMLS_LAZ_SOURCES})

@@ -3,10 +3,13 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <fmt/format.h>
+
 #include <cmath>
 #include <limits>
 #include <random>
 #include <string>
+#include <vector>
 
 #include "io_test_util.hpp"
 #include "tmls/core/angles.hpp"
@@ -106,6 +109,33 @@ TEST(TrajectoryCsv, DecimationKeepsTheLastEpochAndNoSigma) {
   expect_same(t, r, 4, 1);
   expect_same(t, r, 8, 2);
   expect_same(t, r, 10, 3);
+}
+
+// Rows formatted block by block, side by side: the file is, byte for byte, the rows of
+// every kept epoch in order, each as fmt's "{:.Nf}" would write it, across several
+// blocks, with and without decimation.
+TEST(TrajectoryCsv, BlocksWrittenInParallelGiveTheRowByRowText) {
+  ScratchDir dir;
+  const Trajectory t = make_trajectory(30001, true);
+  for (const std::size_t decimation : {std::size_t{1}, std::size_t{7}}) {
+    write_trajectory_csv(dir / "t.csv", t, decimation);
+    std::string expected =
+        "time_s,chainage_m,east_m,north_m,height_m,heading_deg,pitch_deg,roll_deg,sigma_east_m,sigma_north_m,"
+        "sigma_height_m\n";
+    std::vector<std::size_t> epochs;
+    for (std::size_t i = 0; i < t.size(); i += decimation) epochs.push_back(i);
+    if (epochs.back() != t.size() - 1) epochs.push_back(t.size() - 1);
+    for (const std::size_t i : epochs) {
+      double heading = rad_to_deg(wrap_two_pi(t.attitude[i].heading));
+      if (heading >= 359.99999995) heading -= 360.0;
+      expected += fmt::format("{:.6f},{:.4f},{:.4f},{:.4f},{:.4f},{:.7f},{:.7f},{:.7f},{:.5f},{:.5f},{:.5f}\n",
+                              t.time_s[i], t.chainage_m[i], t.position_nav[i].x(), t.position_nav[i].y(),
+                              t.position_nav[i].z(), heading, rad_to_deg(t.attitude[i].pitch),
+                              rad_to_deg(t.attitude[i].roll), t.sigma_nav[i].x(), t.sigma_nav[i].y(),
+                              t.sigma_nav[i].z());
+    }
+    EXPECT_EQ(test::read_text(dir / "t.csv"), expected) << "decimation " << decimation;
+  }
 }
 
 TEST(TrajectoryCsv, AtomicAndErrors) {

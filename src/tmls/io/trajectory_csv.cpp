@@ -1,10 +1,12 @@
 #include "tmls/io/trajectory_csv.hpp"
 
 #include <fmt/format.h>
+#include <tbb/parallel_pipeline.h>
 
 #include <algorithm>
 #include <iterator>
 #include <stdexcept>
+#include <string>
 
 #include "tmls/core/angles.hpp"
 #include "tmls/core/error.hpp"
@@ -21,6 +23,10 @@ double heading_deg_for_file(double heading_rad) {
   return deg >= 359.99999995 ? deg - 360.0 : deg;
 }
 
+// Blocks formatted ahead of the writer: enough to keep both cores busy, few enough
+// (a megabyte each) to stay small beside the trajectory itself.
+constexpr std::size_t kMaxBlocksInFlight = 4;
+
 }  // namespace
 
 void write_trajectory_csv(const std::filesystem::path& path, const Trajectory& trajectory, std::size_t decimation) {
@@ -33,13 +39,17 @@ void write_trajectory_csv(const std::filesystem::path& path, const Trajectory& t
   }
   if (decimation == 0) decimation = 1;
 
+  // Rows to write: every decimation-th epoch, and always the last one.
+  const std::size_t rows = n == 0 ? 0 : (n - 1) / decimation + 1 + ((n - 1) % decimation != 0 ? 1 : 0);
+  auto epoch_of_row = [&](std::size_t r) { return std::min(r * decimation, n - 1); };
+
   AtomicFile file(path);
-  fmt::memory_buffer out;
-  fmt::format_to(std::back_inserter(out), "time_s,{}east_m,north_m,height_m,heading_deg,pitch_deg,roll_deg{}\n",
-                 chainage ? "chainage_m," : "", sigma ? ",sigma_east_m,sigma_north_m,sigma_height_m" : "");
+  std::string header = fmt::format("time_s,{}east_m,north_m,height_m,heading_deg,pitch_deg,roll_deg{}\n",
+                                   chainage ? "chainage_m," : "", sigma ? ",sigma_east_m,sigma_north_m,sigma_height_m" : "");
+  file.write(header.data(), header.size());
   // Columns in fixed point (docs/formats.md#trajectory): the fast formatter gives the
   // same characters as "{:.Nf}" at a fraction of the cost (io/fixed_text.hpp).
-  auto row = [&](std::size_t i) {
+  auto format_row = [&](std::string& out, std::size_t i) {
     const Vec3& p = trajectory.position_nav[i];
     const Attitude& a = trajectory.attitude[i];
     append_fixed(out, trajectory.time_s[i], 6);
@@ -58,21 +68,41 @@ void write_trajectory_csv(const std::filesystem::path& path, const Trajectory& t
     out.push_back(',');
     append_fixed(out, rad_to_deg(a.roll), 7);
     if (sigma) {
-      const Vec3& s = trajectory.sigma_nav[i];
+      const Vec3& sg = trajectory.sigma_nav[i];
       for (int k = 0; k < 3; ++k) {
         out.push_back(',');
-        append_fixed(out, s[k], 5);
+        append_fixed(out, sg[k], 5);
       }
     }
     out.push_back('\n');
-    if (out.size() > (1u << 20)) {
-      file.write(out.data(), out.size());
-      out.clear();
-    }
   };
-  for (std::size_t i = 0; i < n; i += decimation) row(i);
-  if (n > 0 && (n - 1) % decimation != 0) row(n - 1);  // always the last epoch
-  file.write(out.data(), out.size());
+  // Blocks of rows are formatted side by side and written in their order, so the
+  // formatting of one block overlaps the write of the one before; the bytes are those
+  // of a row-by-row loop.
+  constexpr std::size_t kRowsPerBlock = 8192;
+  const std::size_t blocks = (rows + kRowsPerBlock - 1) / kRowsPerBlock;
+  std::size_t next_block = 0;
+  tbb::parallel_pipeline(
+      kMaxBlocksInFlight,
+      tbb::make_filter<void, std::size_t>(tbb::filter_mode::serial_in_order,
+                                          [&](tbb::flow_control& fc) -> std::size_t {
+                                            if (next_block == blocks) {
+                                              fc.stop();
+                                              return 0;
+                                            }
+                                            return next_block++;
+                                          }) &
+          tbb::make_filter<std::size_t, std::string>(tbb::filter_mode::parallel,
+                                                     [&](std::size_t b) {
+                                                       std::string text;
+                                                       text.reserve(kRowsPerBlock * 144);
+                                                       const std::size_t end = std::min(rows, (b + 1) * kRowsPerBlock);
+                                                       for (std::size_t r = b * kRowsPerBlock; r < end; ++r)
+                                                         format_row(text, epoch_of_row(r));
+                                                       return text;
+                                                     }) &
+          tbb::make_filter<std::string, void>(tbb::filter_mode::serial_in_order,
+                                              [&](const std::string& text) { file.write(text.data(), text.size()); }));
   file.commit();
 }
 
