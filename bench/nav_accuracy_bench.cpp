@@ -4,8 +4,8 @@
 //   nav_accuracy_bench [--scenario paper-260m|metro-2km] [--seeds 1,2,3] [--controls-every K]
 //                      [--config FILE]
 //
-// --config FILE applies a scenario file on top of the scenario (e.g.
-// scenarios/realistic-trolley.toml for the realistic trolley).
+// --config FILE applies a scenario file on top of the scenario (the built-in scenarios
+// run the realistic trolley; scenarios/ideal-trolley.toml gives the ideal one).
 // --controls-every K keeps every K-th control target position (K = 3 on metro-2km:
 // pairs every 450 m instead of 150 m). Prints a Markdown table in millimetres.
 // Uses $TMPDIR/tmls_nav_accuracy-PID/ as scratch for the simulator's output (removed after reading).

@@ -67,7 +67,7 @@ BENCHMARK(BM_ScanToLas)->Unit(benchmark::kMillisecond)->UseRealTime()->Iteration
 // (arg 0) and realistic (arg 1: wheel on a rail, slips, scale wander, crab, wander).
 void BM_SensorFiles(benchmark::State& state) {
   ScenarioConfig c = make_scenario("paper-260m", 1);
-  if (state.range(0) == 1) set_trolley_model(c, TrolleyModel::Realistic);
+  set_trolley_model(c, state.range(0) == 1 ? TrolleyModel::Realistic : TrolleyModel::Ideal);
   const TruthModel truth(c);
   const InjectedErrors e = draw_errors(c);
   const std::filesystem::path dir =
@@ -87,9 +87,7 @@ BENCHMARK(BM_SensorFiles)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 // Scan chunks with the realistic trolley (the crab enters every pose).
 void BM_ScanChunkRealistic(benchmark::State& state) {
   static const ScenarioConfig c = [] {
-    ScenarioConfig r = make_scenario("paper-260m", 1);
-    set_trolley_model(r, TrolleyModel::Realistic);
-    return r;
+    return make_scenario("paper-260m", 1);  // the built-in scenarios run the realistic trolley
   }();
   static const TruthModel truth(c);
   static const Tunnel tunnel(c.tunnel, truth.alignment());

@@ -35,7 +35,7 @@ void add_simulate_command(CLI::App& app, Context& ctx) {
   auto* cmd = app.add_subcommand("simulate", "Simulate a survey (docs/formats.md#survey-folder) with its ground truth (docs/formats.md#simulator-truth): "
                                              "OUT/survey, OUT/truth, OUT/calibration");
   auto opt = std::make_shared<SimulateOptions>();
-  cmd->add_option("--scenario", opt->scenario, "Built-in scenario: paper-260m, metro-2km, long-10km")
+  cmd->add_option("--scenario", opt->scenario, "Built-in scenario: paper-260m, metro-2km, long-10km (each with the realistic trolley; --config scenarios/ideal-trolley.toml for the ideal one)")
       ->capture_default_str();
   cmd->add_option("--out", opt->out, "Output folder (gets survey/, truth/, calibration/)")->required();
   cmd->add_option("--seed", opt->seed, "Random seed (default 1, or the scenario file's)");

@@ -90,10 +90,14 @@ void print(const char* scenario, std::uint64_t seed, const char* method, const D
               d.vertical.mean_abs * 1e3, d.vertical.max_abs * 1e3);
 }
 
-TEST(AccuracySlow, Paper260mBothMethodsWithin3mmMeanAnd10mmMax) {
+// The ideal trolley (scenarios/ideal-trolley.toml): a wheel on the track centre, no
+// slips, crab or wander. Both methods keep 3 mm mean, and the default's covariance is
+// consistent.
+TEST(AccuracySlow, IdealTrolleyPaper260mBothMethodsWithin3mmMeanAnd10mmMax) {
+  const fs::path ideal = fs::path(TMLS_SOURCE_DIR) / "scenarios" / "ideal-trolley.toml";
   double nees_default = 0.0;
   for (std::uint64_t seed : {1, 2, 3, 4}) {
-    const SimRun s = simulate("paper-260m", seed);
+    const SimRun s = simulate("paper-260m", seed, ideal);
     const Row r = evaluate(s);
     print("paper-260m", seed, "dead-reckoning", r.dr);
     print("paper-260m", seed, "paper", r.paper);

@@ -25,6 +25,7 @@ inline fs::path scratch_dir(const std::string& name) {
 inline ScenarioConfig small_scenario(std::uint64_t seed = 7) {
   using Kind = HorizontalElement::Kind;
   ScenarioConfig c = make_scenario("paper-260m", seed);
+  set_trolley_model(c, TrolleyModel::Ideal);  // one effect at a time: each test turns on its own
   c.name = "small";
   c.alignment.horizontal = {{Kind::Straight, 15.0}, {Kind::Spiral, 20.0}, {Kind::Arc, 100.0, 300.0, 1, 0.06}};
   c.alignment.vertical = {{20.0, -0.01, 3000.0}};

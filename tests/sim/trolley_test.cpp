@@ -339,7 +339,15 @@ TEST(TrolleyCrab, InASteadyCurveTheCrabIsKTimesTheCurvatureAndTheTrackCentreStay
 }
 
 TEST(TrolleyModelSwitch, RealisticPresetSetsTheModelsAndKeysOverrideIt) {
-  const ScenarioConfig ideal = make_scenario("paper-260m", 1);
+  for (const char* name : {"paper-260m", "metro-2km", "long-10km"}) {
+    const ScenarioConfig builtin = make_scenario(name, 1);  // the built-in scenarios run the realistic trolley
+    EXPECT_EQ(builtin.trolley.model, TrolleyModel::Realistic) << name;
+    EXPECT_NEAR(builtin.calibration.odometer_lever_arm_body.y(), 0.75, 1e-15) << name;
+    EXPECT_GT(builtin.trolley.crab_per_curvature_m, 0.0) << name;
+    EXPECT_GT(builtin.imu.attitude_wander_sigma_rad, 0.0) << name;
+  }
+  ScenarioConfig ideal = make_scenario("paper-260m", 1);
+  apply_scenario_file(ideal, fs::path(TMLS_SOURCE_DIR) / "scenarios" / "ideal-trolley.toml");
   EXPECT_EQ(ideal.trolley.model, TrolleyModel::Ideal);
   EXPECT_TRUE(ideal.calibration.odometer_lever_arm_body.isZero(0.0));
   EXPECT_EQ(ideal.trolley.crab_per_curvature_m, 0.0);
@@ -349,7 +357,7 @@ TEST(TrolleyModelSwitch, RealisticPresetSetsTheModelsAndKeysOverrideIt) {
 
   const fs::path dir = test::scratch_dir("trolley-toml");
   std::ofstream(dir / "real.toml") << "[trolley]\nmodel = \"realistic\"\n\n[odometer]\nslips_on_wet_rail = 3\n";
-  ScenarioConfig c = make_scenario("paper-260m", 1);
+  ScenarioConfig c = ideal;
   apply_scenario_file(c, dir / "real.toml");
   EXPECT_EQ(c.trolley.model, TrolleyModel::Realistic);
   EXPECT_NEAR(c.calibration.odometer_lever_arm_body.y(), 0.75, 1e-15);
@@ -364,7 +372,7 @@ TEST(TrolleyModelSwitch, RealisticPresetSetsTheModelsAndKeysOverrideIt) {
 
   std::ofstream(dir / "wheel.toml") << "[trolley]\nodometer_wheel = \"right\"\ncrab_wander_deg = 0.02\n"
                                     << "[calibration]\ndeclared_odometer_lever_arm_m = [0, 0, 0]\n";
-  ScenarioConfig w = make_scenario("paper-260m", 1);
+  ScenarioConfig w = ideal;
   apply_scenario_file(w, dir / "wheel.toml");
   EXPECT_NEAR(w.calibration.odometer_lever_arm_body.y(), -0.75, 1e-15);
   EXPECT_NEAR(w.trolley.crab_wander_sigma_rad, deg_to_rad(0.02), 1e-15);

@@ -223,6 +223,9 @@ ScenarioConfig make_scenario(std::string_view name, std::uint64_t seed) {
   } else {
     throw InputError(fmt::format("unknown scenario \"{}\" (paper-260m, metro-2km, long-10km)", name));
   }
+  // Every built-in scenario runs the realistic trolley; [trolley] model = "ideal" (or
+  // scenarios/ideal-trolley.toml) gives the ideal one.
+  set_trolley_model(c, TrolleyModel::Realistic);
   c.seed = seed;
   return c;
 }
