@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <charconv>
 #include <cmath>
@@ -16,6 +17,7 @@ namespace tmls {
 namespace {
 
 constexpr std::size_t kChunkBytes = 1 << 20;
+constexpr std::size_t kMinBufferBytes = 4096;
 
 bool is_space(char c) { return c == ' ' || c == '\t' || c == '\r'; }
 
@@ -139,7 +141,7 @@ struct CsvReader::Impl {
     if (tail > 0 && begin > 0) std::memmove(buf.data(), buf.data() + begin, tail);
     begin = 0;
     end = tail;
-    if (buf.size() - end < kChunkBytes / 2) buf.resize(buf.size() + kChunkBytes);
+    if (buf.size() - end < buf.size() / 2) buf.resize(2 * buf.size());
     const std::size_t got = std::fread(buf.data() + end, 1, buf.size() - end, fp);
     end += got;
     if (got == 0) {
@@ -166,7 +168,12 @@ CsvReader::CsvReader(const std::filesystem::path& path, std::vector<std::string>
   check_input_file(path, "a CSV file");
   m.fp = std::fopen(m.file.c_str(), "rb");
   if (!m.fp) throw InputError(m.file, 0, "", fmt::format("cannot open: {}", std::strerror(errno)));
-  m.buf.resize(kChunkBytes);
+  // A small file gets a buffer of its own size (the fuzzer reads thousands of them; a
+  // megabyte cleared for each was most of its time), a large one reads by the megabyte.
+  std::error_code size_error;
+  const std::uintmax_t bytes = std::filesystem::file_size(path, size_error);
+  m.buf.resize(size_error ? kChunkBytes
+                          : static_cast<std::size_t>(std::clamp<std::uintmax_t>(bytes + 1, kMinBufferBytes, kChunkBytes)));
 
   // Header: the first line that is neither blank nor a '#' comment (SPEC 2).
   std::string_view line;
