@@ -126,7 +126,7 @@ TEST(LazChunkTable, FixedAndVariableRoundTrip) {
 }
 
 TEST(LazVlr, SerializeParseRoundTrip) {
-  const LaszipVlr v = LaszipVlr::for_format6(8);
+  const LaszipVlr v = LaszipVlr::for_format(6, 8);
   const auto bytes = v.serialize();
   ASSERT_EQ(bytes.size(), 34u + 12u);
   const LaszipVlr back = LaszipVlr::parse(bytes);
@@ -178,7 +178,7 @@ std::vector<std::uint8_t> synthetic_records(std::size_t n, std::uint32_t seed, b
 }
 
 std::vector<std::uint8_t> decode_chunk(const std::vector<std::uint8_t>& chunk, std::size_t n) {
-  LayeredChunkDecoder dec(LaszipVlr::for_format6(8));
+  LayeredChunkDecoder dec(LaszipVlr::for_format(6, 8));
   dec.start(chunk, n);
   std::vector<std::uint8_t> out(n * 38);
   for (std::size_t i = 0; i < n; ++i) dec.next(&out[i * 38]);
@@ -222,7 +222,7 @@ TEST(LazLayeredChunk, DamageIsReportedNotReadPast) {
   for (std::size_t i = 0; i < n; ++i) enc.add(&records[i * 38]);
   std::vector<std::uint8_t> chunk;
   enc.finish(chunk);
-  LayeredChunkDecoder dec(LaszipVlr::for_format6(8));
+  LayeredChunkDecoder dec(LaszipVlr::for_format(6, 8));
   // Truncated: the layer sizes no longer fit.
   EXPECT_THROW(dec.start(std::span(chunk).first(chunk.size() - 10), n), std::invalid_argument);
   // Wrong count.

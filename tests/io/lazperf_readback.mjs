@@ -1,7 +1,7 @@
-// Decodes LAZ files written by TMLS with the npm package laz-perf (LASzip's codec
-// compiled to WebAssembly, an independent implementation pinned in
-// tests/npm/package.json) and checks that every point record is byte for byte the
-// record of the LAS file written from the same data.
+// Decodes LAZ files with the npm package laz-perf (LASzip's codec compiled to
+// WebAssembly, an independent implementation pinned in tests/npm/package.json) and
+// checks that every point record is byte for byte the record of the LAS file of the
+// same data (LAS 1.0 to 1.4, any point format laz-perf reads).
 //
 //   node lazperf_readback.mjs NPM_CACHE_DIR FILE.laz FILE.las [FILE.laz FILE.las ...]
 import { createRequire } from 'node:module';
@@ -24,7 +24,8 @@ for (let f = 0; f < files.length; f += 2) {
   const lasView = new DataView(las.buffer, las.byteOffset, las.byteLength);
   const lasOffset = lasView.getUint32(96, true);
   const lasLength = lasView.getUint16(105, true);
-  const lasCount = Number(lasView.getBigUint64(247, true));
+  // LAS 1.4: the 64-bit count; before, the legacy 32-bit one.
+  const lasCount = las[25] >= 4 ? Number(lasView.getBigUint64(247, true)) : lasView.getUint32(107, true);
 
   const filePtr = LazPerf._malloc(laz.byteLength);
   LazPerf.HEAPU8.set(laz, filePtr);

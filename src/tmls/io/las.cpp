@@ -122,15 +122,15 @@ LasWriter::LasWriter(const std::filesystem::path& path, LasWriterOptions options
     ++m.vlr_count;
   }
   const auto extra_bytes = static_cast<std::uint16_t>(m.record_length - kFormat6Length);
+  const laz::LaszipVlr laszip = laz::LaszipVlr::for_format(6, extra_bytes);
   if (m.options.laz) {
-    LasRecord::make(laz::kLaszipUserId, laz::kLaszipRecordId, "LASzip layered chunks, TMLS",
-                    laz::LaszipVlr::for_format6(extra_bytes).serialize())
+    LasRecord::make(laz::kLaszipUserId, laz::kLaszipRecordId, "LASzip layered chunks, TMLS", laszip.serialize())
         .serialize(head);
     ++m.vlr_count;
   }
   m.offset_to_points = static_cast<std::uint32_t>(head.size());
   m.file.write(head.data(), head.size());
-  if (m.options.laz) m.laz_points = std::make_unique<laz::LazPointWriter>(m.file, extra_bytes);
+  if (m.options.laz) m.laz_points = std::make_unique<laz::LazPointWriter>(m.file, laszip);
   m.buffer.resize((std::size_t{1} << 16) * m.record_length);
 }
 
@@ -382,7 +382,8 @@ LasReader::LasReader(const std::filesystem::path& path) : impl_(std::make_unique
       m.fail(fmt::format("invalid LASzip VLR: {}", e.what()));
     }
     m.laz_points = std::make_unique<laz::LazPointReader>(
-        path, vlr, laz::LazPointData{info.point_count, info.point_record_length, info.offset_to_point_data, data_end});
+        path, vlr, laz::LazPointData{info.point_count, info.point_record_length, info.offset_to_point_data, data_end,
+                                info.point_format});
   } else {
     const std::uint64_t available = data_end - info.offset_to_point_data;
     const std::uint64_t rl = info.point_record_length;

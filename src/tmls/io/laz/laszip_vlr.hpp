@@ -1,8 +1,8 @@
 #pragma once
 // The LASzip VLR (user ID "laszip encoded", record ID 22204) that tells a reader how
-// the point data is compressed (docs/formats.md#laz): the compressor (2 point-wise
-// chunked, 3 layered chunked), the chunk size (0xFFFFFFFF: variable, the chunk table
-// then holds point counts) and the items that make up one point record.
+// the point data is compressed (docs/formats.md#laz): the compressor (1 point-wise,
+// 2 point-wise chunked, 3 layered chunked), the chunk size (0xFFFFFFFF: variable, the
+// chunk table then holds point counts) and the items that make up one point record.
 #include <cstdint>
 #include <span>
 #include <string>
@@ -38,8 +38,11 @@ struct LaszipVlr {
   std::int64_t special_evlr_count = -1, special_evlr_offset = -1;
   std::vector<LaszipItem> items;
 
-  // The items of point format 6 with `extra_bytes` extra bytes (POINT14 v3, BYTE14 v3).
-  static LaszipVlr for_format6(std::uint16_t extra_bytes);
+  // What LASzip writes for a point format with `extra_bytes` extra bytes: format 6,
+  // the layered chunked compressor with POINT14 v3 and BYTE14 v3; formats 0 to 3, the
+  // point-wise chunked one with POINT10 v2, then GPSTIME11 v2 (1, 3), RGB12 v2 (2, 3)
+  // and BYTE v2. Throws std::invalid_argument for other formats.
+  static LaszipVlr for_format(unsigned point_format, std::uint16_t extra_bytes);
   std::vector<std::uint8_t> serialize() const;
   // Throws std::invalid_argument saying what is wrong with the payload.
   static LaszipVlr parse(std::span<const std::uint8_t> payload);

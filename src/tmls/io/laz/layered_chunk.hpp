@@ -11,19 +11,20 @@
 #include <vector>
 
 #include "tmls/io/laz/chunk_decoder.hpp"
+#include "tmls/io/laz/chunk_encoder.hpp"
 #include "tmls/io/laz/laszip_vlr.hpp"
 
 namespace tmls::laz {
 
 // Compresses records of point format 6 with `extra_bytes` extra bytes.
-class LayeredChunkEncoder {
+class LayeredChunkEncoder : public ChunkEncoder {
  public:
   explicit LayeredChunkEncoder(std::size_t extra_bytes);
-  ~LayeredChunkEncoder();
-  void add(const std::uint8_t* record);
-  std::uint32_t count() const { return count_; }
+  ~LayeredChunkEncoder() override;
+  void add(const std::uint8_t* record) override;
+  std::uint32_t count() const override { return count_; }
   // Appends the chunk to `out` and starts the next one (nothing when empty).
-  void finish(std::vector<std::uint8_t>& out);
+  void finish(std::vector<std::uint8_t>& out) override;
 
  private:
   struct Impl;

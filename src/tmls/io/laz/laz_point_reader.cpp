@@ -22,8 +22,38 @@ LazPointReader::LazPointReader(const std::filesystem::path& path, const LaszipVl
     fail(fmt::format("the LASzip VLR items make {}-byte records, the header says {}", vlr_.record_length(),
                      data_.record_length));
   }
+  const bool legacy_format = data_.point_format <= 5;
+  if (!vlr_.items.empty() && (vlr_.items[0].type == ItemType::kPoint10) != legacy_format) {
+    fail(fmt::format("the LASzip VLR's first item {} does not fit point format {}", item_name(vlr_.items[0].type),
+                     data_.point_format));
+  }
   fp_ = std::fopen(file_.c_str(), "rb");
   if (!fp_) fail(fmt::format("cannot open: {}", std::strerror(errno)));
+  std::uint64_t chunks_start = data_.start;
+  if (vlr_.compressor == Compressor::kPointWise) {
+    // No chunk table: all points in one chunk that fills the point data.
+    chunks_.push_back({data_.point_count, data_.end - data_.start});
+  } else {
+    read_chunk_table();
+    chunks_start += 8;
+  }
+  std::uint64_t at = chunks_start, first = 0;
+  for (const ChunkEntry& c : chunks_) {
+    chunk_offsets_.push_back(at);
+    chunk_first_point_.push_back(first);
+    at += c.byte_count;
+    first += c.point_count;
+  }
+  if (first != data_.point_count) {
+    fail(fmt::format("broken LAZ chunk table: its chunks hold {} points, the header says {}", first, data_.point_count));
+  }
+  if (vlr_.compressor != Compressor::kPointWise && at != table_at_) {
+    fail(fmt::format("broken LAZ chunk table: its chunks end at byte {}, the table starts at byte {}", at, table_at_));
+  }
+  rewind();
+}
+
+void LazPointReader::read_chunk_table() {
   if (data_.end < data_.start + 8) fail("LAZ point data too short for its chunk table offset");
 
   // The table's offset: at the start of the point data, or (streamed writers) in the
@@ -61,20 +91,7 @@ LazPointReader::LazPointReader(const std::filesystem::path& path, const LaszipVl
       chunks_[k].point_count = std::min<std::uint64_t>(vlr_.chunk_size, data_.point_count - k * vlr_.chunk_size);
     }
   }
-  std::uint64_t at = data_.start + 8, first = 0;
-  for (const ChunkEntry& c : chunks_) {
-    chunk_offsets_.push_back(at);
-    chunk_first_point_.push_back(first);
-    at += c.byte_count;
-    first += c.point_count;
-  }
-  if (first != data_.point_count) {
-    fail(fmt::format("broken LAZ chunk table: its chunks hold {} points, the header says {}", first, data_.point_count));
-  }
-  if (at != static_cast<std::uint64_t>(table_at)) {
-    fail(fmt::format("broken LAZ chunk table: its chunks end at byte {}, the table starts at byte {}", at, table_at));
-  }
-  rewind();
+  table_at_ = static_cast<std::uint64_t>(table_at);
 }
 
 LazPointReader::~LazPointReader() {

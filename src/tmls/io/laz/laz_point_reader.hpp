@@ -1,8 +1,9 @@
 #pragma once
 // Reads LASzip-compressed point data (docs/formats.md#laz) as raw point records:
 // checks the chunk table against the header and the file at construction, then
-// decompresses chunk by chunk as records are asked for. Damage gives InputError
-// naming the file and the chunk.
+// decompresses chunk by chunk as records are asked for. The plain point-wise
+// compressor has no chunk table: its point data is one chunk. Damage gives
+// InputError naming the file and the chunk.
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
@@ -21,6 +22,7 @@ struct LazPointData {
   std::size_t record_length = 0;
   std::uint64_t start = 0;  // LAS offset to point data
   std::uint64_t end = 0;    // start of the EVLRs, or the file size
+  unsigned point_format = 6;  // the items must be those of its kind (0-5 or 6-10)
 };
 
 class LazPointReader {
@@ -39,6 +41,7 @@ class LazPointReader {
   [[noreturn]] void fail(const std::string& what) const;
   void read_bytes(std::uint64_t at, void* out, std::size_t n, const char* what);
   void open_chunk(std::size_t k);
+  void read_chunk_table();
 
   std::filesystem::path path_;
   std::string file_;
@@ -49,6 +52,7 @@ class LazPointReader {
   std::vector<std::uint64_t> chunk_offsets_, chunk_first_point_;
   std::unique_ptr<ChunkDecoder> decoder_;
   std::vector<std::uint8_t> chunk_bytes_;
+  std::uint64_t table_at_ = 0;      // file offset of the chunk table
   std::size_t chunk_ = 0;           // chunk being decoded
   std::uint64_t left_in_chunk_ = 0;
 };

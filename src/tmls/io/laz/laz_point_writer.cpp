@@ -5,14 +5,14 @@
 
 namespace tmls::laz {
 
-LazPointWriter::LazPointWriter(AtomicFile& file, std::uint16_t extra_bytes, std::uint32_t chunk_size)
+LazPointWriter::LazPointWriter(AtomicFile& file, const LaszipVlr& vlr)
     : file_(file),
-      record_length_(30 + extra_bytes),
-      chunk_size_(chunk_size),
+      record_length_(vlr.record_length()),
+      chunk_size_(vlr.chunk_size),
       table_offset_at_(file.tell()),
       position_(table_offset_at_ + 8),
-      encoder_(extra_bytes) {
-  if (chunk_size == 0 || chunk_size == kVariableChunkSize) throw std::invalid_argument("LazPointWriter: fixed chunk size > 0");
+      encoder_(make_chunk_encoder(vlr)) {
+  if (chunk_size_ == 0 || chunk_size_ == kVariableChunkSize) throw std::invalid_argument("LazPointWriter: fixed chunk size > 0");
   const std::int64_t placeholder = -1;  // filled in by finish()
   file_.write(&placeholder, 8);
   chunk_bytes_.reserve(std::size_t{1} << 20);
@@ -20,16 +20,16 @@ LazPointWriter::LazPointWriter(AtomicFile& file, std::uint16_t extra_bytes, std:
 
 void LazPointWriter::write(const std::uint8_t* records, std::size_t n) {
   for (std::size_t i = 0; i < n; ++i, records += record_length_) {
-    encoder_.add(records);
-    if (encoder_.count() == chunk_size_) flush_chunk();
+    encoder_->add(records);
+    if (encoder_->count() == chunk_size_) flush_chunk();
   }
 }
 
 void LazPointWriter::flush_chunk() {
-  const std::uint32_t points = encoder_.count();
+  const std::uint32_t points = encoder_->count();
   if (points == 0) return;
   chunk_bytes_.clear();
-  encoder_.finish(chunk_bytes_);
+  encoder_->finish(chunk_bytes_);
   file_.write(chunk_bytes_.data(), chunk_bytes_.size());
   chunks_.push_back({points, chunk_bytes_.size()});
   position_ += chunk_bytes_.size();
