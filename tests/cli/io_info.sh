@@ -46,6 +46,26 @@ set -e
 [ "$rc" -eq 2 ] || fail "exit code $rc on a truncated scan.las, expected 2 ($err)"
 grep -q "scan.las: truncated point data" <<<"$err" || fail "message: $err"
 
+# A damaged LAZ scan: LAStools' format 1 file of tests/data/laz-perf with 8000 bytes
+# of its one chunk overwritten, then cut short by 3000 bytes.
+sed -i 's/^scan = \["scan.las"\]$/scan = ["scan.laz"]/' "$work/broken/survey.toml"
+cp "$source_dir/tests/data/laz-perf/1815.laz" "$work/broken/scan.laz"
+chmod u+w "$work/broken/scan.laz"
+head -c 8000 /dev/zero | tr '\0' '\377' | dd of="$work/broken/scan.laz" bs=1 seek=4000 conv=notrunc status=none
+set +e
+err=$("$tmls" info "$work/broken" 2>&1 >/dev/null)
+rc=$?
+set -e
+[ "$rc" -eq 2 ] || fail "exit code $rc on a damaged scan.laz, expected 2 ($err)"
+grep -q "scan.laz: LAZ chunk 1 of 1 (points 1 to 1247) is damaged" <<<"$err" || fail "message: $err"
+truncate -s -3000 "$work/broken/scan.laz"
+set +e
+err=$("$tmls" info "$work/broken" 2>&1 >/dev/null)
+rc=$?
+set -e
+[ "$rc" -eq 2 ] || fail "exit code $rc on a truncated scan.laz, expected 2 ($err)"
+grep -q "scan.laz: broken LAZ chunk table" <<<"$err" || fail "message: $err"
+
 # A missing survey.
 set +e
 err=$("$tmls" info "$work/none" 2>&1 >/dev/null)

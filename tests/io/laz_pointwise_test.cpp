@@ -162,6 +162,15 @@ TEST(LazPointWiseChunk, DamageIsReportedNotReadPast) {
   std::vector<std::uint8_t> out(rl);
   for (std::size_t i = 0; i < n; ++i) dec.next(out.data());
   EXPECT_THROW(dec.check_end(), std::invalid_argument);
+  // Bytes to spare: an intact stream is used up exactly, so these are damage too.
+  std::vector<std::uint8_t> longer = chunk;
+  longer.insert(longer.end(), {0, 0, 0});
+  dec.start(longer, n);
+  for (std::size_t i = 0; i < n; ++i) dec.next(out.data());
+  EXPECT_THROW(dec.check_end(), std::invalid_argument);
+  dec.start(chunk, n);
+  for (std::size_t i = 0; i < n; ++i) dec.next(out.data());
+  EXPECT_NO_THROW(dec.check_end());
 }
 
 TEST(LazPointWiseChunk, ItemsOtherThanVersion2OrOutOfOrderAreRefused) {

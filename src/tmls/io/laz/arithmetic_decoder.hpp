@@ -67,6 +67,10 @@ class ArithmeticDecoder {
 
   // Bytes asked for past the end of the span (0 for an intact stream).
   std::size_t overrun() const { return overrun_; }
+  // Bytes of the span not read yet. After the last symbol of an intact stream, 0: the
+  // decoder reads 4 bytes ahead and then one byte per byte the encoder shifted out,
+  // and the encoder's done() writes exactly those 4 bytes more.
+  std::size_t unread() const { return bytes_.size() - at_; }
 
  private:
   std::uint32_t next_byte() {

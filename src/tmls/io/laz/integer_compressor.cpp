@@ -8,7 +8,7 @@ namespace tmls::laz {
 
 IntegerCoderModels::IntegerCoderModels(std::uint32_t bits, std::uint32_t contexts, bool decoder,
                                        std::uint32_t bits_high)
-    : bits_high_(bits_high) {
+    : decoder_(decoder), bits_high_(bits_high) {
   if (bits >= 1 && bits < 32) {
     corr_bits_ = bits;
     corr_range_ = 1u << bits;
@@ -20,12 +20,8 @@ IntegerCoderModels::IntegerCoderModels(std::uint32_t bits, std::uint32_t context
     corr_min_ = std::numeric_limits<std::int32_t>::min();
     corr_max_ = std::numeric_limits<std::int32_t>::max();
   }
-  k_models_.reserve(contexts);
-  for (std::uint32_t c = 0; c < contexts; ++c) k_models_.emplace_back(corr_bits_ + 1, decoder);
-  corrector_.reserve(corr_bits_);
-  for (std::uint32_t i = 1; i <= corr_bits_; ++i) {
-    corrector_.emplace_back(i <= bits_high_ ? 1u << i : 1u << bits_high_, decoder);
-  }
+  k_models_.resize(contexts);
+  corrector_.resize(corr_bits_);
 }
 
 void IntegerCompressor::compress(ArithmeticEncoder& enc, std::int32_t pred, std::int32_t real,
@@ -37,7 +33,7 @@ void IntegerCompressor::compress(ArithmeticEncoder& enc, std::int32_t pred, std:
   // k: bits needed for c in (-2^k, 2^k]: |c| for c <= 0, c - 1 for c > 0.
   std::uint32_t c1 = c <= 0 ? 0u - static_cast<std::uint32_t>(c) : static_cast<std::uint32_t>(c) - 1u;
   k_ = c1 == 0 ? 0 : 32 - static_cast<std::uint32_t>(__builtin_clz(c1));
-  enc.encode_symbol(k_models_[context], k_);
+  enc.encode_symbol(k_model(context), k_);
   if (k_ == 0) {
     enc.encode_bit(corrector_0_, static_cast<std::uint32_t>(c));
     return;
@@ -47,27 +43,27 @@ void IntegerCompressor::compress(ArithmeticEncoder& enc, std::int32_t pred, std:
   std::uint32_t u = c >= 0 ? static_cast<std::uint32_t>(c) - 1u
                            : static_cast<std::uint32_t>(c) + ((1u << k_) - 1u);
   if (k_ <= bits_high_) {
-    enc.encode_symbol(corrector_[k_ - 1], u);
+    enc.encode_symbol(corrector(k_), u);
   } else {
     const std::uint32_t k1 = k_ - bits_high_;
     const std::uint32_t low = u & ((1u << k1) - 1u);
-    enc.encode_symbol(corrector_[k_ - 1], u >> k1);
+    enc.encode_symbol(corrector(k_), u >> k1);
     enc.write_bits(k1, low);
   }
 }
 
 std::int32_t IntegerDecompressor::decompress(ArithmeticDecoder& dec, std::int32_t pred, std::uint32_t context) {
-  k_ = dec.decode_symbol(k_models_[context]);
+  k_ = dec.decode_symbol(k_model(context));
   std::uint32_t c;
   if (k_ == 0) {
     c = dec.decode_bit(corrector_0_);
   } else if (k_ < 32) {
     std::uint32_t u;
     if (k_ <= bits_high_) {
-      u = dec.decode_symbol(corrector_[k_ - 1]);
+      u = dec.decode_symbol(corrector(k_));
     } else {
       const std::uint32_t k1 = k_ - bits_high_;
-      u = dec.decode_symbol(corrector_[k_ - 1]);
+      u = dec.decode_symbol(corrector(k_));
       u = (u << k1) | dec.read_bits(k1);
     }
     c = u >= (1u << (k_ - 1)) ? u + 1u : u - ((1u << k_) - 1u);

@@ -4,8 +4,11 @@
 // `bits`-bit integers. c is sent as k, the number of bits of |c| (a symbol, one model
 // per context), then c itself within the 2^k possible values (a model per k for the
 // high `bits_high` bits, raw bits for the rest); k = 0 means c is 0 or 1 (a bit
-// model). IntegerDecompressor undoes it with the same models.
+// model). IntegerDecompressor undoes it with the same models. A model is built the
+// first time it is used: a fresh model is what the format starts every chunk with,
+// and most contexts and values of k never occur in a chunk.
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include "tmls/io/laz/arithmetic_decoder.hpp"
@@ -21,14 +24,26 @@ class IntegerCoderModels {
   std::uint32_t k() const { return k_; }
 
  protected:
+  SymbolModel& k_model(std::uint32_t context) {
+    std::optional<SymbolModel>& m = k_models_[context];
+    if (!m) m.emplace(corr_bits_ + 1, decoder_);
+    return *m;
+  }
+  SymbolModel& corrector(std::uint32_t k) {
+    std::optional<SymbolModel>& m = corrector_[k - 1];
+    if (!m) m.emplace(k <= bits_high_ ? 1u << k : 1u << bits_high_, decoder_);
+    return *m;
+  }
+
   std::uint32_t k_ = 0;
+  bool decoder_;
   std::uint32_t bits_high_;
   std::uint32_t corr_bits_;
   std::uint32_t corr_range_;  // 0 for 32 bits (the whole int32 range)
   std::int32_t corr_min_, corr_max_;
-  std::vector<SymbolModel> k_models_;          // one per context
+  std::vector<std::optional<SymbolModel>> k_models_;  // one per context
   BitModel corrector_0_;
-  std::vector<SymbolModel> corrector_;         // [k - 1]
+  std::vector<std::optional<SymbolModel>> corrector_;  // [k - 1]
 };
 
 class IntegerCompressor : public IntegerCoderModels {

@@ -31,7 +31,14 @@ LazPointReader::LazPointReader(const std::filesystem::path& path, const LaszipVl
   if (!fp_) fail(fmt::format("cannot open: {}", std::strerror(errno)));
   std::uint64_t chunks_start = data_.start;
   if (vlr_.compressor == Compressor::kPointWise) {
-    // No chunk table: all points in one chunk that fills the point data.
+    // No chunk table: all points in one chunk that fills the point data, read into
+    // memory at once (LASzip has written chunks since version 2, so such files are
+    // old and small).
+    constexpr std::uint64_t kMaxUnchunkedBytes = std::uint64_t{1} << 30;
+    if (data_.end - data_.start > kMaxUnchunkedBytes) {
+      fail(fmt::format("LAZ without chunks (compressor 1) of {} bytes: TMLS reads at most {} bytes of it; "
+                       "recompress it with chunks (laszip, PDAL)", data_.end - data_.start, kMaxUnchunkedBytes));
+    }
     chunks_.push_back({data_.point_count, data_.end - data_.start});
   } else {
     read_chunk_table();

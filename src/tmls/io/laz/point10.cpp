@@ -4,7 +4,6 @@
 
 #include <algorithm>
 #include <cstring>
-#include <optional>
 #include <type_traits>
 
 #include "tmls/io/laz/integer_compressor.hpp"
@@ -63,15 +62,16 @@ struct StateT {
   Ic intensity{16, 4};
   std::array<SymbolModel, 2> scan_angle{SymbolModel(256, kDecoder), SymbolModel(256, kDecoder)};  // by scan direction
   Ic source{16, 1};
-  std::array<std::optional<SymbolModel>, 256> return_byte, classification, user_data;  // by the last value
+  // By the last value; built when first used (pointers keep the state small).
+  std::array<std::unique_ptr<SymbolModel>, 256> return_byte, classification, user_data;
   Ic dx{32, 2}, dy{32, 22}, z{32, 20};
   std::array<StreamingMedian5, 16> median_dx, median_dy;
   std::array<std::uint16_t, 16> last_intensity{};
   std::array<std::int32_t, 8> last_z{};
 
-  SymbolModel& model(std::array<std::optional<SymbolModel>, 256>& models, std::uint8_t last_value) {
-    auto& m = models[last_value];
-    if (!m) m.emplace(256, kDecoder);
+  SymbolModel& model(std::array<std::unique_ptr<SymbolModel>, 256>& models, std::uint8_t last_value) {
+    std::unique_ptr<SymbolModel>& m = models[last_value];
+    if (!m) m = std::make_unique<SymbolModel>(256, kDecoder);
     return *m;
   }
 };

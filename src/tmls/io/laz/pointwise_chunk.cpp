@@ -200,8 +200,15 @@ void PointWiseChunkDecoder::next(std::uint8_t* record) {
 
 void PointWiseChunkDecoder::check_end() const {
   const Impl& m = *impl_;
+  // An intact stream is used up exactly (arithmetic_decoder.hpp: unread), as LASzip
+  // checks that a chunk ends where the next begins.
+  if (m.first) return;  // no record decoded: nothing to check
   if (m.dec.overrun() > 0) {
     throw std::invalid_argument(fmt::format("its point stream is damaged (decoding ran {} bytes past it)", m.dec.overrun()));
+  }
+  if (m.dec.unread() > 0) {
+    throw std::invalid_argument(
+        fmt::format("its point stream is damaged (decoding ended {} bytes before its end)", m.dec.unread()));
   }
 }
 

@@ -39,7 +39,8 @@ class PointWiseChunkDecoder : public ChunkDecoder {
   // Throws std::invalid_argument when the chunk cannot hold its first record.
   void start(std::span<const std::uint8_t> chunk, std::uint64_t points) override;
   void next(std::uint8_t* record) override;
-  // Throws std::invalid_argument when the stream was read past its end.
+  // After the chunk's last record: throws std::invalid_argument unless the stream was
+  // used up exactly (read neither past its end nor short of it).
   void check_end() const override;
 
  private:
