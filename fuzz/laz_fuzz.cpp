@@ -7,6 +7,7 @@
 // Damage must give InputError (file) or std::invalid_argument (chunk), nothing else.
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <stdexcept>
 #include <vector>

@@ -8,11 +8,15 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <limits>
 #include <random>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "io_test_util.hpp"
 #include "tmls/core/error.hpp"
@@ -378,15 +382,12 @@ TEST_F(LazPointWiseDamage, TruncatedFileBreaksTheChunkTable) {
                "chunk table");
 }
 
-TEST_F(LazPointWiseDamage, GarbledStreamNamesTheChunkOrDecodesOtherPoints) {
+TEST_F(LazPointWiseDamage, GarbledStreamNamesTheChunk) {
+  // 300 bytes flipped inside the first chunk's stream: it still decodes, to other
+  // points, but no longer ends where the chunk does.
   auto bytes = good_;
   for (std::size_t k = 0; k < 300; ++k) bytes[data_ + 8 + 34 + 1000 + k] ^= 0x5A;
-  write_bytes(dir_ / "bad.laz", bytes);
-  try {
-    read_all(dir_ / "bad.laz");
-  } catch (const InputError& e) {
-    EXPECT_THAT(std::string(e.what()), AllOf(HasSubstr("bad.laz"), HasSubstr("chunk 1 of 3")));
-  }
+  expect_error(bytes, "LAZ chunk 1 of 3 (points 1 to 50000) is damaged");
 }
 
 TEST_F(LazPointWiseDamage, OverwrittenChunkNamesTheChunk) {

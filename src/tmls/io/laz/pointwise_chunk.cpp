@@ -204,11 +204,10 @@ void PointWiseChunkDecoder::check_end() const {
   // checks that a chunk ends where the next begins.
   if (m.first) return;  // no record decoded: nothing to check
   if (m.dec.overrun() > 0) {
-    throw std::invalid_argument(fmt::format("its point stream is damaged (decoding ran {} bytes past it)", m.dec.overrun()));
+    throw std::invalid_argument(fmt::format("decoding its points ran {} bytes past its end", m.dec.overrun()));
   }
   if (m.dec.unread() > 0) {
-    throw std::invalid_argument(
-        fmt::format("its point stream is damaged (decoding ended {} bytes before its end)", m.dec.unread()));
+    throw std::invalid_argument(fmt::format("its last point decoded {} bytes before its end", m.dec.unread()));
   }
 }
 
