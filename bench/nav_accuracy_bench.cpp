@@ -2,10 +2,12 @@
 // against their truth, several seeds, dead reckoning alone and both methods.
 //
 //   nav_accuracy_bench [--scenario paper-260m|metro-2km] [--seeds 1,2,3] [--controls-every K]
-//                      [--config FILE]
+//                      [--config FILE] [--heading-step CHAINAGE_M,SIZE_DEG]...
 //
 // --config FILE applies a scenario file on top of the scenario (e.g.
 // scenarios/realistic-trolley.toml for the realistic trolley).
+// --heading-step C,S adds an INS heading step of S degrees where the trolley passes
+// chainage C m (a re-alignment, [[imu.heading_step]]); repeatable.
 // --controls-every K keeps every K-th control target position (K = 3 on metro-2km:
 // pairs every 450 m instead of 150 m). Prints a Markdown table in millimetres.
 // Uses $TMPDIR/tmls_nav_accuracy-PID/ as scratch for the simulator's output (removed after reading).
@@ -37,7 +39,8 @@ struct Survey {
   Trajectory truth;
 };
 
-Survey simulate(const std::string& scenario, std::uint64_t seed, const std::string& config_file) {
+Survey simulate(const std::string& scenario, std::uint64_t seed, const std::string& config_file,
+                const std::vector<sim::ImuHeadingStep>& heading_steps) {
   const fs::path out = fs::temp_directory_path() / ("tmls_nav_accuracy-" + std::to_string(::getpid())) /
                        (scenario + "-" + std::to_string(seed));
   sim::ScenarioConfig c = sim::make_scenario(scenario, seed);
@@ -45,6 +48,7 @@ Survey simulate(const std::string& scenario, std::uint64_t seed, const std::stri
     sim::apply_scenario_file(c, config_file);
     c.seed = seed;
   }
+  c.imu.heading_steps.insert(c.imu.heading_steps.end(), heading_steps.begin(), heading_steps.end());
   c.write_scan = false;
   c.write_target_observations = true;
   c.write_calibration_files = false;
@@ -82,13 +86,15 @@ struct Extra {
   double z_lateral = 0.0, z_vertical = 0.0;
   int rejected = 0;
   int slips = 0;  // wheel slips named
+  int heading_steps = 0;  // INS heading steps named
   double variance_factor = 0.0;
 };
 
 Extra extra(const nav::SolverResult& r, const Trajectory& truth) {
   Extra x;
   x.rejected = static_cast<int>(r.rejected_controls.size());
-  x.slips = static_cast<int>(r.statistics.steps.size());
+  for (const nav::DetectedStep& st : r.statistics.steps)
+    ++(st.kind == nav::DetectedStep::Kind::WheelSlip ? x.slips : x.heading_steps);
   x.variance_factor = r.statistics.variance_factor;
   const nav::NormalisedErrorRms z =
       nav::normalised_error_rms(r.trajectory, truth, r.state_time_s, r.position_covariance_nav);
@@ -103,10 +109,10 @@ void row(const char* scenario, std::uint64_t seed, const char* method, const nav
               static_cast<unsigned long long>(seed), method, d.lateral.mean_abs * 1e3, d.lateral.max_abs * 1e3,
               d.vertical.mean_abs * 1e3, d.vertical.max_abs * 1e3, d.along.mean_abs * 1e3, d.along.max_abs * 1e3);
   if (x)
-    std::printf(" %.2f | %.2f | %d | %d | %.2f |\n", x->z_lateral, x->z_vertical, x->rejected, x->slips,
-                x->variance_factor);
+    std::printf(" %.2f | %.2f | %d | %d | %d | %.2f |\n", x->z_lateral, x->z_vertical, x->rejected, x->slips,
+                x->heading_steps, x->variance_factor);
   else
-    std::printf(" | | | | |\n");
+    std::printf(" | | | | | |\n");
 }
 
 }  // namespace
@@ -116,6 +122,7 @@ int main(int argc, char** argv) {
   std::vector<std::uint64_t> seeds = {1, 2, 3};
   int every = 1;
   std::string config_file;
+  std::vector<sim::ImuHeadingStep> heading_steps;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i], v = argv[i + 1];
     if (a == "--scenario") {
@@ -127,6 +134,16 @@ int main(int argc, char** argv) {
       while (std::getline(ss, x, ',')) seeds.push_back(std::stoull(x));
     } else if (a == "--config") {
       config_file = v;
+    } else if (a == "--heading-step") {
+      const std::size_t comma = v.find(',');
+      if (comma == std::string::npos) {
+        std::fprintf(stderr, "--heading-step wants CHAINAGE_M,SIZE_DEG\n");
+        return 2;
+      }
+      sim::ImuHeadingStep h;
+      h.chainage_m = std::stod(v.substr(0, comma));
+      h.size_rad = deg_to_rad(std::stod(v.substr(comma + 1)));
+      heading_steps.push_back(h);
     } else if (a == "--controls-every") {
       every = std::atoi(v.c_str());
     } else {
@@ -135,14 +152,20 @@ int main(int argc, char** argv) {
     }
   }
   std::printf("| scenario | seed | method | lateral mean mm | lateral max mm | vertical mean mm | vertical max mm | "
-              "along mean mm | along max mm | rms lat/sigma | rms vert/sigma | rejected | slips named | s0^2 |\n");
-  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+              "along mean mm | along max mm | rms lat/sigma | rms vert/sigma | rejected | slips named | heading steps named | "
+              "s0^2 |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   std::string label = every > 1 ? scenario + " (controls every " + std::to_string(every) + ")" : scenario;
   if (!config_file.empty()) label += " + " + fs::path(config_file).stem().string();
+  for (const sim::ImuHeadingStep& h : heading_steps) {
+    char text[96];
+    std::snprintf(text, sizeof text, " + heading step %g deg at %g m", rad_to_deg(h.size_rad), *h.chainage_m);
+    label += text;
+  }
   std::map<std::string, std::vector<nav::DeviationStats>> all;
   std::map<std::string, std::vector<Extra>> extras;
   for (std::uint64_t seed : seeds) {
-    const Survey s = simulate(scenario, seed, config_file);
+    const Survey s = simulate(scenario, seed, config_file, heading_steps);
     const std::vector<TargetObservation> obs = every > 1 ? thin_controls(s, every) : s.data.target_observations;
     for (nav::Method m : {nav::Method::Paper, nav::Method::Default}) {
       nav::SolverOptions o;
@@ -177,9 +200,10 @@ int main(int argc, char** argv) {
       mx.z_vertical += x.z_vertical / static_cast<double>(xs.size());
       mx.rejected += x.rejected;
       mx.slips += x.slips;
+      mx.heading_steps += x.heading_steps;
       mx.variance_factor += x.variance_factor / static_cast<double>(xs.size());
     }
-    row(label.c_str(), 0, (method + " (all seeds: mean of means, max of max, totals of rejected and slips)").c_str(), mean,
+    row(label.c_str(), 0, (method + " (all seeds: mean of means, max of max, totals of rejected and steps)").c_str(), mean,
         xs.empty() ? nullptr : &mx);
   }
   return 0;

@@ -69,6 +69,7 @@ expect_exit 0 estimate -- "$TMLS" simulate --config "$SRC/scenarios/example.toml
 grep -q "scan points" "$WORK/out" || fail "--estimate printed no size"
 [ ! -e "$WORK/e" ] || fail "--estimate wrote files"
 expect_exit 0 realistic -- "$TMLS" simulate --config "$SRC/scenarios/realistic-trolley.toml" --out "$WORK/r" --estimate
+expect_exit 0 heading-step -- "$TMLS" simulate --config "$SRC/scenarios/heading-step.toml" --out "$WORK/h" --estimate
 printf '[trolley]\nmodel = "wobbly"\n' >"$WORK/trolley.toml"
 expect_exit 2 trolley-model -- "$TMLS" simulate --config "$WORK/trolley.toml" --out "$WORK/x"
 grep -q "trolley.model" "$WORK/err" || fail "the error does not name trolley.model: $(cat "$WORK/err")"

@@ -84,6 +84,12 @@ Row evaluate(const SimRun& s) {
   return row;
 }
 
+int heading_steps_named(const SolverResult& r) {
+  return static_cast<int>(std::count_if(r.statistics.steps.begin(), r.statistics.steps.end(), [](const DetectedStep& d) {
+    return d.kind == DetectedStep::Kind::HeadingStep;
+  }));
+}
+
 void print(const char* scenario, std::uint64_t seed, const char* method, const DeviationStats& d) {
   std::printf("%-11s seed %2llu %-14s lateral mean %7.2f max %7.2f  vertical mean %7.2f max %7.2f mm\n", scenario,
               static_cast<unsigned long long>(seed), method, d.lateral.mean_abs * 1e3, d.lateral.max_abs * 1e3,
@@ -149,6 +155,7 @@ TEST(AccuracySlow, RealisticTrolleyPaper260mDefaultBeatsPaperWithHonestSigmas) {
     EXPECT_LE(dd.lateral.mean_abs, 0.0025) << seed;
     EXPECT_LE(dd.vertical.mean_abs, 0.0025) << seed;
     EXPECT_TRUE(def.rejected_controls.empty()) << seed << ": " << def.rejected_controls.front().id;
+    EXPECT_EQ(heading_steps_named(def), 0) << seed << ": no false alarm on the realistic trolley";
     const EstimatedQuantity& crab = def.statistics.crab_per_curvature_m;
     ASSERT_TRUE(crab.estimated) << seed;
     EXPECT_NEAR(crab.value, 0.13, 3.0 * crab.sigma) << seed;
@@ -241,6 +248,63 @@ TEST(AccuracySlow, WheelSlipBetweenControlPairsIsNamed) {
   bool named = false;
   for (const std::string& w : r.warnings) named = named || w.find("wheel slip") != std::string::npos;
   EXPECT_TRUE(named);
+}
+
+// A re-alignment of the INS: a heading step of 0.1 deg in one sample, half way between
+// the second and the third control of paper-260m (0.1 deg over 40 m is 70 mm lateral).
+// Over 3 seeds the step is named at its sample with its size within 3 sigma, no control
+// is rejected and the default method's lateral error stays within 0.2 mm (mean; 0.5 mm
+// max) of the same survey without the step (measured: 0.77 mm mean with and without
+// it); the surveys without it name no heading step. The
+// paper's method names it too but does not model it (docs/estimator.md section 13).
+TEST(AccuracySlow, HeadingStepBetweenControlsIsNamedAndModelled) {
+  const int seeds = 3;
+  double lat_plain = 0.0, lat_step = 0.0, lat_paper = 0.0;
+  for (std::uint64_t seed = 1; seed <= static_cast<std::uint64_t>(seeds); ++seed) {
+    const SimRun plain = simulate("paper-260m", seed);
+    const SolverResult r0 = solve_trajectory(plain.config, plain.data, plain.data.target_observations, SolverOptions{});
+    EXPECT_EQ(heading_steps_named(r0), 0) << seed;
+    std::map<std::string, TargetRole> role;
+    for (const Target& t : plain.data.targets) role[t.id] = t.role;
+    std::vector<double> controls;
+    for (const TargetObservation& ob : plain.data.target_observations)
+      if (role[ob.id] == TargetRole::Control) controls.push_back(ob.time_s + plain.config.calibration.scanner_time_offset_s);
+    std::sort(controls.begin(), controls.end());
+    ASSERT_GE(controls.size(), 4u);
+    const double t_step = 0.5 * (controls[1] + controls[2]);
+    const SimRun s = simulate("paper-260m", seed, {}, [&](sim::ScenarioConfig& c) {
+      c.imu.heading_steps = {{t_step, std::nullopt, deg_to_rad(0.1)}};
+    });
+    const SolverResult r = solve_trajectory(s.config, s.data, s.data.target_observations, SolverOptions{});
+    ASSERT_EQ(heading_steps_named(r), 1) << seed;
+    const auto it = std::find_if(r.statistics.steps.begin(), r.statistics.steps.end(),
+                                 [](const DetectedStep& d) { return d.kind == DetectedStep::Kind::HeadingStep; });
+    EXPECT_GE(it->time_s, t_step) << seed;                // the first sample that carries it ...
+    EXPECT_LE(it->time_s, t_step + 3.0 / 200.0) << seed;  // ... within a few samples (200 Hz)
+    EXPECT_NEAR(it->size, deg_to_rad(0.1), 3.0 * it->sigma) << seed;
+    std::printf("hstep       seed %2llu step at %.3f s named at %.3f s: %.5f +- %.5f deg\n",
+                static_cast<unsigned long long>(seed), t_step, it->time_s, rad_to_deg(it->size), rad_to_deg(it->sigma));
+    EXPECT_TRUE(r.rejected_controls.empty()) << seed << ": " << r.rejected_controls.front().id;
+    SolverOptions paper;
+    paper.method = Method::Paper;
+    const SolverResult rp = solve_trajectory(s.config, s.data, s.data.target_observations, paper);
+    EXPECT_EQ(heading_steps_named(rp), 1) << seed;
+    const DeviationStats d0 = summarize(compute_deviations(r0.trajectory, plain.truth));
+    const DeviationStats d = summarize(compute_deviations(r.trajectory, s.truth));
+    const DeviationStats dp = summarize(compute_deviations(rp.trajectory, s.truth));
+    print("hstep", seed, "no step", d0);
+    print("hstep", seed, "default", d);
+    print("hstep", seed, "paper", dp);
+    lat_plain += d0.lateral.mean_abs / seeds;
+    lat_step += d.lateral.mean_abs / seeds;
+    lat_paper += dp.lateral.mean_abs / seeds;
+    EXPECT_LE(d.lateral.max_abs, d0.lateral.max_abs + 0.0005) << seed;
+  }
+  std::printf("heading step, mean of %d seeds: lateral %.2f mm (without the step %.2f, paper %.2f)\n", seeds,
+              lat_step * 1e3, lat_plain * 1e3, lat_paper * 1e3);
+  EXPECT_LE(lat_step, lat_plain + 0.0002);
+  EXPECT_LE(lat_step, 0.002);
+  EXPECT_GT(lat_paper, 3.0 * lat_step);  // the step unmodelled
 }
 
 // A 4 cm typo in a control of the realistic trolley's survey is found: in height at

@@ -185,6 +185,27 @@ TEST(ErrorModel, ProcessNoiseComposesAcrossSubBlocks) {
   EXPECT_GE(eig.eigenvalues().minCoeff(), -1e-25);
 }
 
+// A heading step at a block's end (docs/estimator.md eq. 13.3) re-opens the heading
+// error alone: it enters no position of the block and no other state.
+TEST(ErrorModel, HeadingStepReopensTheHeadingErrorOnly) {
+  const SyntheticSurvey s = survey_on_arc();
+  const auto ep = epochs(s, 20000, 20050);
+  NoiseDensities q;
+  q.heading_rad2_per_s = q.pitch_rad2_per_s = 1e-10;
+  q.gyro_bias_rad2_per_s3 = 1e-18;
+  q.odometer_scale_per_m = 1e-10;
+  BlockIntegrator block;
+  block.reset(ep.front());
+  for (std::size_t j = 1; j < ep.size(); ++j) block.step(ep[j - 1], ep[j]);
+  BlockSums with_step = block.sums();
+  with_step.heading_step_variance_rad2 = 3e-10;
+  MatE dQ = process_noise(with_step, q) - process_noise(block.sums(), q);
+  EXPECT_DOUBLE_EQ(dQ(idx(E::heading), idx(E::heading)), 3e-10);
+  dQ(idx(E::heading), idx(E::heading)) = 0.0;
+  EXPECT_EQ(dQ.norm(), 0.0);
+  EXPECT_EQ((transition_matrix(with_step) - transition_matrix(block.sums())).norm(), 0.0);
+}
+
 TEST(ErrorModel, ObservationJacobiansMatchNumericalDifferentiation) {
   const Vec3 lever(0.05, 2.2, 1.5);
   for (const Attitude a : {Attitude{deg_to_rad(30), deg_to_rad(1.5), deg_to_rad(-2.0)},

@@ -298,6 +298,45 @@ TEST(TrolleyImu, AHeadingStepJumpsBetweenTwoSamplesAndTheWanderIsGaussMarkov) {
   EXPECT_NEAR(cov / var, std::exp(-0.005 / 0.5), 0.005);  // 200 Hz: phi = exp(-dt / tau)
 }
 
+// [[imu.heading_step]]: several steps, by time or by chainage, each from its sample on;
+// the scenario file reads them and a chainage off the track is an error.
+TEST(TrolleyImu, HeadingStepsByTimeAndByChainageAddUp) {
+  ScenarioConfig c = exact_odometer();
+  std::vector<double> times;
+  const std::vector<double> base = heading_errors(c, "steps-base", &times);
+  const TruthModel truth(c);
+  const double at_chainage = 40.0;
+  c.imu.heading_steps = {{35.0, std::nullopt, deg_to_rad(0.1)}, {-1.0, at_chainage, deg_to_rad(-0.03)}};
+  const InjectedErrors e = draw_errors(c);
+  ASSERT_EQ(e.heading_steps.size(), 2u);
+  const HeadingStepEvent& by_chainage = e.heading_steps[0].time_s == 35.0 ? e.heading_steps[1] : e.heading_steps[0];
+  EXPECT_NEAR(by_chainage.chainage_m, at_chainage, 1e-6);
+  EXPECT_NEAR(truth.chainage_of_s(truth.alignment_s(by_chainage.time_s)), at_chainage, 1e-6);
+  EXPECT_LE(e.heading_steps[0].time_s, e.heading_steps[1].time_s);
+  const std::vector<double> stepped = heading_errors(c, "steps", nullptr);
+  ASSERT_EQ(base.size(), stepped.size());
+  for (std::size_t i = 0; i < base.size(); ++i) {
+    const double expected = (times[i] >= 35.0 ? deg_to_rad(0.1) : 0.0) +
+                            (times[i] >= by_chainage.time_s ? deg_to_rad(-0.03) : 0.0);
+    ASSERT_NEAR(stepped[i] - base[i], expected, deg_to_rad(2e-7)) << times[i];
+  }
+  const fs::path dir = test::scratch_dir("trolley-heading-steps");
+  std::ofstream(dir / "steps.toml") << "[[imu.heading_step]]\ntime_s = 100.0\nsize_deg = 0.1\n"
+                                    << "[[imu.heading_step]]\nchainage_m = 120.0\nsize_deg = -0.05\n";
+  ScenarioConfig f = make_scenario("paper-260m", 1);
+  apply_scenario_file(f, dir / "steps.toml");
+  ASSERT_EQ(f.imu.heading_steps.size(), 2u);
+  EXPECT_EQ(f.imu.heading_steps[0].time_s, 100.0);
+  EXPECT_NEAR(f.imu.heading_steps[0].size_rad, deg_to_rad(0.1), 1e-15);
+  ASSERT_TRUE(f.imu.heading_steps[1].chainage_m.has_value());
+  EXPECT_EQ(*f.imu.heading_steps[1].chainage_m, 120.0);
+  f.imu.heading_steps[1].chainage_m = 1.0e4;
+  EXPECT_THROW(draw_errors(f), InputError);
+  std::ofstream(dir / "typo.toml") << "[[imu.heading_step]]\ntime_s = 100.0\nsize = 0.1\n";
+  EXPECT_THROW(apply_scenario_file(f, dir / "typo.toml"), InputError);
+  fs::remove_all(dir);
+}
+
 TEST(TrolleyCrab, InASteadyCurveTheCrabIsKTimesTheCurvatureAndTheTrackCentreStays) {
   ScenarioConfig c = exact_odometer();
   c.motion.vibration_heading_rad = 0.0;
@@ -397,6 +436,11 @@ TEST(TrolleyTruth, ParamsListTheSlipsTheWheelAndTheCrab) {
   EXPECT_NE(params.find("odometer_lever_arm_m = [0.000000000, 0.750000000, 0.000000000]"), std::string::npos);
   EXPECT_NE(params.find("model = \"realistic\""), std::string::npos);
   EXPECT_NE(params.find("heading_step_time_s"), std::string::npos);
+  ASSERT_EQ(e.heading_steps.size(), 1u);
+  EXPECT_NE(params.find(fmt::format("[[imu.heading_step]]  # the heading error changes by size_deg from time_s on\n"
+                                    "time_s = {:.6f}",
+                                    e.heading_steps[0].time_s)),
+            std::string::npos);
   for (const SlipEvent& s : e.slips) {
     EXPECT_NE(params.find(fmt::format("time_s = {:.6f}", s.time_s)), std::string::npos);
     EXPECT_NE(params.find(fmt::format("size_m = {:.6f}", s.size_m)), std::string::npos);

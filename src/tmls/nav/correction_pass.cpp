@@ -12,7 +12,9 @@ namespace tmls::nav {
 
 void correction_pass(const SurveyConfig& config, const SurveyData& data, const SolverOptions& options,
                      const std::vector<Node>& nodes, const NodeStates& states, const Vec3& anchor,
-                     const PiecewiseLinear& roll_fix, const OutputGrid& grid, SolverResult& result, Feedback& feedback) {
+                     const PiecewiseLinear& roll_fix, const OutputGrid& grid,
+                     const std::vector<HeadingCorrection>& heading_corrections, SolverResult& result,
+                     Feedback& feedback) {
   const ImuSeries& imu = data.imu;
   const std::size_t n_epochs = imu.size();
   const double t_first = imu.time_s.front(), t_last = imu.time_s.back();
@@ -48,6 +50,7 @@ void correction_pass(const SurveyConfig& config, const SurveyData& data, const S
   DeadReckoningStream dr(imu, data.odometer, R_parent_from_mounting(config.calibration.imu_mounting),
                          config.survey.grid_scale_factor, config.calibration.odometer_lever_arm_body,
                          config.calibration.odometer_time_offset_s);
+  dr.set_heading_corrections(heading_corrections);
   BlockIntegrator block(noise_densities(config, options));
   MovingAverageStream smoother(kind, window, n_epochs, 3);
   std::size_t node_k = 0;  // block from node_k to node_k + 1

@@ -34,8 +34,11 @@ struct NodeStates {
   std::vector<Mat3> P_position;
 };
 
+// heading_corrections: the INS heading steps the first pass removed (the same).
 void correction_pass(const SurveyConfig& config, const SurveyData& data, const SolverOptions& options,
                      const std::vector<Node>& nodes, const NodeStates& states, const Vec3& anchor,
-                     const PiecewiseLinear& roll_fix, const OutputGrid& grid, SolverResult& result, Feedback& feedback);
+                     const PiecewiseLinear& roll_fix, const OutputGrid& grid,
+                     const std::vector<HeadingCorrection>& heading_corrections, SolverResult& result,
+                     Feedback& feedback);
 
 }  // namespace tmls::nav

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 
 #include <fmt/format.h>
 
@@ -40,6 +41,14 @@ double DeadReckoningStream::odometer_at(double t_survey) {
   return od[i] + w * (od[i + 1] - od[i]);
 }
 
+void DeadReckoningStream::set_heading_corrections(std::vector<HeadingCorrection> corrections) {
+  corrections_ = std::move(corrections);
+  std::stable_sort(corrections_.begin(), corrections_.end(),
+                   [](const HeadingCorrection& a, const HeadingCorrection& b) { return a.epoch < b.epoch; });
+  next_correction_ = 0;
+  heading_correction_rad_ = 0.0;
+}
+
 bool DeadReckoningStream::next() {
   if (next_index_ >= imu_.size()) return false;
   const std::size_t j = next_index_++;
@@ -47,7 +56,10 @@ bool DeadReckoningStream::next() {
   DeadReckoningEpoch& e = current_;
   e.index = j;
   e.time_s = imu_.time_s[j];
+  while (next_correction_ < corrections_.size() && corrections_[next_correction_].epoch <= j)
+    heading_correction_rad_ += corrections_[next_correction_++].size_rad;
   e.R_nav_body = R_nav_from_attitude(imu_.attitude_nav_imu[j]) * R_imu_body_;
+  if (heading_correction_rad_ != 0.0) e.R_nav_body = rot_z(heading_correction_rad_) * e.R_nav_body;
   e.attitude = attitude_from_R_nav(e.R_nav_body);
   {
     const double sh = std::sin(e.attitude.heading), ch = std::cos(e.attitude.heading);

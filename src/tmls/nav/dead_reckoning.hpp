@@ -45,6 +45,14 @@ struct DeadReckoningEpoch {
   double heading_unwrapped = 0.0; // continuous heading (rad), = attitude.heading at epoch 0
 };
 
+// A change of the INS heading error from an epoch on (a re-alignment, heading_steps.hpp):
+// the stream subtracts size_rad from the INS heading at `epoch` and after,
+// C_i^n <- R_z(size_rad) C_i^n (SPEC 1: C = R_z(-h) ..., so the heading drops by size_rad).
+struct HeadingCorrection {
+  std::size_t epoch = 0;
+  double size_rad = 0.0;
+};
+
 // A gap in a sensor stream longer than the threshold.
 struct SensorGap {
   std::string sensor;   // "imu" or "odometer"
@@ -63,6 +71,8 @@ class DeadReckoningStream {
   DeadReckoningStream(const ImuSeries& imu, const OdometerSeries& odometer, const Mat3& R_body_imu,
                       double grid_scale_factor, const Vec3& odometer_lever_arm_body = Vec3::Zero(),
                       double odometer_time_offset_s = 0.0);
+  // Heading steps to remove from the INS heading (in epoch order), before the first next().
+  void set_heading_corrections(std::vector<HeadingCorrection> corrections);
   // Advances to the next epoch (the first call gives epoch 0); false after the last.
   bool next();
   const DeadReckoningEpoch& current() const { return current_; }
@@ -81,6 +91,9 @@ class DeadReckoningStream {
   std::size_t next_index_ = 0;
   std::size_t odo_hint_ = 0;
   double distance0_ = 0.0;
+  std::vector<HeadingCorrection> corrections_;
+  std::size_t next_correction_ = 0;
+  double heading_correction_rad_ = 0.0;  // sum of the corrections up to the current epoch
   DeadReckoningEpoch current_, previous_;
 };
 

@@ -158,7 +158,7 @@ MatE process_noise(const BlockSums& s, const NoiseDensities& q) {
     const Vec3 u = s.J_pos_scale.normalized();
     Q.block<3, 3>(0, 0) += u * u.transpose() * (q.along_track_m2_per_m * S);
   }
-    // Bias random walk b with a(t) = a - b t: var(b) = q T, cov(a, b) = -q T^2/2, var(a) += q T^3/3.
+  // Bias random walk b with a(t) = a - b t: var(b) = q T, cov(a, b) = -q T^2/2, var(a) += q T^3/3.
   auto add_bias_walk = [&](int b, int a) {
     const double qb = q.gyro_bias_rad2_per_s3;
     Q(b, b) += qb * T;
@@ -168,6 +168,9 @@ MatE process_noise(const BlockSums& s, const NoiseDensities& q) {
   };
   add_bias_walk(idx(E::gyro_z_bias), idx(E::heading));
   add_bias_walk(idx(E::gyro_y_bias), idx(E::pitch));
+  // A heading step at the block's end (docs/estimator.md eq. 13.3): it enters no
+  // position of the block, so it re-opens the heading error alone.
+  Q(idx(E::heading), idx(E::heading)) += s.heading_step_variance_rad2;
   return Q;
 }
 

@@ -94,6 +94,9 @@ struct BlockSums {
   Vec3 J_pos_crab_wander = Vec3::Zero();
   double attitude_wander_decay = 1.0;  // exp(-T / T_w)
   double crab_wander_decay = 1.0;      // exp(-S / D_c)
+  // A heading step at the block's last epoch (rad^2): the heading error re-opened by
+  // this variance there, a new heading error from that epoch on (docs/estimator.md 13).
+  double heading_step_variance_rad2 = 0.0;
 };
 
 // Continuous noise densities and wander models (docs/estimator.md, from survey.toml [sensors]).
@@ -140,7 +143,8 @@ MatE transition_matrix(const BlockSums& s);
 // The same applied to a vector without forming Phi.
 VecE propagate_mean(const BlockSums& s, const VecE& x_a);
 
-// Discrete process noise of a block (leading terms in its length, docs/estimator.md).
+// Discrete process noise of a block (leading terms in its length, docs/estimator.md),
+// plus the heading step's variance on the heading error at the block's end.
 MatE process_noise(const BlockSums& s, const NoiseDensities& q);
 
 // Observation Jacobians of R_nav_body(h, p, r) * v with respect to heading and pitch.

@@ -14,12 +14,14 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <numeric>
 #include <set>
 
 #include <fmt/format.h>
 
 #include "tmls/core/angles.hpp"
+#include "tmls/core/chainage.hpp"
 #include "tmls/core/error.hpp"
 #include "tmls/nav/attitude_filters.hpp"
 #include "tmls/nav/chain_adjustment.hpp"
@@ -56,6 +58,8 @@ bool SolverOptions::validate(std::string* error) const {
   if (!(crab_prior_sigma_m > 0.0)) return fail("crab_prior_sigma_m must be > 0");
   if (!(lever_arm_min_heading_change_rad >= 0.0) || !(crab_min_heading_change_rad >= 0.0))
     return fail("the minimum heading changes must be >= 0");
+  const char* step_error = nullptr;
+  if (!heading_steps.validate(&step_error)) return fail(step_error);
   return true;
 }
 
@@ -92,28 +96,37 @@ const std::vector<StateOutput>& state_outputs() {
 // What the first pass leaves.
 struct FirstPass {
   std::vector<Node> nodes;
+  std::vector<double> step_distance_m;  // dead-reckoning distance at each heading step
   double heading_min = std::numeric_limits<double>::infinity();
   double heading_max = -std::numeric_limits<double>::infinity();
 };
 
+// The heading steps to model (`modelled`): removed from the INS heading, a node at each
+// with the step's variance on the heading error (docs/estimator.md eq. 13.3).
 FirstPass first_pass(const SurveyConfig& config, const SurveyData& data, const SolverOptions& options,
-                     const OutputGrid& grid, ObservationSites& obs, Trajectory& dr_out, Feedback& feedback) {
+                     const OutputGrid& grid, const std::vector<HeadingStep>& steps, bool modelled,
+                     ObservationSites& obs, Trajectory& dr_out, Feedback& feedback) {
   const ImuSeries& imu = data.imu;
   const std::size_t n_epochs = imu.size();
   const double imu_rate = static_cast<double>(n_epochs - 1) / (imu.time_s.back() - imu.time_s.front());
   const double dir = config.survey.chainage_direction < 0 ? -1.0 : 1.0;
   std::set<std::size_t> site_epochs;
   for (const Site& s : obs.sites) site_epochs.insert(s.epoch);
+  std::map<std::size_t, double> step_variance;  // at the step's epoch
+  for (const HeadingStep& st : steps)
+    if (modelled) step_variance[st.epoch] += st.sigma_rad * st.sigma_rad;
   const auto node_stride = std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(options.node_interval_s * imu_rate)));
   FirstPass fp;
-  fp.nodes.reserve(n_epochs / node_stride + site_epochs.size() + 2);
+  fp.nodes.reserve(n_epochs / node_stride + site_epochs.size() + step_variance.size() + 2);
+  fp.step_distance_m.assign(steps.size(), 0.0);
   dr_out.reserve(grid.size());
   ProgressScope progress(feedback, "dead reckoning", n_epochs);
   DeadReckoningStream dr(imu, data.odometer, R_parent_from_mounting(config.calibration.imu_mounting),
                          config.survey.grid_scale_factor, config.calibration.odometer_lever_arm_body,
                          config.calibration.odometer_time_offset_s);
+  if (modelled) dr.set_heading_corrections(heading_corrections(steps));
   BlockIntegrator block(noise_densities(config, options));
-  std::size_t next_site = 0, span_k = 0;
+  std::size_t next_site = 0, span_k = 0, next_step = 0;
   std::vector<StaticTilt>& tilts = obs.tilts;
   while (dr.next()) {
     const DeadReckoningEpoch& e = dr.current();
@@ -125,11 +138,14 @@ FirstPass first_pass(const SurveyConfig& config, const SurveyData& data, const S
       fp.nodes.push_back(Node{0, e.time_s, BlockSums{}});
     } else {
       block.step(dr.previous(), e);
-      if (j % node_stride == 0 || j + 1 == n_epochs || site_epochs.count(j)) {
+      const auto step_here = step_variance.find(j);
+      if (j % node_stride == 0 || j + 1 == n_epochs || site_epochs.count(j) || step_here != step_variance.end()) {
         fp.nodes.push_back(Node{j, e.time_s, block.sums()});
+        if (step_here != step_variance.end()) fp.nodes.back().block.heading_step_variance_rad2 = step_here->second;
         block.reset(e);
       }
     }
+    while (next_step < steps.size() && steps[next_step].epoch <= j) fp.step_distance_m[next_step++] = e.distance_m;
     fill_sites(obs.sites, next_site, dr.previous(), e);
     while (span_k < tilts.size() && e.time_s > tilts[span_k].span.end_s) ++span_k;
     if (span_k < tilts.size() && tilts[span_k].span.contains(e.time_s)) {
@@ -198,6 +214,32 @@ void roll_diagnostics(const SurveyConfig& config, const SurveyData& data, const 
   }
 }
 
+// The heading steps as DetectedSteps at their time and dead-reckoning chainage, named
+// in the warnings (docs/estimator.md section 13).
+std::vector<DetectedStep> name_heading_steps(const SurveyConfig& config, const std::vector<HeadingStep>& steps,
+                                             const std::vector<double>& distance_m, bool modelled, const WarnFn& warn) {
+  const double dir = config.survey.chainage_direction < 0 ? -1.0 : 1.0;
+  std::vector<DetectedStep> out;
+  for (std::size_t i = 0; i < steps.size(); ++i) {
+    DetectedStep d;
+    d.kind = DetectedStep::Kind::HeadingStep;
+    d.time_s = steps[i].time_s;
+    d.chainage_m = config.survey.start_chainage_m + dir * distance_m[i];
+    d.from_chainage_m = d.chainage_m;
+    d.size = steps[i].size_rad;
+    d.sigma = steps[i].sigma_rad;
+    out.push_back(d);
+    warn(fmt::format("INS heading step: the INS heading jumps by {:+.4f} deg +- {:.4f} deg at t = {:.3f} s, "
+                     "chainage {} (beyond the {:.4f} deg that the trolley's turn and the INS noise allow between two "
+                     "samples: a re-alignment or jump of the INS); {}",
+                     rad_to_deg(d.size), rad_to_deg(d.sigma), d.time_s, format_chainage(d.chainage_m),
+                     rad_to_deg(steps[i].bound_rad),
+                     modelled ? "removed from the dead reckoning, the heading error re-opened from there on"
+                              : "not modelled by --method paper: the controls either side disagree in heading"));
+  }
+  return out;
+}
+
 }  // namespace
 
 SolverResult solve_trajectory(const SurveyConfig& config, const SurveyData& data,
@@ -226,16 +268,22 @@ SolverResult solve_trajectory(const SurveyConfig& config, const SurveyData& data
     warn(fmt::format("{} gap of {:.3f} s at t = {:.3f} s: the dead reckoning interpolates across it", g.sensor,
                      g.end_s - g.begin_s, g.begin_s));
 
-  // Sites, first pass, roll.
+  // INS heading steps (docs/estimator.md section 13), sites, first pass, roll.
+  const NoiseDensities q = noise_densities(config, options);
+  const std::vector<HeadingStep> heading_steps =
+      find_heading_steps(imu, data.odometer, config.calibration.odometer_time_offset_s, config.survey.grid_scale_factor,
+                         q.heading_rad2_per_s, options.heading_steps);
+  const bool model_steps = options.method == Method::Default;
   ObservationSites obs = collect_sites(config, data, observations, options.target_pick_sigma_m, warn);
-  const FirstPass fp = first_pass(config, data, options, grid, obs, result.dead_reckoning, feedback);
+  const FirstPass fp =
+      first_pass(config, data, options, grid, heading_steps, model_steps, obs, result.dead_reckoning, feedback);
+  const std::vector<DetectedStep> named_steps = name_heading_steps(config, heading_steps, fp.step_distance_m, model_steps, warn);
   const std::vector<Node>& nodes = fp.nodes;
   const PiecewiseLinear roll_fix = roll_stage(data, options, obs.tilts, warn);
   finish_sites(obs, roll_fix);
   const std::vector<Site>& sites = obs.sites;
 
   // The adjustment on the chain of observation nodes.
-  const NoiseDensities q = noise_densities(config, options);
   // The odometer lever arm and the crab are observable through the heading change
   // (error_model.hpp).
   const double turn = fp.heading_max - fp.heading_min;
@@ -296,6 +344,11 @@ SolverResult solve_trajectory(const SurveyConfig& config, const SurveyData& data
         std::find(result.used_controls.begin(), result.used_controls.end(), sites[i].id) == result.used_controls.end())
       result.used_controls.push_back(sites[i].id);
   std::sort(result.used_controls.begin(), result.used_controls.end());
+  {
+    std::vector<DetectedStep>& all = result.statistics.steps;
+    all.insert(all.end(), named_steps.begin(), named_steps.end());
+    std::stable_sort(all.begin(), all.end(), [](const DetectedStep& a, const DetectedStep& b) { return a.time_s < b.time_s; });
+  }
   result.anchor_nav = adj.anchor();
   for (Vec3& p : result.dead_reckoning.position_nav) p += adj.anchor();
 
@@ -357,7 +410,8 @@ SolverResult solve_trajectory(const SurveyConfig& config, const SurveyData& data
   grid_x.clear();
   grid_P.clear();
 
-  correction_pass(config, data, options, nodes, states, adj.anchor(), roll_fix, grid, result, feedback);
+  correction_pass(config, data, options, nodes, states, adj.anchor(), roll_fix, grid,
+                  model_steps ? heading_corrections(heading_steps) : std::vector<HeadingCorrection>{}, result, feedback);
   roll_diagnostics(config, data, obs.tilts, roll_fix, result);
   return result;
 }

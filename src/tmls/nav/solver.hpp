@@ -10,6 +10,7 @@
 #include "tmls/core/trajectory.hpp"
 #include "tmls/io/survey.hpp"
 #include "tmls/nav/adjustment_statistics.hpp"
+#include "tmls/nav/heading_steps.hpp"
 
 namespace tmls::nav {
 
@@ -39,6 +40,10 @@ struct SolverOptions {
   // (never scaled down).
   int min_dof_sigma_scaling = 8;
   int max_iterations = 10;
+  // INS heading steps (docs/estimator.md section 13): found and named by both methods;
+  // the default method removes them from the dead reckoning and re-opens the heading
+  // error there, the paper's method (Han 2022 has no such model) leaves them in.
+  HeadingStepBounds heading_steps;
   bool validate(std::string* error) const;
 };
 

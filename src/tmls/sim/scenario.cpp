@@ -474,6 +474,18 @@ void apply_scenario_file(ScenarioConfig& c, const std::filesystem::path& path) {
     s.number("attitude_wander_correlation_s", m.attitude_wander_correlation_s);
     s.number("heading_step_deg", m.heading_step_rad, deg);
     s.number("heading_step_time_s", m.heading_step_time_s);
+    if (const toml::array* arr = s.array_of_tables("heading_step")) {
+      m.heading_steps.clear();
+      for (std::size_t i = 0; i < arr->size(); ++i) {
+        Section e(*(*arr)[i].as_table(), fmt::format("imu.heading_step[{}]", i + 1), path);
+        ImuHeadingStep step;
+        e.number("time_s", step.time_s);
+        e.optional_number("chainage_m", step.chainage_m);
+        e.number("size_deg", step.size_rad, deg);
+        e.finish();
+        m.heading_steps.push_back(step);
+      }
+    }
     s.finish();
   }
   if (const toml::table* t = subtable(root, doc, "odometer")) {

@@ -4,7 +4,10 @@
 #include <cmath>
 #include <random>
 
+#include <fmt/format.h>
+
 #include "tmls/core/angles.hpp"
+#include "tmls/core/error.hpp"
 #include "tmls/sim/csv_stream.hpp"
 #include "tmls/sim/odometer.hpp"
 
@@ -74,10 +77,30 @@ InjectedErrors draw_errors(const ScenarioConfig& c) {
   e.nominal_odometer_lever_arm_body = cal.declared_odometer_lever_arm_body.value_or(cal.odometer_lever_arm_body);
   const MotionProfile motion(c.motion, c.cruise_speed_m_s);
   e.slips = make_slip_events(c, motion);
+  const double middle_s = 0.5 * (motion.motion_begin_s() + motion.motion_end_s());
+  auto chainage_at = [&](double t) { return c.survey.start_chainage_m + c.survey.chainage_direction * motion.distance(t); };
   if (c.imu.heading_step_rad != 0.0) {
-    e.heading_step_time_s = c.imu.heading_step_time_s >= 0.0 ? c.imu.heading_step_time_s
-                                                              : 0.5 * (motion.motion_begin_s() + motion.motion_end_s());
+    e.heading_step_time_s = c.imu.heading_step_time_s >= 0.0 ? c.imu.heading_step_time_s : middle_s;
+    e.heading_steps.push_back({e.heading_step_time_s, chainage_at(e.heading_step_time_s), c.imu.heading_step_rad});
   }
+  for (const ImuHeadingStep& h : c.imu.heading_steps) {
+    double t = h.time_s >= 0.0 ? h.time_s : middle_s;
+    if (h.chainage_m) {
+      // The trolley moves forward only: bisection on the distance over the motion.
+      const double target = c.survey.chainage_direction * (*h.chainage_m - c.survey.start_chainage_m);
+      if (!(target >= 0.0 && target <= motion.distance(motion.motion_end_s())))
+        throw InputError(fmt::format("imu.heading_step: chainage {} m is not on the travelled track", *h.chainage_m));
+      double lo = motion.motion_begin_s(), hi = motion.motion_end_s();
+      for (int it = 0; it < 100 && hi - lo > 1e-9; ++it) {
+        const double mid = 0.5 * (lo + hi);
+        (motion.distance(mid) < target ? lo : hi) = mid;
+      }
+      t = hi;
+    }
+    e.heading_steps.push_back({t, chainage_at(t), h.size_rad});
+  }
+  std::stable_sort(e.heading_steps.begin(), e.heading_steps.end(),
+                   [](const HeadingStepEvent& a, const HeadingStepEvent& b) { return a.time_s < b.time_s; });
   return e;
 }
 
@@ -129,7 +152,8 @@ void write_imu_csv(const std::filesystem::path& path, const ScenarioConfig& c, c
       for (int i = 0; i < 3; ++i) err[i] += k == 0 ? wander[static_cast<std::size_t>(i)].value()
                                                    : wander[static_cast<std::size_t>(i)].next(t - previous_t);
     }
-    if (e.heading_step_time_s >= 0.0 && t >= e.heading_step_time_s) err.z() += imu.heading_step_rad;
+    for (const HeadingStepEvent& h : e.heading_steps)
+      if (t >= h.time_s) err.z() += h.size_rad;
     previous_t = t;
     Vec3 noise;
     for (int i = 0; i < 3; ++i) {

@@ -21,6 +21,13 @@ struct SlipEvent {
   double duration_s = 0.2;
 };
 
+// A heading step of the INS as it happened (truth/params.toml [[imu.heading_step]]).
+struct HeadingStepEvent {
+  double time_s = 0.0;      // survey time: the samples at and after it carry it
+  double chainage_m = 0.0;  // SPEC 1 chainage of the trolley then
+  double size_rad = 0.0;    // change of the heading error
+};
+
 // Everything injected, SI units. The INS angle errors are (docs/simulator.md):
 //   d_heading(t) = heading_alignment + gyro_bias.z * t + gyro_scale * (heading_i(t) - heading_i(0)) + ARW
 //   d_pitch(t)   = pitch_alignment   + gyro_bias.y * t + ARW
@@ -47,7 +54,8 @@ struct InjectedErrors {
   double nominal_odometer_time_offset_s = 0.0;
   // Odometer slip events and the INS heading step (survey time it happens, < 0 none).
   std::vector<SlipEvent> slips;
-  double heading_step_time_s = -1.0;
+  double heading_step_time_s = -1.0;           // of ImuConfig::heading_step_rad
+  std::vector<HeadingStepEvent> heading_steps;  // all of them, that one included, in time order
 };
 
 InjectedErrors draw_errors(const ScenarioConfig& config);

@@ -73,6 +73,10 @@ std::string params_toml(const ScenarioConfig& c, const InjectedErrors& e, const 
     s += fmt::format("heading_step_time_s = {:.6f}\nheading_step_chainage_m = {:.6f}\n", e.heading_step_time_s,
                      truth.pose(e.heading_step_time_s).chainage_m);
   }
+  for (const HeadingStepEvent& h : e.heading_steps)
+    s += fmt::format("\n[[imu.heading_step]]  # the heading error changes by size_deg from time_s on\n"
+                     "time_s = {:.6f}\nchainage_m = {:.6f}\nsize_deg = {:.9f}\n",
+                     h.time_s, h.chainage_m, rad_to_deg(h.size_rad));
   s += "\n[odometer]\n# reading(odometer time t) at survey time u = t + time_offset_s - latency_s:\n";
   s += "# quantise(((1 + scale_error) X(u) + integral of eps dX) / grid_scale_factor),\n";
   s += "# X = wheel distance (track distance + integral of (omega x lever_arm)_x) - slip + slip events,\n";

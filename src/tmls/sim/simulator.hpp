@@ -123,6 +123,15 @@ struct MotionConfig {
 };
 
 // ---- Sensors ---------------------------------------------------
+// A re-alignment or jump of the INS mid-survey: its heading error changes by size_rad
+// between two samples, at survey time time_s (< 0: the middle of the motion) or, when
+// given, where the trolley passes chainage_m ([[imu.heading_step]]).
+struct ImuHeadingStep {
+  double time_s = -1.0;
+  std::optional<double> chainage_m;
+  double size_rad = 0.0;
+};
+
 // Each injected error is drawn once per seed from N(0, sigma) unless a value is given.
 struct ImuConfig {
   double rate_hz = 200.0;
@@ -145,6 +154,7 @@ struct ImuConfig {
   // samples at heading_step_time_s (survey time; < 0: the middle of the motion). 0 = none.
   double heading_step_rad = 0.0;
   double heading_step_time_s = -1.0;
+  std::vector<ImuHeadingStep> heading_steps;  // more steps, each from its epoch on (added to the one above)
 };
 
 // A slip of the odometer wheel: it counts size_m more (spin, > 0) or less (skid, < 0)
