@@ -76,6 +76,16 @@ TEST(HeadingSteps, NoiseTurnsSpikesAndGapsAreNoSteps) {
   // The same INS without a step over several seeds, on the tightest curve allowed.
   for (std::uint64_t seed = 1; seed <= 4; ++seed)
     EXPECT_TRUE(find(heading_series(120.0, 1.0, 1.0 / 50.0, 0.002, {}, seed)).empty()) << seed;
+  // An INS ten times noisier (0.01 deg white per sample, differences of 0.014 deg):
+  // the allowance of eq. 13.1 follows its own scatter, so nothing is named; a step of
+  // 0.3 deg on it still is.
+  for (std::uint64_t seed = 1; seed <= 4; ++seed)
+    EXPECT_TRUE(find(heading_series(120.0, 1.0, 1.0 / 300.0, 0.01, {}, seed)).empty()) << seed;
+  const std::vector<HeadingStep> noisy = find(heading_series(120.0, 1.0, 1.0 / 300.0, 0.01, {{60.0025, deg_to_rad(0.3)}}));
+  ASSERT_EQ(noisy.size(), 1u);
+  EXPECT_NEAR(noisy[0].time_s, 60.005, 1e-9);
+  EXPECT_NEAR(noisy[0].size_rad, deg_to_rad(0.3), 3.0 * noisy[0].sigma_rad);
+  EXPECT_GT(noisy[0].bound_rad, 6.0 * deg_to_rad(0.01));
   // A one-sample spike of 0.1 deg: two opposite jumps, no step.
   Series spike = heading_series(30.0, 1.0, 1.0 / 300.0, 0.001, {});
   spike.imu.attitude_nav_imu[3000].heading = wrap_two_pi(spike.imu.attitude_nav_imu[3000].heading + deg_to_rad(0.1));

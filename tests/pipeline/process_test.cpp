@@ -202,6 +202,43 @@ TEST_F(ProcessPaper260Slow, OutputFolderMeetsSpecAndTruth) {
   }
 }
 
+// A survey whose INS re-aligns mid-way (scenarios/heading-step.toml: 0.1 deg at
+// chainage 132.5 m), without a scan: report.json names the heading step in
+// adjustment.steps with its chainage and size, and a warning names it in K notation.
+TEST(ProcessSlow, HeadingStepInReportJson) {
+  const fs::path root = fresh_dir("process-heading-step");
+  sim::ScenarioConfig scenario = sim::make_scenario("paper-260m", 1);
+  sim::apply_scenario_file(scenario, fs::path(TMLS_SOURCE_DIR) / "scenarios" / "heading-step.toml");
+  scenario.write_scan = false;
+  scenario.write_target_observations = true;
+  scenario.write_calibration_files = false;
+  sim::simulate_survey(scenario, root);
+  pipeline::ProcessOptions options;
+  options.survey = root / "survey";
+  options.out_dir = root / "out";
+  options.write_html = false;
+  pipeline::run_process(options);
+  const auto j = read_json(root / "out" / "report.json");
+  const auto& steps = j["adjustment"]["steps"];
+  ASSERT_TRUE(steps.is_array());
+  int found = 0;
+  for (const auto& st : steps) {
+    if (st["kind"] != "heading_step") continue;
+    ++found;
+    EXPECT_NEAR(st["chainage_m"].get<double>(), 132.5, 0.3);  // dead-reckoning chainage
+    EXPECT_NEAR(st["size_deg"].get<double>(), 0.1, 3.0 * st["sigma_deg"].get<double>());
+    EXPECT_GT(st["time_s"].get<double>(), 0.0);
+  }
+  EXPECT_EQ(found, 1);
+  EXPECT_TRUE(j["targets"]["control"]["rejected"].empty());
+  bool named = false;
+  for (const auto& w : j["warnings"])
+    named = named || (w.get<std::string>().find("INS heading step") != std::string::npos &&
+                      w.get<std::string>().find("K0+13") != std::string::npos);
+  EXPECT_TRUE(named);
+  if (!std::getenv("TMLS_KEEP_TEST_OUTPUT")) fs::remove_all(root);
+}
+
 TEST(Process, MissingSurveyIsBadInput) {
   pipeline::ProcessOptions options;
   options.survey = fresh_dir("process-missing") / "nothing-here";

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
+#include <vector>
 
 #include <Eigen/Dense>
 
@@ -17,6 +19,7 @@ bool HeadingStepBounds::validate(const char** error) const {
   };
   if (!(max_curvature_per_m >= 0.0)) return fail("heading step: max_curvature_per_m must be >= 0");
   if (!(min_step_rad > 0.0)) return fail("heading step: min_step_rad must be > 0");
+  if (!(noise_sigmas >= 0.0)) return fail("heading step: noise_sigmas must be >= 0");
   if (!(window_s > 0.0)) return fail("heading step: window_s must be > 0");
   if (!(min_significance > 0.0)) return fail("heading step: min_significance must be > 0");
   if (!(merge_s >= 0.0)) return fail("heading step: merge_s must be >= 0");
@@ -47,6 +50,29 @@ class OdometerAt {
   std::size_t hint_ = 0;
 };
 
+// At most this many heading differences enter the noise estimate of eq. 13.1 (evenly
+// spread over the survey): its median is then good to a fraction of a per cent.
+constexpr std::size_t kNoiseSampleMax = 200000;
+
+// sigma_d of eq. 13.1: 1.4826 times the median absolute deviation of the differences
+// wrap(h(j) - h(j-1)), robust against the steps themselves and the turns.
+double difference_scatter(const ImuSeries& imu) {
+  const std::size_t n = imu.size();
+  const std::size_t stride = std::max<std::size_t>(1, (n - 1) / kNoiseSampleMax);
+  std::vector<double> d;
+  d.reserve((n - 1) / stride + 1);
+  for (std::size_t j = 1; j < n; j += stride)
+    d.push_back(wrap_pi(imu.attitude_nav_imu[j].heading - imu.attitude_nav_imu[j - 1].heading));
+  auto median = [](std::vector<double>& v) {
+    const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+    std::nth_element(v.begin(), mid, v.end());
+    return *mid;
+  };
+  const double m = median(d);
+  for (double& x : d) x = std::abs(x - m);
+  return 1.4826 * median(d);
+}
+
 // A run of consecutive jumps beyond eq. 13.1: the heading jumps into `first` and
 // into `last` (first <= last); the samples first..last-1 are in transition.
 struct Event {
@@ -65,15 +91,16 @@ std::vector<HeadingStep> find_heading_steps(const ImuSeries& imu, const Odometer
   auto heading = [&](std::size_t k) { return imu.attitude_nav_imu[k].heading; };
   OdometerAt distance(odometer, odometer_time_offset_s, grid_scale_factor);
   const double W = bounds.window_s;
+  const double allowance = std::max(bounds.min_step_rad, bounds.noise_sigmas * difference_scatter(imu));
 
   // Eq. 13.1: the speed is only looked up where the jump alone exceeds the noise.
   std::vector<Event> events;
   for (std::size_t j = 1; j < n; ++j) {
     const double jump = std::abs(wrap_pi(heading(j) - heading(j - 1)));
-    if (!(jump > bounds.min_step_rad)) continue;
+    if (!(jump > allowance)) continue;
     const double t = imu.time_s[j], dt = t - imu.time_s[j - 1];
     const double v = std::abs(distance(t + W) - distance(t - W)) / (2.0 * W);
-    const double bound = v * bounds.max_curvature_per_m * dt + bounds.min_step_rad;
+    const double bound = v * bounds.max_curvature_per_m * dt + allowance;
     if (!(jump > bound)) continue;
     if (!events.empty() && t - imu.time_s[events.back().last] <= bounds.merge_s) {
       events.back().last = j;
@@ -119,7 +146,7 @@ std::vector<HeadingStep> find_heading_steps(const ImuSeries& imu, const Odometer
     const double window = (t_before - imu.time_s[lo]) + (imu.time_s[hi] - imu.time_s[ev.last]);
     const double sigma = std::sqrt(var_fit + heading_walk_rad2_per_s * window / 3.0);
     const double s = x(2);
-    if (!(std::abs(s) > bounds.min_step_rad) || !(std::abs(s) > bounds.min_significance * sigma)) continue;
+    if (!(std::abs(s) > allowance) || !(std::abs(s) > bounds.min_significance * sigma)) continue;
     HeadingStep step;
     step.epoch = ev.first;
     step.time_s = t_step;

@@ -3,11 +3,13 @@
 // mid-survey changes its heading error between two samples, faster than any trolley
 // turns. Between IMU epochs j-1 and j the measured heading may change by at most
 //
-//   |wrap(h_m(j) - h_m(j-1))| <= v kappa_max (t_j - t_(j-1)) + delta_min          (13.1)
+//   |wrap(h_m(j) - h_m(j-1))| <= v kappa_max (t_j - t_(j-1)) + delta,
+//   delta = max(delta_min, k sigma_d)                                                 (13.1)
 //
 // v the odometer speed around t_j, kappa_max the tightest curvature a trolley runs and
-// delta_min the INS's own sample-to-sample noise (white output noise, jitter,
-// vibration). A change beyond it is a step. Its size is measured by one least-squares
+// delta the allowance for the INS's own sample-to-sample noise (white output noise,
+// jitter, vibration): sigma_d = 1.4826 MAD of the heading differences, estimated from
+// the data. A change beyond it is a step. Its size is measured by one least-squares
 // fit through the samples either side (a common turn rate, the step as a jump):
 //
 //   h_m(t_k) - h_m(t_(j-1)) = a + b (t_k - t_j) + s [k >= j] + e_k,   |t_k - t_j| <= W   (13.2)
@@ -33,6 +35,9 @@ struct HeadingStepBounds {
   // survey; 0.02 deg (0.35 mrad) leaves a factor of two. Smaller steps are left to the
   // controls (0.02 deg over 85 m is 30 mm lateral).
   double min_step_rad = 3.490658503988659e-04;
+  // k of eq. 13.1: a noisier INS than that raises the allowance to k times its own
+  // scatter (6 sigma: one false candidate in 10^9 samples of Gaussian noise).
+  double noise_sigmas = 6.0;
   // W of eq. 13.2 (s) on each side, and of the odometer speed of eq. 13.1 (v is the
   // distance over [t - W, t + W] divided by 2W). 0.5 s averages the INS jitter (23 Hz)
   // over a dozen periods while the random walk of its heading stays below 0.0003 deg.
@@ -51,7 +56,7 @@ struct HeadingStep {
   double time_s = 0.0;       // survey time of that epoch
   double size_rad = 0.0;     // the measured heading's jump (= the INS heading error's change), s of eq. 13.2
   double sigma_rad = 0.0;    // its 1-sigma
-  double bound_rad = 0.0;    // the bound of eq. 13.1 at that sample
+  double bound_rad = 0.0;    // the bound of eq. 13.1 at that sample (its turn and noise allowance)
 };
 
 // Eq. 13.1 on every pair of consecutive INS samples, eq. 13.2 on each candidate.
