@@ -131,7 +131,14 @@ void BM_WriteTrajectoryCsv(benchmark::State& state) {
     t.sigma_nav.emplace_back(0.001 + 1e-9 * s, 0.002, 0.003);
   }
   const fs::path path = bench_dir() / "trajectory.csv";
-  for (auto _ : state) write_trajectory_csv(path, t);
+  for (auto _ : state) {
+    // A run writes trajectory.csv into a new folder: the previous copy is removed
+    // outside the timing, so that freeing its pages is not counted as writing.
+    state.PauseTiming();
+    fs::remove(path);
+    state.ResumeTiming();
+    write_trajectory_csv(path, t);
+  }
   state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(n));
 }
 BENCHMARK(BM_WriteTrajectoryCsv)->Unit(benchmark::kMillisecond)->UseRealTime();

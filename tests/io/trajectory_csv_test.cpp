@@ -116,7 +116,11 @@ TEST(TrajectoryCsv, DecimationKeepsTheLastEpochAndNoSigma) {
 // blocks, with and without decimation.
 TEST(TrajectoryCsv, BlocksWrittenInParallelGiveTheRowByRowText) {
   ScratchDir dir;
-  const Trajectory t = make_trajectory(30001, true);
+  Trajectory t = make_trajectory(30001, true);
+  // Values the fast path leaves to fmt: too large, not a number, infinite.
+  t.position_nav[8200].z() = 1e300;
+  t.sigma_nav[8201].x() = std::numeric_limits<double>::quiet_NaN();
+  t.sigma_nav[8202].y() = std::numeric_limits<double>::infinity();
   for (const std::size_t decimation : {std::size_t{1}, std::size_t{7}}) {
     write_trajectory_csv(dir / "t.csv", t, decimation);
     std::string expected =

@@ -22,17 +22,43 @@ namespace detail {
 
 inline constexpr double kPow10[] = {1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9};
 
+// "00" to "99": two digits per division.
+inline constexpr char kDigitPairs[201] =
+    "00010203040506070809101112131415161718192021222324252627282930313233343536373839"
+    "40414243444546474849505152535455565758596061626364656667686970717273747576777879"
+    "8081828384858687888990919293949596979899";
+
 // Decimal digits of v into the end of `out` (no sign).
 inline char* write_uint(char* out, std::uint64_t v) {
   char buf[24];
   char* p = buf + sizeof buf;
-  do {
-    *--p = static_cast<char>('0' + v % 10);
-    v /= 10;
-  } while (v != 0);
+  while (v >= 100) {
+    const std::size_t pair = static_cast<std::size_t>(v % 100) * 2;
+    v /= 100;
+    p -= 2;
+    std::memcpy(p, kDigitPairs + pair, 2);
+  }
+  if (v >= 10) {
+    p -= 2;
+    std::memcpy(p, kDigitPairs + static_cast<std::size_t>(v) * 2, 2);
+  } else {
+    *--p = static_cast<char>('0' + v);
+  }
   const std::size_t n = static_cast<std::size_t>(buf + sizeof buf - p);
   std::memcpy(out, p, n);
   return out + n;
+}
+
+// Exactly D digits of f (< 10^D) at out, leading zeros kept.
+template <int D>
+inline void write_fraction(char* out, std::uint64_t f) {
+  int k = D;
+  while (k >= 2) {
+    k -= 2;
+    std::memcpy(out + k, kDigitPairs + static_cast<std::size_t>(f % 100) * 2, 2);
+    f /= 100;
+  }
+  if (k == 1) out[0] = static_cast<char>('0' + f);
 }
 
 }  // namespace detail
@@ -60,11 +86,7 @@ char* write_fixed(char* out, double value) {
   out = detail::write_uint(out, r / kUnit);
   if constexpr (D > 0) {
     *out++ = '.';
-    std::uint64_t f = r % kUnit;
-    for (int k = D - 1; k >= 0; --k) {
-      out[k] = static_cast<char>('0' + f % 10);
-      f /= 10;
-    }
+    detail::write_fraction<D>(out, r % kUnit);
     out += D;
   }
   return out;
@@ -84,6 +106,16 @@ inline char* write_fixed(char* out, double value, int decimals) {
     case 9: return write_fixed<9>(out, value);
     default: return nullptr;
   }
+}
+
+// The most characters put_fixed writes: "{:.9f}" of the largest double.
+inline constexpr std::size_t kMaxFixedChars = 330;
+
+// Writes `value` as "{:.D}f" at `out` (room for kMaxFixedChars) and returns the end.
+template <int D>
+char* put_fixed(char* out, double value) {
+  if (char* end = write_fixed<D>(out, value)) return end;
+  return fmt::format_to(out, "{:.{}f}", value, D);
 }
 
 // Appends `value` as "{:.<decimals>f}" to a text buffer (fmt::memory_buffer or

@@ -49,32 +49,35 @@ void write_trajectory_csv(const std::filesystem::path& path, const Trajectory& t
   file.write(header.data(), header.size());
   // Columns in fixed point (docs/formats.md#trajectory): the fast formatter gives the
   // same characters as "{:.Nf}" at a fraction of the cost (io/fixed_text.hpp).
-  auto format_row = [&](std::string& out, std::size_t i) {
+  // At most 11 numbers and their separators a row.
+  constexpr std::size_t kMaxRowChars = 11 * (kMaxFixedChars + 1);
+  auto format_row = [&](char* out, std::size_t i) {
     const Vec3& p = trajectory.position_nav[i];
     const Attitude& a = trajectory.attitude[i];
-    append_fixed(out, trajectory.time_s[i], 6);
-    out.push_back(',');
+    out = put_fixed<6>(out, trajectory.time_s[i]);
+    *out++ = ',';
     if (chainage) {
-      append_fixed(out, trajectory.chainage_m[i], 4);
-      out.push_back(',');
+      out = put_fixed<4>(out, trajectory.chainage_m[i]);
+      *out++ = ',';
     }
     for (int k = 0; k < 3; ++k) {
-      append_fixed(out, p[k], 4);
-      out.push_back(',');
+      out = put_fixed<4>(out, p[k]);
+      *out++ = ',';
     }
-    append_fixed(out, heading_deg_for_file(a.heading), 7);
-    out.push_back(',');
-    append_fixed(out, rad_to_deg(a.pitch), 7);
-    out.push_back(',');
-    append_fixed(out, rad_to_deg(a.roll), 7);
+    out = put_fixed<7>(out, heading_deg_for_file(a.heading));
+    *out++ = ',';
+    out = put_fixed<7>(out, rad_to_deg(a.pitch));
+    *out++ = ',';
+    out = put_fixed<7>(out, rad_to_deg(a.roll));
     if (sigma) {
       const Vec3& sg = trajectory.sigma_nav[i];
       for (int k = 0; k < 3; ++k) {
-        out.push_back(',');
-        append_fixed(out, sg[k], 5);
+        *out++ = ',';
+        out = put_fixed<5>(out, sg[k]);
       }
     }
-    out.push_back('\n');
+    *out++ = '\n';
+    return out;
   };
   // Blocks of rows are formatted side by side and written in their order, so the
   // formatting of one block overlaps the write of the one before; the bytes are those
@@ -94,11 +97,17 @@ void write_trajectory_csv(const std::filesystem::path& path, const Trajectory& t
                                           }) &
           tbb::make_filter<std::size_t, std::string>(tbb::filter_mode::parallel,
                                                      [&](std::size_t b) {
-                                                       std::string text;
-                                                       text.reserve(kRowsPerBlock * 144);
+                                                       // Rows written in place; room for a longest
+                                                       // row is kept ahead of each.
+                                                       std::string text(kRowsPerBlock * 144 + kMaxRowChars, '\0');
+                                                       std::size_t used = 0;
                                                        const std::size_t end = std::min(rows, (b + 1) * kRowsPerBlock);
-                                                       for (std::size_t r = b * kRowsPerBlock; r < end; ++r)
-                                                         format_row(text, epoch_of_row(r));
+                                                       for (std::size_t r = b * kRowsPerBlock; r < end; ++r) {
+                                                         if (text.size() - used < kMaxRowChars) text.resize(2 * text.size());
+                                                         used = static_cast<std::size_t>(
+                                                             format_row(text.data() + used, epoch_of_row(r)) - text.data());
+                                                       }
+                                                       text.resize(used);
                                                        return text;
                                                      }) &
           tbb::make_filter<std::string, void>(tbb::filter_mode::serial_in_order,
