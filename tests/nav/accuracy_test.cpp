@@ -250,8 +250,9 @@ TEST(AccuracySlow, WheelSlipBetweenControlPairsIsNamed) {
   EXPECT_NEAR(step.time_s, pairs[2], 5.0);
   EXPECT_LT(step.from_chainage_m, step.chainage_m);
   bool named = false;
-  for (const std::string& w : r.warnings) named = named || w.find("wheel slip") != std::string::npos;
-  EXPECT_TRUE(named);
+  for (const std::string& w : r.warnings)
+    named = named || (w.find("wheel slip") != std::string::npos && w.find("at chainage K0+") != std::string::npos);
+  EXPECT_TRUE(named) << "a wheel-slip warning naming its chainage as K0+...";
 }
 
 // A re-alignment of the INS: a heading step of 0.1 deg in one sample, half way between

@@ -6,6 +6,7 @@
 
 #include <fmt/format.h>
 
+#include "tmls/core/chainage.hpp"
 #include "tmls/nav/chi_square.hpp"
 
 namespace tmls::nav {
@@ -51,8 +52,9 @@ std::vector<DetectedStep> find_wheel_slips(const ChainAdjustment& adjustment, co
       step.sigma = c.sigma;
       steps.push_back(step);
       warn(fmt::format("wheel slip: the odometer counted {:+.1f} mm +- {:.1f} mm against the track between the "
-                       "controls at chainage {:.1f} m and {:.1f} m (found at control {}, {:.1f} sigma)",
-                       c.along * 1e3, c.sigma * 1e3, previous_chainage, here, label, c.z));
+                       "controls at chainage {} and {} (found at control {}, {:.1f} sigma)",
+                       c.along * 1e3, c.sigma * 1e3, format_chainage(previous_chainage, 1), format_chainage(here, 1),
+                       label, c.z));
       // The forward filter has taken part of the step into the odometer scale, which
       // then mispredicts the controls after it: they are not tested.
       break;
