@@ -6,8 +6,10 @@
 //   roll        eq. 32 from the static spans (attitude_filters);
 //   adjustment  the method's filters (filter_model) on the chain of observation
 //               nodes (chain_adjustment, site_smoother): secondary filtering, gross
-//               errors and statistics (gross_errors), wheel slips (wheel_slips);
+//               errors and statistics (gross_errors), wheel slips (wheel_slips), the
+//               scanner time offset (scanner_time_offset);
 //   grid        the same filters once on the full node grid for the smoothed states;
+//   offsets     the odometer time offset from the data, both offsets reported (time_offsets);
 //   pass 2      stream the dead reckoning again and correct it (correction_pass).
 #include "tmls/nav/solver.hpp"
 
@@ -31,6 +33,7 @@
 #include "tmls/nav/filter_model.hpp"
 #include "tmls/nav/gross_errors.hpp"
 #include "tmls/nav/observation_sites.hpp"
+#include "tmls/nav/scanner_time_offset.hpp"
 #include "tmls/nav/site_smoother.hpp"
 #include "tmls/nav/wheel_slips.hpp"
 
@@ -60,6 +63,7 @@ bool SolverOptions::validate(std::string* error) const {
     return fail("the minimum heading changes must be >= 0");
   const char* step_error = nullptr;
   if (!heading_steps.validate(&step_error)) return fail(step_error);
+  if (!time_offsets.validate(error)) return false;
   return true;
 }
 
@@ -312,6 +316,8 @@ SolverResult solve_trajectory(const SurveyConfig& config, const SurveyData& data
     if (adj.control_labels().size() < 3) warn("fewer than 3 controls: gross errors in the controls cannot be detected");
     fill_statistics(adj, sites, config, result.statistics, warn);
     result.statistics.steps = find_wheel_slips(adj, sites, config, options.gross_error_probability, warn);
+    result.statistics.scanner_time_offset_s = estimate_scanner_time_offset(
+        models, nodes, sites, adj.active(), q, options, config, data, result.statistics.degrees_of_freedom);
     AdjustmentStatistics& st = result.statistics;
     // Scaled up only: a factor below its bound over a few degrees of freedom is as
     // often chance or a pessimistic prior as a real over-estimate, and shrinking the
@@ -409,6 +415,8 @@ SolverResult solve_trajectory(const SurveyConfig& config, const SurveyData& data
   }
   grid_x.clear();
   grid_P.clear();
+  // The sensor time offsets, reported beside the adjustment's calibration (docs/estimator.md section 14).
+  report_time_offsets(config, data, options.time_offsets, result.statistics, warn);
 
   correction_pass(config, data, options, nodes, states, adj.anchor(), roll_fix, grid,
                   model_steps ? heading_corrections(heading_steps) : std::vector<HeadingCorrection>{}, result, feedback);

@@ -11,6 +11,7 @@
 #include "tmls/io/survey.hpp"
 #include "tmls/nav/adjustment_statistics.hpp"
 #include "tmls/nav/heading_steps.hpp"
+#include "tmls/nav/time_offsets.hpp"
 
 namespace tmls::nav {
 
@@ -44,6 +45,7 @@ struct SolverOptions {
   // the default method removes them from the dead reckoning and re-opens the heading
   // error there, the paper's method (Han 2022 has no such model) leaves them in.
   HeadingStepBounds heading_steps;
+  TimeOffsetOptions time_offsets;     // sensor time offsets from the data (docs/estimator.md section 14)
   bool validate(std::string* error) const;
 };
 
