@@ -14,41 +14,26 @@
 #include "tmls/nav/evaluation.hpp"
 #include "tmls/nav/solver.hpp"
 #include "tmls/sim/simulator.hpp"
+#include "simulated_survey.hpp"
 
 namespace tmls::nav {
 namespace {
 
 namespace fs = std::filesystem;
 
-struct SimRun {
-  SurveyConfig config;
-  SurveyData data;
-  Trajectory truth;
-};
+using SimRun = testing::SimulatedSurvey;
 
-// config_file: a scenario file applied on top of the scenario (e.g. the realistic trolley).
+// config_file: a scenario file applied on top of the scenario (e.g. the ideal trolley).
 // tweak: changes to the scenario after the file.
 SimRun simulate(const std::string& scenario, std::uint64_t seed, const fs::path& config_file = {},
                 const std::function<void(sim::ScenarioConfig&)>& tweak = {}) {
-  // A folder of its own per test (ctest runs the tests of this file side by side).
-  const std::string test = ::testing::UnitTest::GetInstance()->current_test_info()->name();
-  const fs::path out = fs::path(TMLS_BINARY_DIR) / "nav_accuracy" / (test + "-" + scenario + "-" + std::to_string(seed));
   sim::ScenarioConfig c = sim::make_scenario(scenario, seed);
   if (!config_file.empty()) {
     sim::apply_scenario_file(c, config_file);
     c.seed = seed;
   }
   if (tweak) tweak(c);
-  c.write_scan = false;
-  c.write_target_observations = true;
-  c.write_calibration_files = false;
-  const sim::SimulationSummary sum = sim::simulate_survey(c, out);
-  SimRun r;
-  r.config = read_survey_config(sum.survey_dir);
-  r.data = read_survey_data(r.config);
-  r.truth = read_reference_csv(sum.truth_dir / "trajectory.csv");
-  fs::remove_all(out);  // hundreds of MB for metro-2km
-  return r;
+  return testing::simulate_for_test(c, "nav_accuracy", scenario + "-" + std::to_string(seed));
 }
 
 struct Row {

@@ -15,6 +15,7 @@
 #include "tmls/nav/solver.hpp"
 #include "tmls/nav/time_offsets.hpp"
 #include "tmls/sim/simulator.hpp"
+#include "simulated_survey.hpp"
 
 namespace tmls::nav {
 namespace {
@@ -165,22 +166,16 @@ struct SimRun {
 };
 
 SimRun simulate(std::uint64_t seed, const std::function<void(sim::ScenarioConfig&)>& tweak, bool realistic = true) {
-  const std::string test = ::testing::UnitTest::GetInstance()->current_test_info()->name();
-  const fs::path out = fs::path(TMLS_BINARY_DIR) / "nav_time_offsets" / (test + "-" + std::to_string(seed));
   sim::ScenarioConfig c = sim::make_scenario("paper-260m", seed);
   sim::set_trolley_model(c, realistic ? sim::TrolleyModel::Realistic : sim::TrolleyModel::Ideal);
   tweak(c);
-  c.write_scan = false;
-  c.write_target_observations = true;
-  c.write_calibration_files = false;
   c.reference.enabled = false;
-  const sim::SimulationSummary sum = sim::simulate_survey(c, out);
+  testing::SimulatedSurvey s = testing::simulate_for_test(c, "nav_time_offsets", std::to_string(seed));
   SimRun r;
-  r.config = read_survey_config(sum.survey_dir);
-  r.data = read_survey_data(r.config);
+  r.config = std::move(s.config);
+  r.data = std::move(s.data);
   r.latency_s = c.odometer.latency_s;
   r.odometer_error_s = c.calibration.odometer_time_offset_s - c.odometer.latency_s - r.config.calibration.odometer_time_offset_s;
-  fs::remove_all(out);
   return r;
 }
 
