@@ -17,21 +17,39 @@ option(TMLS_BUILD_BENCH "Build the benchmarks under bench/" ON)
 option(TMLS_WERROR "Treat warnings as errors" OFF)
 option(TMLS_FUZZ "Build the libFuzzer harnesses under fuzz/ (clang; ASan + UBSan)" OFF)
 
+# Unity builds: each library and each test executable is compiled as one unit, so
+# Eigen, fmt, GoogleTest and the project's own headers are parsed once per library
+# instead of once per file: a fresh build of the tests takes about half the time.
+# The names in a file's anonymous namespace must therefore be unique in its library.
+# -DCMAKE_UNITY_BUILD=OFF builds file by file (quicker after a one-file edit).
+if(NOT DEFINED CMAKE_UNITY_BUILD)
+  set(CMAKE_UNITY_BUILD ON)
+endif()
+if(NOT DEFINED CMAKE_UNITY_BUILD_BATCH_SIZE)
+  set(CMAKE_UNITY_BUILD_BATCH_SIZE 0)
+endif()
+if(CMAKE_UNITY_BUILD AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  # Inside a unity unit a .cpp file is an included file, so GCC takes the types of its
+  # anonymous namespace for a header's and warns when a class of the file uses them.
+  add_compile_options(-Wno-subobject-linkage)
+endif()
+
 add_compile_options(-Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor)
 if(TMLS_WERROR)
   add_compile_options(-Werror)
 endif()
-if(TMLS_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
-  add_link_options(-fsanitize=address,undefined)
-endif()
-
+# The sanitizer tree: AddressSanitizer and UndefinedBehaviorSanitizer. With TMLS_FUZZ
+# (clang) the same tree also builds the libFuzzer harnesses under fuzz/ (which add
+# libFuzzer's coverage instrumentation to the libraries they fuzz), so one build
+# serves the sanitized tests and the fuzzers.
 if(TMLS_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
     message(FATAL_ERROR "TMLS_FUZZ needs clang (libFuzzer): configure with -DCMAKE_CXX_COMPILER=clang++")
   endif()
-  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
-                      -fno-sanitize-recover=undefined)
+  set(TMLS_SANITIZE ON)
+endif()
+if(TMLS_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
@@ -85,7 +103,9 @@ file(GLOB TMLS_CLI_TESTS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/cli/*.sh)
 foreach(script ${TMLS_CLI_TESTS})
   get_filename_component(name ${script} NAME_WE)
   add_test(NAME cli.${name} COMMAND bash ${script} $<TARGET_FILE:tmls> ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR})
-  set_tests_properties(cli.${name} PROPERTIES LABELS "cli" TIMEOUT 900)
+  # COST: ctest -j starts these long scripts first, so that none of them is left
+  # running alone at the end of the suite.
+  set_tests_properties(cli.${name} PROPERTIES LABELS "cli" TIMEOUT 900 COST 60)
 endforeach()
 
 if(TMLS_FUZZ)

@@ -66,7 +66,7 @@ TEST(EllipseFit, SampsonJacobianMatchesNumericalDerivative) {
   Ellipse e;
   e.centre = Vec2(0.02, 1.74);
   e.M << 1.0 / (2.71 * 2.71), 0.0004, 0.0004, 1.0 / (2.69 * 2.69);
-  for (const Vec2 p : {Vec2(2.5, 2.9), Vec2(-1.0, 4.3), Vec2(0.3, -0.5)}) {
+  for (const Vec2& p : {Vec2(2.5, 2.9), Vec2(-1.0, 4.3), Vec2(0.3, -0.5)}) {
     const Eigen::Matrix<double, 1, 5> J = sampson_jacobian(e, p);
     for (int k = 0; k < 5; ++k) {
       Ellipse a = e, b = e;

@@ -18,13 +18,8 @@ namespace tmls {
 namespace {
 
 using ::testing::HasSubstr;
+using test::RecordingFeedback;
 using ::testing::StartsWith;
-
-class RecordingFeedback : public Feedback {
- public:
-  void warn(const std::string& message) override { warnings.push_back(message); }
-  std::vector<std::string> warnings;
-};
 
 // PROJ's own proj_factors() on the projected CRS (an independent path from
 // Crs::factors_at's differences), at longitude/latitude in degrees.

@@ -8,11 +8,16 @@
 #include <string>
 #include <vector>
 
+#include "tmls/core/feedback.hpp"
 #include "tmls/io/byte_order.hpp"
+#include "tmls/io/las.hpp"
 
 namespace tmls::test {
 
 namespace fs = std::filesystem;
+
+// The small survey of the outside generator, copied into tests/data.
+inline const fs::path kSample40 = fs::path(TMLS_TEST_DATA_DIR) / "samples/sample40/survey";
 
 // A fresh folder for the running test, removed afterwards.
 class ScratchDir {
@@ -33,6 +38,13 @@ class ScratchDir {
 
  private:
   fs::path path_;
+};
+
+// Feedback that keeps the warnings, for tests that check them.
+class RecordingFeedback : public Feedback {
+ public:
+  void warn(const std::string& message) override { warnings.push_back(message); }
+  std::vector<std::string> warnings;
 };
 
 inline fs::path write_text(const fs::path& path, const std::string& text) {
@@ -57,6 +69,14 @@ T at(const std::vector<std::uint8_t>& b, std::size_t offset) {
   return bytes::get<T>(b.data() + offset);
 }
 
+// Every point of a LAS or LAZ file, read in batches of a size no chunk divides.
+inline std::vector<LasPoint> read_all(const fs::path& path) {
+  LasReader reader(path);
+  std::vector<LasPoint> all, batch;
+  while (reader.read(batch, 4099) > 0) all.insert(all.end(), batch.begin(), batch.end());
+  return all;
+}
+
 inline std::string read_text(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
   return std::string(std::istreambuf_iterator<char>(in), {});
@@ -68,10 +88,10 @@ inline std::string read_text(const fs::path& path) {
     try {                                                                              \
       statement;                                                                       \
       ADD_FAILURE() << "no InputError from " #statement;                               \
-    } catch (const ::tmls::InputError& e) {                                            \
+    } catch (const ::tmls::InputError& input_error_) {                                 \
       for (const std::string& part : std::initializer_list<std::string>{__VA_ARGS__}) {                               \
-        EXPECT_NE(std::string(e.what()).find(part), std::string::npos)                 \
-            << "message \"" << e.what() << "\" lacks \"" << part << "\"";              \
+        EXPECT_NE(std::string(input_error_.what()).find(part), std::string::npos)       \
+            << "message \"" << input_error_.what() << "\" lacks \"" << part << "\"";    \
       }                                                                                \
     }                                                                                  \
   } while (0)

@@ -16,12 +16,7 @@ namespace {
 namespace fs = std::filesystem;
 using test::ScratchDir;
 
-template <typename T>
-T at(const std::vector<std::uint8_t>& b, std::size_t offset) {
-  T v;
-  std::memcpy(&v, b.data() + offset, sizeof(T));
-  return v;
-}
+using test::at;
 
 LasHeader full_header() {
   LasHeader h;

@@ -23,6 +23,7 @@ using ::testing::AllOf;
 using ::testing::HasSubstr;
 
 using test::at;
+using test::read_all;
 using test::read_bytes;
 using test::write_bytes;
 
@@ -69,12 +70,6 @@ void write_cloud(const fs::path& path, const std::vector<LasPoint>& points, bool
   writer.close();
 }
 
-std::vector<LasPoint> read_all(const fs::path& path) {
-  LasReader reader(path);
-  std::vector<LasPoint> all, batch;
-  while (reader.read(batch, 4099) > 0) all.insert(all.end(), batch.begin(), batch.end());
-  return all;
-}
 
 TEST(LazFile, ReadsBackTheSamePointsAsTheLas) {
   test::ScratchDir dir;

@@ -35,6 +35,7 @@ namespace fs = std::filesystem;
 using ::testing::AllOf;
 using ::testing::HasSubstr;
 using test::at;
+using test::read_all;
 using test::read_bytes;
 using test::write_bytes;
 
@@ -271,12 +272,6 @@ std::vector<std::uint8_t> las_records(const fs::path& path) {
   return std::vector<std::uint8_t>(bytes.begin() + offset, bytes.begin() + offset + static_cast<long>(n) * rl);
 }
 
-std::vector<LasPoint> read_all(const fs::path& path) {
-  LasReader reader(path);
-  std::vector<LasPoint> all, batch;
-  while (reader.read(batch, 4099) > 0) all.insert(all.end(), batch.begin(), batch.end());
-  return all;
-}
 
 void expect_same_records(const std::vector<std::uint8_t>& got, const std::vector<std::uint8_t>& want, std::size_t rl) {
   ASSERT_EQ(got.size(), want.size());

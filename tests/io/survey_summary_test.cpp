@@ -10,6 +10,7 @@ namespace {
 
 using ::testing::HasSubstr;
 namespace fs = std::filesystem;
+using test::kSample40;
 
 TEST(SeriesSummary, RateSpanAndGaps) {
   std::vector<double> t;
@@ -62,7 +63,6 @@ TEST(ScanProfileCounter, WrapStartsAProfileTheShadowDoesNot) {
   }
 }
 
-const fs::path kSample40 = fs::path(TMLS_TEST_DATA_DIR) / "samples/sample40/survey";
 
 TEST(SurveySummary, Sample40) {
   const SurveySummary s = summarize_survey(read_survey_config(kSample40));

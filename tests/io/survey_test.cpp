@@ -10,17 +10,11 @@
 namespace tmls {
 namespace {
 
+using test::kSample40;
+using test::RecordingFeedback;
 using test::ScratchDir;
 using test::write_text;
 using ::testing::HasSubstr;
-
-const fs::path kSample40 = fs::path(TMLS_TEST_DATA_DIR) / "samples/sample40/survey";
-
-class RecordingFeedback : public Feedback {
- public:
-  void warn(const std::string& message) override { warnings.push_back(message); }
-  std::vector<std::string> warnings;
-};
 
 const char* kMinimalToml =
     "[files]\n"

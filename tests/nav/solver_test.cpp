@@ -95,9 +95,11 @@ TEST(Solver, GrossErrorInAControlIsDetectedAndReported) {
 
 // No control left in the adjustment lies beyond its leave-one-out bound.
 void expect_used_controls_within_bound(const SolverResult& r, const char* what) {
-  for (const ControlResidual& c : r.statistics.controls)
-    if (!c.rejected && c.dof > 0)
+  for (const ControlResidual& c : r.statistics.controls) {
+    if (!c.rejected && c.dof > 0) {
       EXPECT_LE(c.chi_square, chi_square_quantile(c.dof, SolverOptions{}.gross_error_probability)) << what << " " << c.id;
+    }
+  }
 }
 
 TEST(Solver, UsedControlsNeverLieBeyondTheirBound) {

@@ -158,20 +158,20 @@ TEST(TimeOffsets, OptionsValidate) {
 }
 
 // A simulated survey (paper-260m, the realistic or the ideal trolley), scratch folder per test.
-struct SimRun {
+struct OffsetRun {
   SurveyConfig config;
   SurveyData data;
   double latency_s = 0.0;
   double odometer_error_s = 0.0;  // effective true (stamp offset less latency) - declared odometer offset
 };
 
-SimRun simulate(std::uint64_t seed, const std::function<void(sim::ScenarioConfig&)>& tweak, bool realistic = true) {
+OffsetRun simulate(std::uint64_t seed, const std::function<void(sim::ScenarioConfig&)>& tweak, bool realistic = true) {
   sim::ScenarioConfig c = sim::make_scenario("paper-260m", seed);
   sim::set_trolley_model(c, realistic ? sim::TrolleyModel::Realistic : sim::TrolleyModel::Ideal);
   tweak(c);
   c.reference.enabled = false;
   testing::SimulatedSurvey s = testing::simulate_for_test(c, "nav_time_offsets", std::to_string(seed));
-  SimRun r;
+  OffsetRun r;
   r.config = std::move(s.config);
   r.data = std::move(s.data);
   r.latency_s = c.odometer.latency_s;
@@ -191,7 +191,7 @@ bool warns(const SolverResult& r, const std::string& what) {
 TEST(TimeOffsetSlow, OdometerTimeOffsetFromTheStartsAndStopsOfASimulatedSurvey) {
   const double truth_offset = 0.05;
   for (std::uint64_t seed : {1, 2, 3}) {
-    const SimRun wrong = simulate(seed, [&](sim::ScenarioConfig& c) {
+    const OffsetRun wrong = simulate(seed, [&](sim::ScenarioConfig& c) {
       c.calibration.odometer_time_offset_s = truth_offset;
       c.calibration.declared_odometer_time_offset_s = 0.0;
     });
@@ -207,7 +207,7 @@ TEST(TimeOffsetSlow, OdometerTimeOffsetFromTheStartsAndStopsOfASimulatedSurvey) 
     EXPECT_TRUE(q.significant());
     EXPECT_TRUE(warns(r, "odometer_time_offset_s"));
 
-    const SimRun right = simulate(seed, [&](sim::ScenarioConfig& c) {
+    const OffsetRun right = simulate(seed, [&](sim::ScenarioConfig& c) {
       c.calibration.odometer_time_offset_s = truth_offset;
       c.calibration.declared_odometer_time_offset_s = truth;
     });
@@ -235,7 +235,7 @@ TEST(TimeOffsetSlow, ScannerTimeOffsetFromTheControlsAgainstSpeed) {
   };
   for (std::uint64_t seed : {1, 2, 3}) {
     double true_offset = 0.0;
-    const SimRun wrong = simulate(
+    const OffsetRun wrong = simulate(
         seed,
         [&](sim::ScenarioConfig& c) {
           varied(c);
@@ -255,7 +255,7 @@ TEST(TimeOffsetSlow, ScannerTimeOffsetFromTheControlsAgainstSpeed) {
     EXPECT_TRUE(q.significant());
     EXPECT_TRUE(warns(r, "scanner_time_offset_s"));
 
-    const SimRun right = simulate(
+    const OffsetRun right = simulate(
         seed,
         [&](sim::ScenarioConfig& c) {
           varied(c);
@@ -270,7 +270,7 @@ TEST(TimeOffsetSlow, ScannerTimeOffsetFromTheControlsAgainstSpeed) {
     EXPECT_FALSE(q2.significant());
     EXPECT_FALSE(warns(r2, "scanner_time_offset_s"));
   }
-  const SimRun usual = simulate(
+  const OffsetRun usual = simulate(
       1, [](sim::ScenarioConfig& c) { c.calibration.declared_scanner_time_offset_s = c.calibration.scanner_time_offset_s + 0.04; },
       false);
   const SolverResult r = solve_trajectory(usual.config, usual.data, usual.data.target_observations, SolverOptions{});

@@ -13,15 +13,15 @@
 
 namespace fs = std::filesystem;
 using namespace tmls::report;
-using nlohmann::json;
+using Json = nlohmann::json;
 
 namespace {
 
 using fixture::slurp;
-fs::path fresh_dir(const std::string& name) { return fixture::fresh_dir("test-report-adjustment", name); }
+fs::path adjustment_dir(const std::string& name) { return fixture::fresh_dir("test-report-adjustment", name); }
 
 // Controls T1..T5 of the fixture at its chainages (260 m survey), residuals given in mm.
-json control(const std::string& id, double chainage_m, double heading_change_deg, double along_mm, double lateral_mm,
+Json control(const std::string& id, double chainage_m, double heading_change_deg, double along_mm, double lateral_mm,
              double vertical_mm, double normalised, bool rejected) {
   return {{"id", id},
           {"time_s", 1012.0 + chainage_m},
@@ -37,13 +37,13 @@ json control(const std::string& id, double chainage_m, double heading_change_deg
           {"rejected", rejected}};
 }
 
-json quantity(bool estimated, double declared, double value, double sigma) {
+Json quantity(bool estimated, double declared, double value, double sigma) {
   return {{"estimated", estimated}, {"declared", declared}, {"value", value}, {"sigma", sigma},
           {"significant", estimated && std::abs(value - declared) > 3.0 * sigma}};
 }
 
 // A healthy adjustment: s0^2 inside its bound, sigmas scaled, nothing bad.
-json healthy() {
+Json healthy() {
   return {{"available", true},
           {"variance_factor", 1.21},
           {"degrees_of_freedom", 9},
@@ -53,7 +53,7 @@ json healthy() {
           {"variance_factor_in_bounds", true},
           {"sigmas_scaled", true},
           {"sigma_scale", 1.1},
-          {"controls", json::array({control("T1", 10.4, 0.0, 0.4, -0.3, 0.2, 0.4, false),
+          {"controls", Json::array({control("T1", 10.4, 0.0, 0.4, -0.3, 0.2, 0.4, false),
                                     control("T2", 78.0, 0.0, -0.6, 0.5, -0.1, 0.6, false),
                                     control("T3", 143.0, 9.0, 41.0, -12.0, 8.0, 9.3, true),
                                     control("T4", 182.0, 14.3, 0.8, 0.2, 0.4, 0.7, false),
@@ -62,14 +62,14 @@ json healthy() {
            {{"odometer_lever_arm_y_m", quantity(true, 0.75, 0.7462, 0.004)},
             {"odometer_time_offset_s", quantity(true, 0.0, 0.0213, 0.003)},
             {"scanner_time_offset_s", quantity(false, 0.25, 0.25, 0.0)}}},
-          {"steps", json::array({{{"kind", "wheel_slip"}, {"time_s", 40.2}, {"chainage_m", 17.5}, {"size_m", 0.0121}, {"sigma_m", 0.0015}},
+          {"steps", Json::array({{{"kind", "wheel_slip"}, {"time_s", 40.2}, {"chainage_m", 17.5}, {"size_m", 0.0121}, {"sigma_m", 0.0015}},
                                  {{"kind", "heading_step"}, {"time_s", 160.0}, {"chainage_m", 130.0}, {"size_deg", 0.1003}, {"sigma_deg", 0.0021}}})},
-          {"findings", json::array({{{"cause", "gross_error"}, {"bad", false}, {"words", "control T3 is 41 mm off along the track: a gross error"}}})},
+          {"findings", Json::array({{{"cause", "gross_error"}, {"bad", false}, {"words", "control T3 is 41 mm off along the track: a gross error"}}})},
           {"good", true}};
 }
 
-void set_adjustment(const fs::path& dir, const json& adjustment) {
-  json report = json::parse(slurp(dir / "report.json"));
+void set_adjustment(const fs::path& dir, const Json& adjustment) {
+  Json report = Json::parse(slurp(dir / "report.json"));
   report["adjustment"] = adjustment;
   std::ofstream(dir / "report.json", std::ios::binary) << report.dump(2);
 }
@@ -87,7 +87,7 @@ void reject_in_targets_csv(const fs::path& dir, const std::vector<std::string>& 
 }
 
 fs::path fixture_folder(const std::string& name) {
-  const fs::path dir = fresh_dir(name);
+  const fs::path dir = adjustment_dir(name);
   tmls::report::fixture::FixtureOptions o;
   o.cloud = false;
   tmls::report::fixture::write_fixture_output(dir, o);
@@ -136,7 +136,7 @@ TEST(ReportAdjustment, TheSectionShowsTheVarianceFactorResidualsCalibrationSteps
 
 TEST(ReportAdjustment, UnscaledSigmasAndAVarianceFactorAboveItsBoundAreSaidSo) {
   const fs::path dir = fixture_folder("unscaled");
-  json a = healthy();
+  Json a = healthy();
   a["sigmas_scaled"] = false;
   a["sigma_scale"] = 1.0;
   a["variance_factor"] = 4.8;
@@ -151,8 +151,8 @@ TEST(ReportAdjustment, UnscaledSigmasAndAVarianceFactorAboveItsBoundAreSaidSo) {
 
 TEST(ReportAdjustment, ABadFindingIsNotGoodWithItsCauseInWords) {
   const fs::path dir = fixture_folder("finding");
-  json a = healthy();
-  a["findings"] = json::array({{{"cause", "odometer_scale"}, {"bad", true},
+  Json a = healthy();
+  a["findings"] = Json::array({{{"cause", "odometer_scale"}, {"bad", true},
                                 {"words", "the along-track residuals grow with distance: odometer scale"}},
                                {{"cause", "variance_factor"}, {"bad", true}, {"words", "s0^2 = 4.8 is above its bound"}}});
   a["good"] = false;
@@ -172,9 +172,9 @@ TEST(ReportAdjustment, SeveralRejectedControlsAreAModelErrorWithTheCauseNotAList
   reject_in_targets_csv(dir, {"T4", "T5"});
   // The adjustment gives no finding; the residuals follow the heading change (the curve
   // begins at 80 m): the report names the odometer lever arm.
-  json a = healthy();
-  a["findings"] = json::array();
-  a["controls"] = json::array({control("T1", 10.4, 0.0, 0.5, 0.2, 0.1, 0.3, false),
+  Json a = healthy();
+  a["findings"] = Json::array();
+  a["controls"] = Json::array({control("T1", 10.4, 0.0, 0.5, 0.2, 0.1, 0.3, false),
                                control("T2", 78.0, 0.0, -0.4, 0.1, 0.2, 0.2, false),
                                control("T3", 143.0, 9.0, -118.0, 0.3, 0.4, 9.0, true),
                                control("T4", 182.0, 14.3, -187.0, -0.2, 0.1, 11.0, true),
@@ -187,19 +187,19 @@ TEST(ReportAdjustment, SeveralRejectedControlsAreAModelErrorWithTheCauseNotAList
                       "likely cause: odometer lever arm: the along-track residuals follow the heading change"),
             std::string::npos);
   // The same residuals growing with distance on a straight survey: odometer scale.
-  json b = a;
-  b["controls"] = json::array({control("T1", 10.4, 0.0, 1.0, 0.2, 0.1, 0.3, false),
+  Json b = a;
+  b["controls"] = Json::array({control("T1", 10.4, 0.0, 1.0, 0.2, 0.1, 0.3, false),
                                control("T2", 78.0, 0.0, -20.0, 0.1, 0.2, 0.2, false),
                                control("T3", 143.0, 0.0, -40.0, 0.3, 0.4, 9.0, true),
                                control("T4", 182.0, 0.0, -52.0, -0.2, 0.1, 11.0, true),
                                control("T5", 249.6, 0.0, -71.0, 0.4, -0.3, 11.2, true)});
   EXPECT_NE(likely_cause_from_residuals(b["controls"]).find("odometer scale"), std::string::npos);
   // Lateral residuals growing: heading.
-  json c = json::array({control("T1", 10.4, 0.0, 0.1, 0.5, 0.1, 0.3, false), control("T2", 78.0, 0.0, -0.2, 6.0, 0.2, 0.2, false),
+  Json c = Json::array({control("T1", 10.4, 0.0, 0.1, 0.5, 0.1, 0.3, false), control("T2", 78.0, 0.0, -0.2, 6.0, 0.2, 0.2, false),
                         control("T3", 143.0, 9.0, 0.3, 13.0, 0.4, 9.0, true), control("T4", 182.0, 14.3, 0.1, 17.0, 0.1, 11.0, true)});
   EXPECT_NE(likely_cause_from_residuals(c).find("heading"), std::string::npos);
   // Noise: no cause, and the verdict says what to check.
-  json d = json::array({control("T1", 10.4, 0.0, 0.5, 0.2, 0.1, 0.3, false), control("T2", 78.0, 0.0, -0.4, -0.1, 0.2, 0.2, false),
+  Json d = Json::array({control("T1", 10.4, 0.0, 0.5, 0.2, 0.1, 0.3, false), control("T2", 78.0, 0.0, -0.4, -0.1, 0.2, 0.2, false),
                         control("T3", 143.0, 9.0, 0.2, 0.3, -0.4, 9.0, true)});
   EXPECT_EQ(likely_cause_from_residuals(d), "");
   a["controls"] = d;
@@ -213,7 +213,7 @@ TEST(ReportAdjustment, WithoutStatisticsThePageSaysSoAndTheVerdictIsUnchanged) {
   const fs::path dir = fixture_folder("none");
   EXPECT_EQ(write_html_report(dir, no_cloud()).verdict, "GOOD");
   EXPECT_NE(slurp(dir / "report.html").find("report.json holds no adjustment statistics."), std::string::npos);
-  json a = {{"available", false}, {"findings", json::array()}};
+  Json a = {{"available", false}, {"findings", Json::array()}};
   set_adjustment(dir, a);
   EXPECT_EQ(write_html_report(dir, no_cloud()).verdict, "GOOD");
   EXPECT_NE(slurp(dir / "report.html").find("with fewer than two controls there is no redundancy"), std::string::npos);

@@ -1,4 +1,5 @@
 #include "tmls/analysis/lining_fit.hpp"
+#include "tmls/core/numbers.hpp"
 
 #include <fmt/format.h>
 
@@ -10,8 +11,6 @@
 
 namespace tmls::analysis {
 namespace {
-
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 double median_of(std::vector<double> v) {
   if (v.empty()) return 0.0;

@@ -10,7 +10,7 @@ namespace tmls::nav {
 
 namespace {
 // The speed at a sighting is the mean over this span (s).
-constexpr double kSpeedSpanS = 0.5;
+constexpr double kTargetSpeedSpanS = 0.5;
 }  // namespace
 
 std::vector<Site> shift_control_times(const std::vector<Site>& sites, double delta_s,
@@ -38,7 +38,7 @@ EstimatedQuantity estimate_scanner_time_offset(const std::vector<FilterModel>& m
   out.value = out.declared;
   const std::function<double(double)> distance = odometer_distance(config, data);
   const auto speed = [&distance](double t) {
-    return (distance(t + 0.5 * kSpeedSpanS) - distance(t - 0.5 * kSpeedSpanS)) / kSpeedSpanS;
+    return (distance(t + 0.5 * kTargetSpeedSpanS) - distance(t - 0.5 * kTargetSpeedSpanS)) / kTargetSpeedSpanS;
   };
   // The most the controls can tell: their speeds' weighted spread with every other
   // error known and only a common translation free; the adjustment can tell no more.

@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "tmls/core/chainage.hpp"
+#include "tmls/core/numbers.hpp"
 #include "tmls/core/sample_statistics.hpp"
 #include "tmls/report/html_page.hpp"
 
@@ -14,7 +15,6 @@ namespace tmls::report {
 namespace {
 
 using nlohmann::json;
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // A pattern counts when it explains most of the residuals' spread (|r| >= 0.8) and
 // the spread is beyond what a control's own accuracy gives (a few mm).

@@ -9,13 +9,12 @@
 
 #include "tmls/core/angles.hpp"
 #include "tmls/core/chainage.hpp"
+#include "tmls/core/numbers.hpp"
 #include "tmls/report/gnuplot.hpp"
 #include "tmls/report/plot_style.hpp"
 
 namespace tmls::report {
 namespace {
-
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 const char* const kStyle = kPlotStyle;
 
@@ -37,17 +36,6 @@ std::vector<double> pick(const std::vector<double>& v, const std::vector<std::si
 std::vector<double> minus(std::vector<double> v, double offset) {
   for (double& x : v) x -= offset;
   return v;
-}
-
-std::pair<double, double> finite_range(const std::vector<double>& v) {
-  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
-  for (double x : v) {
-    if (std::isfinite(x)) {
-      lo = std::min(lo, x);
-      hi = std::max(hi, x);
-    }
-  }
-  return {lo, hi};
 }
 
 double nice_step(double span, int ticks) {
@@ -138,6 +126,17 @@ std::string image_source(const std::string& file, const Raster& r, FigureScript&
 }
 
 }  // namespace
+
+std::pair<double, double> finite_range(const std::vector<double>& v) {
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  for (double x : v) {
+    if (std::isfinite(x)) {
+      lo = std::min(lo, x);
+      hi = std::max(hi, x);
+    }
+  }
+  return {lo, hi};
+}
 
 std::vector<std::size_t> thin(std::size_t n, std::size_t max_points) {
   std::vector<std::size_t> idx;

@@ -3,6 +3,7 @@
 // gnuplot.hpp). Each takes the data already read and returns the script, or the
 // reason there is no plot. Figure numbers refer to Han et al. 2022.
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "tmls/report/cloud_views.hpp"
@@ -22,6 +23,9 @@ std::string chainage_xtics(double c0, double c1, int ticks = 8, const std::strin
 
 // Every k-th index so that at most `max_points` remain (the last one kept).
 std::vector<std::size_t> thin(std::size_t n, std::size_t max_points);
+
+// The smallest and largest finite values of v (+inf, -inf when there is none).
+std::pair<double, double> finite_range(const std::vector<double>& v);
 
 // Lateral/vertical component of an (east, north) difference on the left axis of heading.
 double lateral_left_m(double d_east_m, double d_north_m, double heading_deg);

@@ -10,21 +10,21 @@
 #include <stdexcept>
 
 #include "tmls/core/chainage.hpp"
+#include "tmls/core/numbers.hpp"
 #include "tmls/io/atomic_file.hpp"
 #include "tmls/report/adjustment_section.hpp"
 #include "tmls/report/cloud_views.hpp"
 #include "tmls/report/figures.hpp"
 #include "tmls/report/gnuplot.hpp"
 #include "tmls/report/html_page.hpp"
-#include "tmls/report/sections_figures.hpp"
 #include "tmls/report/output_folder.hpp"
+#include "tmls/report/sections_figures.hpp"
 
 namespace tmls::report {
 namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // report.json number at a path of keys; NaN when absent or null.
 double jnum(const json& j, std::initializer_list<const char*> path) {

@@ -8,13 +8,12 @@
 #include <limits>
 
 #include "tmls/core/error.hpp"
+#include "tmls/core/numbers.hpp"
 #include "tmls/io/csv.hpp"
 
 namespace tmls::report {
 namespace fs = std::filesystem;
 namespace {
-
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 std::string trim(std::string_view s) {
   while (!s.empty() && (s.front() == ' ' || s.front() == '\t' || s.front() == '\r')) s.remove_prefix(1);

@@ -11,7 +11,9 @@
 #include <sstream>
 
 #include "tmls/core/chainage.hpp"
+#include "tmls/core/numbers.hpp"
 #include "tmls/io/atomic_file.hpp"
+#include "tmls/report/figures.hpp"
 #include "tmls/report/html_page.hpp"
 #include "tmls/report/output_folder.hpp"
 #include "tmls/report/plot_style.hpp"
@@ -22,11 +24,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-
-const char* const kStyle = kPlotStyle;
-const char* const kHorizontal = kColourHorizontal;
-const char* const kVertical = kColourVertical;
 const char* kBad = "#c62828";
 
 CsvTable table_or_empty(const fs::path& p) {
@@ -44,16 +41,6 @@ std::vector<double> scaled(const std::vector<double>& v, double k) {
   return out;
 }
 
-std::pair<double, double> finite_range(const std::vector<double>& v) {
-  double lo = INFINITY, hi = -INFINITY;
-  for (double x : v)
-    if (std::isfinite(x)) {
-      lo = std::min(lo, x);
-      hi = std::max(hi, x);
-    }
-  return {lo, hi};
-}
-
 FigureScript convergence_figure(const CsvTable& s) {
   FigureScript fig;
   fig.height = 520;
@@ -66,13 +53,13 @@ FigureScript convergence_figure(const CsvTable& s) {
     return fig;
   }
   const auto [c0, c1] = finite_range(*c);
-  std::string b = kStyle;
+  std::string b = kPlotStyle;
   b += gnuplot_datablock("conv", {*c, *h, *v, scaled(*o, 1000.0)});
   b += "set multiplot layout 2,1\n";
   b += chainage_xtics(c0, c1 + 1e-6);
   b += "set ylabel 'diameter (m)'\nset key top right\nset format y '%.4f'\n";
   b += fmt::format("plot $conv using 1:2 with linespoints pt 7 ps 0.4 lw 1.5 lc rgb '{}' title 'horizontal', "
-                   "$conv using 1:3 with linespoints pt 7 ps 0.4 lw 1.5 lc rgb '{}' title 'vertical'\n", kHorizontal, kVertical);
+                   "$conv using 1:3 with linespoints pt 7 ps 0.4 lw 1.5 lc rgb '{}' title 'vertical'\n", kColourHorizontal, kColourVertical);
   b += "set ylabel 'ovality (per mille)'\nset format y '%.2f'\n";
   b += "plot $conv using 1:4 with linespoints pt 7 ps 0.4 lw 1.5 lc rgb '#404040' title '(a - b) / R'\n";
   b += "unset multiplot\n";
@@ -93,7 +80,7 @@ FigureScript design_map_figure(const CsvTable& m, const std::string& what, const
   const auto [c0, c1] = finite_range(*c);
   const auto [d0, d1] = finite_range(*d);
   const double lim = std::max({std::abs(d0), std::abs(d1), 1e-4}) * 1000.0;
-  std::string b = kStyle;
+  std::string b = kPlotStyle;
   b += gnuplot_datablock("map", {*c, *a, scaled(*d, 1000.0)});
   b += chainage_xtics(c0, c1 + 1e-6);
   b += "set yrange [0:360]\nset ytics ('left' 0, 'crown' 90, 'right' 180, 'invert' 270, 'left' 360)\n";
@@ -116,13 +103,13 @@ FigureScript offsets_figure(const CsvTable& t, const std::string& x_name, const 
     return fig;
   }
   const auto [c0, c1] = finite_range(*c);
-  std::string b = kStyle;
+  std::string b = kPlotStyle;
   b += gnuplot_datablock("off", {*c, scaled(*x, 1000.0), scaled(*y, 1000.0)});
   b += chainage_xtics(c0, c1 + 1e-6);
   b += fmt::format("set ylabel '{}'\nset key top right\n", ylabel);
   b += fmt::format("plot $off using 1:2 with linespoints pt 7 ps 0.4 lw 1.5 lc rgb '{}' title {}, "
                    "$off using 1:3 with linespoints pt 7 ps 0.4 lw 1.5 lc rgb '{}' title {}\n",
-                   kHorizontal, gnuplot_quote(title_x), kVertical, gnuplot_quote(title_y));
+                   kColourHorizontal, gnuplot_quote(title_x), kColourVertical, gnuplot_quote(title_y));
   fig.body = b;
   return fig;
 }
@@ -141,13 +128,13 @@ FigureScript clearance_figure(const CsvTable& t) {
   for (std::size_t i = 0; i < c->size(); ++i)
     if ((*v)[i] > 0) bad[i] = (*m)[i] * 1000.0;
   const auto [c0, c1] = finite_range(*c);
-  std::string b = kStyle;
+  std::string b = kPlotStyle;
   b += gnuplot_datablock("clr", {*c, scaled(*m, 1000.0), bad});
   b += chainage_xtics(c0, c1 + 1e-6);
   b += "set ylabel 'minimum clearance (mm)'\nset key top right\n";
   b += fmt::format("plot $clr using 1:2 with linespoints pt 7 ps 0.4 lw 1.5 lc rgb '{}' title 'minimum clearance', "
                    "$clr using 1:3 with points pt 7 ps 1.2 lc rgb '{}' title 'envelope violated', 0 with lines lw 1 lc rgb '#404040' notitle\n",
-                   kHorizontal, kBad);
+                   kColourHorizontal, kBad);
   fig.body = b;
   return fig;
 }
@@ -172,7 +159,7 @@ FigureScript worst_section_figure(const fs::path& dir, double chainage_m, double
     px.push_back(-(*x)[i]);
     py.push_back((*y)[i]);
   }
-  std::string b = kStyle;
+  std::string b = kPlotStyle;
   b += gnuplot_datablock("pts", {px, py});
   const auto* ea = envelope.column("across_m");
   const auto* eh = envelope.column("above_rail_m");

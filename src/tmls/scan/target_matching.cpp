@@ -7,6 +7,7 @@
 #include <unordered_map>
 
 #include "tmls/core/angles.hpp"
+#include "tmls/core/numbers.hpp"
 
 namespace tmls::scan {
 
@@ -16,8 +17,6 @@ Vec3 HorizontalRigid::apply(const Vec3& p) const {
 }
 
 namespace {
-
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // Targets hashed on a horizontal grid for nearest-target queries.
 class TargetGrid {

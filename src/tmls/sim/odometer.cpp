@@ -6,13 +6,9 @@
 
 #include "tmls/core/angles.hpp"
 #include "tmls/sim/csv_stream.hpp"
+#include "tmls/sim/quantise.hpp"
 
 namespace tmls::sim {
-namespace {
-
-double quantise(double value, double step) { return step > 0.0 ? std::round(value / step) * step : value; }
-
-}  // namespace
 
 double wheel_turn_increment(const Mat3& R_nav_body_from, const Mat3& R_nav_body_to, const Vec3& lever_arm_body) {
   const Eigen::AngleAxisd turn(Mat3(R_nav_body_from.transpose() * R_nav_body_to));

@@ -10,6 +10,7 @@
 #include "tmls/core/error.hpp"
 #include "tmls/sim/csv_stream.hpp"
 #include "tmls/sim/odometer.hpp"
+#include "tmls/sim/quantise.hpp"
 
 namespace tmls::sim {
 namespace {
@@ -21,8 +22,6 @@ double draw(std::mt19937_64& rng, double sigma, const std::optional<double>& fix
   const double v = sigma * n(rng);  // always drawn, so a fixed value does not shift later draws
   return fixed ? *fixed : v;
 }
-
-double quantise(double value, double step) { return step > 0.0 ? std::round(value / step) * step : value; }
 
 }  // namespace
 

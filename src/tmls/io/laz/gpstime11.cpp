@@ -12,6 +12,7 @@
 #include <type_traits>
 
 #include "tmls/io/laz/integer_compressor.hpp"
+#include "tmls/io/laz/wrapping_integers.hpp"
 
 namespace tmls::laz {
 namespace {
@@ -29,19 +30,8 @@ enum TimeContext : std::uint32_t {
   kMultiMin = 6, kMultiZero = 7, kFullHigh = 8, kTimeContexts = 9
 };
 
-std::int32_t wrap_mul(std::int32_t a, std::int32_t b) {
-  return static_cast<std::int32_t>(static_cast<std::uint32_t>(a) * static_cast<std::uint32_t>(b));
-}
-std::int64_t wrap_sub(std::int64_t a, std::int64_t b) {
-  return static_cast<std::int64_t>(static_cast<std::uint64_t>(a) - static_cast<std::uint64_t>(b));
-}
-std::int64_t wrap_add(std::int64_t a, std::int64_t b) {
-  return static_cast<std::int64_t>(static_cast<std::uint64_t>(a) + static_cast<std::uint64_t>(b));
-}
-bool fits_i32(std::int64_t v) { return v == static_cast<std::int64_t>(static_cast<std::int32_t>(v)); }
-
 template <typename Ic>
-struct StateT {
+struct GpsTime11StateT {
   static constexpr bool kDecoder = std::is_same_v<Ic, IntegerDecompressor>;
   SymbolModel multi{kMultiTotal, kDecoder};
   SymbolModel no_diff{kNoDiffSymbols, kDecoder};
@@ -51,7 +41,7 @@ struct StateT {
   std::array<std::int32_t, 4> diffs{};       // its last difference
   std::array<std::int32_t, 4> extreme{};     // multiples out of range in a row
 
-  explicit StateT(const std::uint8_t* first) { std::memcpy(&times[0], first, 8); }
+  explicit GpsTime11StateT(const std::uint8_t* first) { std::memcpy(&times[0], first, 8); }
 
   // A new sequence takes the next slot.
   void start_sequence(std::int64_t t) {
@@ -72,11 +62,11 @@ struct StateT {
 
 }  // namespace
 
-struct GpsTime11Encoder::State : StateT<IntegerCompressor> {
-  using StateT::StateT;
+struct GpsTime11Encoder::State : GpsTime11StateT<IntegerCompressor> {
+  using GpsTime11StateT::GpsTime11StateT;
 };
-struct GpsTime11Decoder::State : StateT<IntegerDecompressor> {
-  using StateT::StateT;
+struct GpsTime11Decoder::State : GpsTime11StateT<IntegerDecompressor> {
+  using GpsTime11StateT::GpsTime11StateT;
 };
 
 GpsTime11Encoder::GpsTime11Encoder() = default;
@@ -91,7 +81,7 @@ void GpsTime11Encoder::encode(ArithmeticEncoder& enc, const std::uint8_t* time) 
   // Another sequence that a 32-bit difference reaches: 1 to 3 slots on, 0 if none.
   auto other_sequence = [&]() -> unsigned {
     for (unsigned i = 1; i < 4; ++i) {
-      if (fits_i32(wrap_sub(t, s.times[(s.last + i) & 3]))) return i;
+      if (fits_i32(wrap_sub64(t, s.times[(s.last + i) & 3]))) return i;
     }
     return 0;
   };
@@ -107,7 +97,7 @@ void GpsTime11Encoder::encode(ArithmeticEncoder& enc, const std::uint8_t* time) 
       else enc.encode_symbol(s.multi, kMultiUnchanged);
       return;
     }
-    const std::int64_t diff64 = wrap_sub(t, s.times[s.last]);
+    const std::int64_t diff64 = wrap_sub64(t, s.times[s.last]);
     if (!fits_i32(diff64)) {
       const unsigned i = other_sequence();
       if (s.diffs[s.last] == 0) enc.encode_symbol(s.no_diff, i == 0 ? kNoDiffCodeFull : kNoDiffCodeFull + i);
@@ -182,7 +172,7 @@ void GpsTime11Decoder::decode(ArithmeticDecoder& dec, std::uint8_t* time) {
       if (code == kNoDiffUnchanged) break;
       if (code == kNoDiffFits) {
         s.diffs[s.last] = s.time.decompress(dec, 0, kAfterNoDiff);
-        s.times[s.last] = wrap_add(s.times[s.last], s.diffs[s.last]);
+        s.times[s.last] = wrap_add64(s.times[s.last], s.diffs[s.last]);
         s.extreme[s.last] = 0;
         break;
       }
@@ -225,7 +215,7 @@ void GpsTime11Decoder::decode(ArithmeticDecoder& dec, std::uint8_t* time) {
       s.last = (s.last + code - kMultiCodeFull) & 3;
       continue;
     }
-    s.times[s.last] = wrap_add(s.times[s.last], diff);
+    s.times[s.last] = wrap_add64(s.times[s.last], diff);
     break;
   }
   std::memcpy(time, &s.times[s.last], 8);

@@ -8,6 +8,7 @@
 
 #include "tmls/io/laz/integer_compressor.hpp"
 #include "tmls/io/laz/streaming_median.hpp"
+#include "tmls/io/laz/wrapping_integers.hpp"
 
 namespace tmls::laz {
 namespace {
@@ -15,8 +16,8 @@ namespace {
 // Record bytes (LAS 1.4 R15 table 7): X, Y, Z (int32), intensity (uint16), the return
 // byte (return number 3 bits, number of returns 3, scan direction, edge of flight
 // line), classification, scan angle rank (int8), user data, point source ID (uint16).
-constexpr std::size_t kX = 0, kY = 4, kZ = 8, kIntensity = 12, kReturnByte = 14, kClass = 15, kScanAngle = 16,
-                      kUserData = 17, kSource = 18;
+constexpr std::size_t kAtX = 0, kAtY = 4, kAtZ = 8, kAtIntensity = 12, kAtReturnByte = 14, kAtClass = 15, kAtScanAngle = 16,
+                      kAtUserData = 17, kAtSource = 18;
 
 // The return type of (number of returns n, return number r): the context of the X/Y
 // medians and the intensity. Combinations a valid file never has get contexts too.
@@ -25,7 +26,7 @@ constexpr std::uint8_t kReturnMap[8][8] = {
     {12, 3, 4, 5, 8, 12, 12, 11},     {11, 6, 7, 8, 9, 13, 13, 12},   {10, 10, 11, 12, 13, 14, 14, 13},
     {9, 10, 11, 12, 13, 14, 15, 14},  {8, 9, 10, 11, 12, 13, 14, 15}};
 // The return level |n - r|: the context of the Z prediction.
-constexpr std::uint8_t return_level(unsigned n, unsigned r) { return static_cast<std::uint8_t>(n > r ? n - r : r - n); }
+constexpr std::uint8_t point10_return_level(unsigned n, unsigned r) { return static_cast<std::uint8_t>(n > r ? n - r : r - n); }
 
 // Changed-values bits of the first symbol.
 constexpr unsigned kChangedReturnByte = 32, kChangedIntensity = 16, kChangedClass = 8, kChangedScanAngle = 4,
@@ -41,12 +42,6 @@ template <typename T>
 void store(std::uint8_t* p, T v) {
   std::memcpy(p, &v, sizeof v);
 }
-std::int32_t wrap_sub(std::int32_t a, std::int32_t b) {
-  return static_cast<std::int32_t>(static_cast<std::uint32_t>(a) - static_cast<std::uint32_t>(b));
-}
-std::int32_t wrap_add(std::int32_t a, std::int32_t b) {
-  return static_cast<std::int32_t>(static_cast<std::uint32_t>(a) + static_cast<std::uint32_t>(b));
-}
 
 // Context of the Y and Z correctors: whether the pulse has one return, and the bits
 // of the X (for Z: the mean of X's and Y's) corrector, even, capped.
@@ -55,7 +50,7 @@ std::uint32_t z_context(bool single, std::uint32_t k_xy) { return (single ? 1u :
 
 // Models and predictors, fresh at the start of every chunk.
 template <typename Ic>
-struct StateT {
+struct Point10StateT {
   static constexpr bool kDecoder = std::is_same_v<Ic, IntegerDecompressor>;
   std::array<std::uint8_t, kPoint10Size> last{};
   SymbolModel changed_values{64, kDecoder};
@@ -78,8 +73,8 @@ struct StateT {
 
 }  // namespace
 
-struct Point10Encoder::State : StateT<IntegerCompressor> {};
-struct Point10Decoder::State : StateT<IntegerDecompressor> {};
+struct Point10Encoder::State : Point10StateT<IntegerCompressor> {};
+struct Point10Decoder::State : Point10StateT<IntegerDecompressor> {};
 
 Point10Encoder::Point10Encoder() = default;
 Point10Encoder::~Point10Encoder() = default;
@@ -92,40 +87,40 @@ void Point10Encoder::init(const std::uint8_t* record) {
 void Point10Encoder::encode(ArithmeticEncoder& enc, const std::uint8_t* p) {
   State& s = *state_;
   const std::uint8_t* last = s.last.data();
-  const unsigned r = p[kReturnByte] & 7u, n = (p[kReturnByte] >> 3) & 7u;
+  const unsigned r = p[kAtReturnByte] & 7u, n = (p[kAtReturnByte] >> 3) & 7u;
   const unsigned m = kReturnMap[n][r];
-  const unsigned l = return_level(n, r);
-  const auto intensity = load<std::uint16_t>(p + kIntensity);
-  const auto source = load<std::uint16_t>(p + kSource);
+  const unsigned l = point10_return_level(n, r);
+  const auto intensity = load<std::uint16_t>(p + kAtIntensity);
+  const auto source = load<std::uint16_t>(p + kAtSource);
 
-  const unsigned changed = (last[kReturnByte] != p[kReturnByte] ? kChangedReturnByte : 0) |
+  const unsigned changed = (last[kAtReturnByte] != p[kAtReturnByte] ? kChangedReturnByte : 0) |
                            (s.last_intensity[m] != intensity ? kChangedIntensity : 0) |
-                           (last[kClass] != p[kClass] ? kChangedClass : 0) |
-                           (last[kScanAngle] != p[kScanAngle] ? kChangedScanAngle : 0) |
-                           (last[kUserData] != p[kUserData] ? kChangedUserData : 0) |
-                           (load<std::uint16_t>(last + kSource) != source ? kChangedSource : 0);
+                           (last[kAtClass] != p[kAtClass] ? kChangedClass : 0) |
+                           (last[kAtScanAngle] != p[kAtScanAngle] ? kChangedScanAngle : 0) |
+                           (last[kAtUserData] != p[kAtUserData] ? kChangedUserData : 0) |
+                           (load<std::uint16_t>(last + kAtSource) != source ? kChangedSource : 0);
   enc.encode_symbol(s.changed_values, changed);
-  if (changed & kChangedReturnByte) enc.encode_symbol(s.model(s.return_byte, last[kReturnByte]), p[kReturnByte]);
+  if (changed & kChangedReturnByte) enc.encode_symbol(s.model(s.return_byte, last[kAtReturnByte]), p[kAtReturnByte]);
   if (changed & kChangedIntensity) {
     s.intensity.compress(enc, s.last_intensity[m], intensity, std::min(m, 3u));
     s.last_intensity[m] = intensity;
   }
-  if (changed & kChangedClass) enc.encode_symbol(s.model(s.classification, last[kClass]), p[kClass]);
+  if (changed & kChangedClass) enc.encode_symbol(s.model(s.classification, last[kAtClass]), p[kAtClass]);
   if (changed & kChangedScanAngle) {
-    const unsigned direction = (p[kReturnByte] >> 6) & 1u;
-    enc.encode_symbol(s.scan_angle[direction], static_cast<std::uint8_t>(p[kScanAngle] - last[kScanAngle]));
+    const unsigned direction = (p[kAtReturnByte] >> 6) & 1u;
+    enc.encode_symbol(s.scan_angle[direction], static_cast<std::uint8_t>(p[kAtScanAngle] - last[kAtScanAngle]));
   }
-  if (changed & kChangedUserData) enc.encode_symbol(s.model(s.user_data, last[kUserData]), p[kUserData]);
-  if (changed & kChangedSource) s.source.compress(enc, load<std::uint16_t>(last + kSource), source);
+  if (changed & kChangedUserData) enc.encode_symbol(s.model(s.user_data, last[kAtUserData]), p[kAtUserData]);
+  if (changed & kChangedSource) s.source.compress(enc, load<std::uint16_t>(last + kAtSource), source);
 
   const bool single = n == 1;
-  const std::int32_t dx = wrap_sub(load<std::int32_t>(p + kX), load<std::int32_t>(last + kX));
+  const std::int32_t dx = wrap_sub(load<std::int32_t>(p + kAtX), load<std::int32_t>(last + kAtX));
   s.dx.compress(enc, s.median_dx[m].get(), dx, single ? 1u : 0u);
   s.median_dx[m].add(dx);
-  const std::int32_t dy = wrap_sub(load<std::int32_t>(p + kY), load<std::int32_t>(last + kY));
+  const std::int32_t dy = wrap_sub(load<std::int32_t>(p + kAtY), load<std::int32_t>(last + kAtY));
   s.dy.compress(enc, s.median_dy[m].get(), dy, y_context(single, s.dx.k()));
   s.median_dy[m].add(dy);
-  const auto z = load<std::int32_t>(p + kZ);
+  const auto z = load<std::int32_t>(p + kAtZ);
   s.z.compress(enc, s.last_z[l], z, z_context(single, (s.dx.k() + s.dy.k()) / 2));
   s.last_z[l] = z;
 
@@ -145,39 +140,39 @@ void Point10Decoder::decode(ArithmeticDecoder& dec, std::uint8_t* out) {
   std::uint8_t* p = s.last.data();  // rebuilt in place from the last point
   const unsigned changed = dec.decode_symbol(s.changed_values);
   if (changed & kChangedReturnByte) {
-    p[kReturnByte] = static_cast<std::uint8_t>(dec.decode_symbol(s.model(s.return_byte, p[kReturnByte])));
+    p[kAtReturnByte] = static_cast<std::uint8_t>(dec.decode_symbol(s.model(s.return_byte, p[kAtReturnByte])));
   }
-  const unsigned r = p[kReturnByte] & 7u, n = (p[kReturnByte] >> 3) & 7u;
+  const unsigned r = p[kAtReturnByte] & 7u, n = (p[kAtReturnByte] >> 3) & 7u;
   const unsigned m = kReturnMap[n][r];
-  const unsigned l = return_level(n, r);
+  const unsigned l = point10_return_level(n, r);
   if (changed & kChangedIntensity) {
     s.last_intensity[m] = static_cast<std::uint16_t>(s.intensity.decompress(dec, s.last_intensity[m], std::min(m, 3u)));
   }
-  store<std::uint16_t>(p + kIntensity, s.last_intensity[m]);
+  store<std::uint16_t>(p + kAtIntensity, s.last_intensity[m]);
   if (changed & kChangedClass) {
-    p[kClass] = static_cast<std::uint8_t>(dec.decode_symbol(s.model(s.classification, p[kClass])));
+    p[kAtClass] = static_cast<std::uint8_t>(dec.decode_symbol(s.model(s.classification, p[kAtClass])));
   }
   if (changed & kChangedScanAngle) {
-    const unsigned direction = (p[kReturnByte] >> 6) & 1u;
-    p[kScanAngle] = static_cast<std::uint8_t>(dec.decode_symbol(s.scan_angle[direction]) + p[kScanAngle]);
+    const unsigned direction = (p[kAtReturnByte] >> 6) & 1u;
+    p[kAtScanAngle] = static_cast<std::uint8_t>(dec.decode_symbol(s.scan_angle[direction]) + p[kAtScanAngle]);
   }
   if (changed & kChangedUserData) {
-    p[kUserData] = static_cast<std::uint8_t>(dec.decode_symbol(s.model(s.user_data, p[kUserData])));
+    p[kAtUserData] = static_cast<std::uint8_t>(dec.decode_symbol(s.model(s.user_data, p[kAtUserData])));
   }
   if (changed & kChangedSource) {
-    store<std::uint16_t>(p + kSource,
-                         static_cast<std::uint16_t>(s.source.decompress(dec, load<std::uint16_t>(p + kSource))));
+    store<std::uint16_t>(p + kAtSource,
+                         static_cast<std::uint16_t>(s.source.decompress(dec, load<std::uint16_t>(p + kAtSource))));
   }
 
   const bool single = n == 1;
   const std::int32_t dx = s.dx.decompress(dec, s.median_dx[m].get(), single ? 1u : 0u);
-  store<std::int32_t>(p + kX, wrap_add(load<std::int32_t>(p + kX), dx));
+  store<std::int32_t>(p + kAtX, wrap_add(load<std::int32_t>(p + kAtX), dx));
   s.median_dx[m].add(dx);
   const std::int32_t dy = s.dy.decompress(dec, s.median_dy[m].get(), y_context(single, s.dx.k()));
-  store<std::int32_t>(p + kY, wrap_add(load<std::int32_t>(p + kY), dy));
+  store<std::int32_t>(p + kAtY, wrap_add(load<std::int32_t>(p + kAtY), dy));
   s.median_dy[m].add(dy);
   const std::int32_t z = s.z.decompress(dec, s.last_z[l], z_context(single, (s.dx.k() + s.dy.k()) / 2));
-  store<std::int32_t>(p + kZ, z);
+  store<std::int32_t>(p + kAtZ, z);
   s.last_z[l] = z;
 
   std::memcpy(out, p, kPoint10Size);

@@ -5,6 +5,7 @@
 #include <cstring>
 
 #include "tmls/io/laz/streaming_median.hpp"
+#include "tmls/io/laz/wrapping_integers.hpp"
 
 namespace tmls::laz {
 namespace {
@@ -32,11 +33,6 @@ constexpr std::int32_t kTimeMulti = 500;
 constexpr std::int32_t kTimeMultiMinus = -10;
 constexpr std::int32_t kTimeMultiCodeFull = kTimeMulti - kTimeMultiMinus + 1;   // 511
 constexpr std::uint32_t kTimeMultiTotal = kTimeMulti - kTimeMultiMinus + 5;     // 515
-
-std::int32_t wrap_mul(std::int32_t a, std::int32_t b) {
-  return static_cast<std::int32_t>(static_cast<std::uint32_t>(a) * static_cast<std::uint32_t>(b));
-}
-bool fits_i32(std::int64_t v) { return v == static_cast<std::int64_t>(static_cast<std::int32_t>(v)); }
 
 // Last point's return type: first (1), last (2), time changed (4).
 unsigned last_point_return(const Point14& p) {
