@@ -135,6 +135,25 @@ TEST(ReportFolder, ThinsLongFiles) {
   EXPECT_NEAR(f.trajectory.column("time_s")->back(), 1000.0 + 284.0, 0.051);
 }
 
+TEST(ReportFolder, ProblemsInFileOrderThoughReadOnTwoThreads) {
+  // trajectory.csv is read on a thread of its own, the diagnostics meanwhile: the
+  // problems still come in the order of the files, the same on every run.
+  const fs::path dir = fresh_dir("order");
+  auto o = light();
+  o.cloud = false;
+  fixture::write_fixture_output(dir, o);
+  fixture::fixture_write(dir / "trajectory.csv", "time_s,chainage_m\n1.0,2.0\n2.0,x\n");  // text after a number
+  fs::remove(dir / "diagnostics/dead_reckoning.csv");
+  fs::remove(dir / "diagnostics/roll.csv");
+  const OutputFolder f = read_output_folder(dir);
+  ASSERT_EQ(f.problems.size(), 3u);
+  EXPECT_EQ(f.problems[0].rfind("trajectory.csv: unreadable", 0), 0u) << f.problems[0];
+  EXPECT_EQ(f.problems[1], "diagnostics/dead_reckoning.csv: missing");
+  EXPECT_EQ(f.problems[2], "diagnostics/roll.csv: missing");
+  EXPECT_FALSE(f.trajectory.loaded);
+  EXPECT_TRUE(f.error_states.loaded);
+}
+
 TEST(ReportCloud, FindsTargetsSectionsAndRingJoints) {
   const fs::path dir = fresh_dir("cloud");
   auto o = light();

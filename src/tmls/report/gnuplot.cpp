@@ -101,18 +101,25 @@ std::string clean_svg_for_html(std::string svg, const std::string& id_prefix) {
   return svg;
 }
 
-Gnuplot::Gnuplot(std::string program, double timeout_s) : program_(std::move(program)), timeout_s_(timeout_s) {
-  if (find_program(program_).empty()) return;
+Gnuplot::Probe Gnuplot::probe(const std::string& program) {
+  Probe p;
+  if (find_program(program).empty()) return p;
   TempDir dir;
-  if (dir.path().empty()) return;
+  if (dir.path().empty()) return p;
   const auto out = dir.path() / "version.txt";
-  const ChildResult r = run_child({program_, "--version"}, {}, out, {}, 10.0);
+  const ChildResult r = run_child({program, "--version"}, {}, out, {}, 10.0);
   if (r.started && r.exit_code == 0) {
-    available_ = true;
-    version_ = read_all(out);
-    while (!version_.empty() && (version_.back() == '\n' || version_.back() == '\r')) version_.pop_back();
+    p.available = true;
+    p.version = read_all(out);
+    while (!p.version.empty() && (p.version.back() == '\n' || p.version.back() == '\r')) p.version.pop_back();
   }
+  return p;
 }
+
+Gnuplot::Gnuplot(std::string program, double timeout_s)
+    : program_(std::move(program)),
+      timeout_s_(timeout_s),
+      probe_(std::async(std::launch::async, &Gnuplot::probe, program_).share()) {}
 
 std::string Gnuplot::svg(const std::string& body, int width, int height, const std::string& id_prefix, std::string* error,
                          const std::vector<std::pair<std::string, std::string>>& files) const {
@@ -120,7 +127,7 @@ std::string Gnuplot::svg(const std::string& body, int width, int height, const s
     if (error) *error = std::move(why);
     return std::string();
   };
-  if (!available_) return fail("gnuplot is not installed");
+  if (!available()) return fail("gnuplot is not installed");
   TempDir dir;
   if (dir.path().empty()) return fail("no temporary folder");
   const auto script = dir.path() / "plot.gp";
@@ -205,7 +212,7 @@ void Gnuplot::run_group(const std::vector<Job>& jobs, const std::vector<std::siz
 
 std::vector<Gnuplot::Result> Gnuplot::svg_batch(const std::vector<Job>& jobs) const {
   std::vector<Result> results(jobs.size());
-  if (!available_) {
+  if (!available()) {
     for (Result& r : results) r.error = "gnuplot is not installed";
     return results;
   }

@@ -2,6 +2,7 @@
 // Plots by gnuplot (Debian gnuplot-nox), terminal svg, run as a child process on a
 // script file: the data travel inside the script as datablocks, titles as quoted
 // strings (gnuplot_quote), so nothing from the output folder reaches a shell.
+#include <future>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -19,9 +20,12 @@ std::string gnuplot_datablock(std::string_view name, const std::vector<std::vect
 class Gnuplot {
  public:
   // `program`: "gnuplot" looked up in PATH, or a path (tests point it elsewhere).
+  // The check that it runs (`gnuplot --version`, a process start) goes on in the
+  // background from here; available() and version() wait for it, so a report builds
+  // its figures meanwhile.
   explicit Gnuplot(std::string program = "gnuplot", double timeout_s = 60.0);
-  bool available() const { return available_; }
-  const std::string& version() const { return version_; }
+  bool available() const { return probe_.get().available; }
+  const std::string& version() const { return probe_.get().version; }
 
   // Runs `body` after the terminal setup (svg of width x height pixels) and returns
   // the SVG, ready to inline in HTML: no XML prolog, no namespace URLs, every id
@@ -51,10 +55,14 @@ class Gnuplot {
  private:
   void run_group(const std::vector<Job>& jobs, const std::vector<std::size_t>& which,
                  std::vector<Result>& results) const;
+  struct Probe {
+    bool available = false;
+    std::string version;
+  };
+  static Probe probe(const std::string& program);
   std::string program_;
   double timeout_s_;
-  bool available_ = false;
-  std::string version_;
+  std::shared_future<Probe> probe_;
 };
 
 // The inlining step of Gnuplot::svg, exposed for tests.

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <future>
 #include <limits>
 #include <map>
 #include <stdexcept>
@@ -494,6 +495,30 @@ void stage_table(std::string& h, const OutputFolder& f, double report_seconds) {
   h += fmt::format("<tr class=\"avg\"><td class=\"l\">total</td><td>{}</td><td></td></tr></table>\n", number_or_dash(total + report_seconds, 2));
 }
 
+// diagnostics/cloud_views.json as read (on a thread of its own): the views, or why not.
+struct StoredViews {
+  bool present = false;
+  CloudViews views;
+  std::string error;     // what the reader threw
+  double seconds = 0.0;
+};
+
+StoredViews read_stored_views(const std::filesystem::path& path) {
+  StoredViews out;
+  const auto start = std::chrono::steady_clock::now();
+  std::error_code ec;
+  out.present = std::filesystem::exists(path, ec);
+  if (out.present) {
+    try {
+      out.views = read_cloud_views_json(path);
+    } catch (const std::exception& e) {
+      out.error = e.what();
+    }
+  }
+  out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return out;
+}
+
 TrackLine track_line(const CsvTable& t) {
   TrackLine line;
   const auto* time = t.column("time_s");
@@ -538,9 +563,14 @@ ReportStats write_html_report(const fs::path& out_dir, const ReportOptions& opti
   ReportStats stats;
   stats.html = out_dir / "report.html";
 
-  const OutputFolder f = read_output_folder(out_dir);
+  // Three things at once, as they do not depend on each other: gnuplot's check that
+  // it runs (a process start, in the background from its constructor), the views of
+  // the cloud the point stage stored (one JSON file of rasters), and the CSV files.
   const Gnuplot gp(options.gnuplot);
-  if (!gp.available()) feedback.warn("report: gnuplot not found, report.html is written without plots (install gnuplot-nox)");
+  const std::filesystem::path stored_views = out_dir / "diagnostics" / "cloud_views.json";
+  std::future<StoredViews> stored_views_read;
+  if (options.read_cloud) stored_views_read = std::async(std::launch::async, read_stored_views, stored_views);
+  const OutputFolder f = read_output_folder(out_dir);
   for (const auto& p : f.problems) feedback.info("report: " + p);
 
   const Verdict verdict = make_verdict(f, options);
@@ -550,14 +580,14 @@ ReportStats write_html_report(const fs::path& out_dir, const ReportOptions& opti
   // The cloud: the views the point stage gathered (diagnostics/cloud_views.json), else
   // one streaming pass over the tiles.
   CloudViews cloud;
+  StoredViews stored;
+  if (stored_views_read.valid()) stored = stored_views_read.get();
   if (options.read_cloud && !f.tiles.empty()) {
-    const auto views_start = std::chrono::steady_clock::now();
-    const std::filesystem::path stored = out_dir / "diagnostics" / "cloud_views.json";
     bool have_stored = false;
-    std::error_code ec;
-    if (std::filesystem::exists(stored, ec)) {
+    if (stored.present) {
       try {
-        cloud = read_cloud_views_json(stored);
+        if (!stored.error.empty()) throw std::runtime_error(stored.error);
+        cloud = std::move(stored.views);
         // Only for these tiles: the point counts in their headers must add up.
         std::uint64_t in_tiles = 0;
         for (const auto& tile : f.tiles) in_tiles += LasReader(tile).header().point_count;
@@ -566,7 +596,7 @@ ReportStats write_html_report(const fs::path& out_dir, const ReportOptions& opti
       } catch (const std::exception& e) {
         feedback.info(fmt::format("report: {}; reading the tiles", e.what()));
       }
-      cloud.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - views_start).count();
+      cloud.seconds = stored.seconds;
     }
     if (!have_stored) {
       const CloudViewRequest req = plan_cloud_views(track_line(f.trajectory), f.targets);
@@ -580,6 +610,8 @@ ReportStats write_html_report(const fs::path& out_dir, const ReportOptions& opti
     stats.cloud_seconds = cloud.seconds;
     stats.cloud_points = cloud.points_read;
   }
+
+  if (!gp.available()) feedback.warn("report: gnuplot not found, report.html is written without plots (install gnuplot-nox)");
 
   Page page(gp, stats);
   std::string& h = page.html;

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <future>
 #include <limits>
 
 #include "tmls/core/error.hpp"
@@ -168,28 +169,46 @@ OutputFolder read_output_folder(const fs::path& dir, std::size_t max_rows) {
     }
   }
 
-  auto load = [&](CsvTable& table, const std::string& rel, bool decimate, bool required_quiet) {
-    const fs::path p = dir / rel;
-    if (!fs::exists(p, ec)) {
-      if (!required_quiet) problem(rel, "missing");
+  // Each table with the problem it had (empty: none), so that the long files can be
+  // read on two threads and their problems still listed in this order.
+  struct Load {
+    CsvTable* table;
+    std::string rel;
+    bool decimate, quiet_when_missing;
+    std::string problem;
+  };
+  auto load = [&](Load& l) {
+    const fs::path p = dir / l.rel;
+    std::error_code exists_ec;
+    if (!fs::exists(p, exists_ec)) {
+      if (!l.quiet_when_missing) l.problem = "missing";
       return;
     }
     try {
       std::size_t stride = 1;
-      if (decimate && max_rows > 0) stride = std::max<std::size_t>(1, estimate_csv_rows(p) / max_rows);
-      table = read_csv_table(p, stride);
+      if (l.decimate && max_rows > 0) stride = std::max<std::size_t>(1, estimate_csv_rows(p) / max_rows);
+      *l.table = read_csv_table(p, stride);
     } catch (const std::exception& e) {
-      problem(rel, fmt::format("unreadable ({})", e.what()));
-      table = CsvTable{};
+      l.problem = fmt::format("unreadable ({})", e.what());
+      *l.table = CsvTable{};
     }
   };
-  load(out.trajectory, "trajectory.csv", true, false);
-  load(out.dead_reckoning, "diagnostics/dead_reckoning.csv", true, false);
-  load(out.error_states, "diagnostics/error_states.csv", true, false);
-  load(out.roll, "diagnostics/roll.csv", true, false);
-  load(out.attitude_smoothing, "diagnostics/attitude_smoothing.csv", false, false);
-  // deviations.csv exists only when the survey names a reference: not a problem.
-  load(out.deviations, "diagnostics/deviations.csv", true, true);
+  std::vector<Load> loads = {
+      {&out.trajectory, "trajectory.csv", true, false, {}},
+      {&out.dead_reckoning, "diagnostics/dead_reckoning.csv", true, false, {}},
+      {&out.error_states, "diagnostics/error_states.csv", true, false, {}},
+      {&out.roll, "diagnostics/roll.csv", true, false, {}},
+      {&out.attitude_smoothing, "diagnostics/attitude_smoothing.csv", false, false, {}},
+      // deviations.csv exists only when the survey names a reference: not a problem.
+      {&out.deviations, "diagnostics/deviations.csv", true, true, {}},
+  };
+  // trajectory.csv, the longest, on a thread of its own (the others are read meanwhile).
+  auto trajectory = std::async(std::launch::async, [&] { load(loads[0]); });
+  for (std::size_t k = 1; k < loads.size(); ++k) load(loads[k]);
+  trajectory.get();
+  for (const Load& l : loads) {
+    if (!l.problem.empty()) problem(l.rel, l.problem);
+  }
 
   const fs::path targets_path = dir / "targets.csv";
   if (!fs::exists(targets_path, ec)) {
