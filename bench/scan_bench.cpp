@@ -10,7 +10,8 @@
 //   scan_bench cloud DIR [OUT]             times write_point_cloud on DIR/survey (the
 //                                          dead reckoning as trajectory, computed before
 //                                          the clock starts); prints one line of figures
-//   scan_bench extract DIR                 times extract_targets the same way
+//   scan_bench extract DIR                 times extract_targets the same way, reading the
+//                                          whole scan, then only near the targets
 //   scan_bench process DIR [html]          times pipeline::run_process (the whole chain,
 //                                          the lead's) on DIR/survey and prints its stages
 //
@@ -215,11 +216,18 @@ int time_cloud(const fs::path& dir, const fs::path& out) {
 
 int time_extract(const fs::path& dir) {
   const PreparedSurvey p = load(dir);
-  const auto t0 = std::chrono::steady_clock::now();
-  const scan::ExtractionResult r = scan::extract_targets(p.config, p.data, p.trajectory);
-  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  fmt::print("points {} seconds {:.3f} points_per_s {:.0f} found {} unmatched {} peak_rss_mb {:.0f}\n",
-             r.points_read, s, r.points_read / s, r.found.size(), r.unmatched.size(), peak_rss_mb());
+  // The whole scan, then only the spans near the targets (docs/pointcloud.md).
+  for (const bool windows : {false, true}) {
+    scan::ExtractionOptions options;
+    options.windows.enabled = windows;
+    const auto t0 = std::chrono::steady_clock::now();
+    const scan::ExtractionResult r = scan::extract_targets(p.config, p.data, p.trajectory, options);
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    fmt::print("{} points {} of {} windows {} seconds {:.3f} points_per_s {:.0f} found {} unmatched {} "
+               "peak_rss_mb {:.0f}\n",
+               windows ? "near-targets" : "whole-scan", r.points_read, r.scan_points, r.windows, s,
+               r.points_read / s, r.found.size(), r.unmatched.size(), peak_rss_mb());
+  }
   return 0;
 }
 

@@ -19,6 +19,7 @@ struct ProcessArgs {
   bool no_html = false;
   bool unrolled = false;
   bool unreferenced = false;
+  bool whole_scan = false;
   std::string format = "las";
   double tile_m = 50.0;
   int survey_number = 1;
@@ -79,6 +80,9 @@ void add_process_command(CLI::App& app, Context& ctx) {
   cmd->add_flag("--unreferenced", args->unreferenced,
                 "Accept fewer than 2 usable control targets: the output is then dead-reckoned from the first "
                 "pose, not tied to the grid (refused otherwise)");
+  cmd->add_flag("--extract-from-whole-scan", args->whole_scan,
+                "Target extraction reads the whole scan, not only the spans near the surveyed targets "
+                "(docs/pointcloud.md#reading-only-near-the-targets)");
   cmd->add_option("--survey-number", args->survey_number, "LAS point source id")
       ->check(CLI::Range(0, 65535))
       ->capture_default_str();
@@ -98,6 +102,7 @@ void add_process_command(CLI::App& app, Context& ctx) {
     o.write_cloud = !args->no_cloud;
     o.write_html = !args->no_html;
     o.unreferenced = args->unreferenced;
+    o.extract_from_whole_scan = args->whole_scan;
     o.survey_number = static_cast<std::uint16_t>(args->survey_number);
     const pipeline::ProcessSummary s = pipeline::run_process(o, ctx.fb());
     if (!ctx.quiet) print_summary(s);

@@ -149,7 +149,11 @@ TEST_F(Extraction, PointsInAnyOrderGiveTheSameTargets) {
     const ExtractionResult r = extract_targets(shuffled, data(), tunnel_->trajectory());
     expect_truth(r);
     EXPECT_EQ(r.bright_points, reference.bright_points);
-    EXPECT_EQ(r.points_read, reference.points_read);
+    // Every record decoded counts: the time-ordered pass up to the first step back in
+    // time, then the whole scan.
+    EXPECT_GT(r.points_read, reference.points_read);
+    EXPECT_LT(r.points_read, 2 * reference.points_read);
+    EXPECT_EQ(r.windows, 0);
     ASSERT_EQ(r.found.size(), reference.found.size());
     for (std::size_t k = 0; k < r.found.size(); ++k) {
       EXPECT_EQ(r.found[k].id, reference.found[k].id);

@@ -427,6 +427,52 @@ void LasReader::rewind() {
   m.read_count = 0;
 }
 
+std::uint64_t LasReader::entry_count() const {
+  const Impl& m = *impl_;
+  return m.laz_points ? m.laz_points->chunk_count() : m.info.point_count;
+}
+
+std::uint64_t LasReader::entry_point(std::uint64_t entry) const {
+  const Impl& m = *impl_;
+  return m.laz_points ? m.laz_points->chunk_first_point(static_cast<std::size_t>(entry)) : entry;
+}
+
+double LasReader::entry_gps_time(std::uint64_t entry) {
+  Impl& m = *impl_;
+  const unsigned f = m.info.point_format;
+  // R15 tables 8 to 17: the GPS time follows the 20 common bytes in formats 1, 3, 4
+  // and 5, and lies at byte 22 in formats 6 to 10.
+  const std::size_t time_at = f >= 6 ? 22 : 20;
+  if (!(f == 1 || f >= 3)) return std::numeric_limits<double>::quiet_NaN();
+  if (entry >= entry_count()) m.fail(fmt::format("entry {} of {} read", entry, entry_count()));
+  std::vector<std::uint8_t> record(m.info.point_record_length);
+  if (m.laz_points) {
+    m.laz_points->read_chunk_first_record(static_cast<std::size_t>(entry), record.data());
+  } else {
+    const std::uint64_t rl = m.info.point_record_length;
+    m.read_at(m.info.offset_to_point_data + entry * rl, record.data(), record.size(), "point record");
+    // Back to where the sequential read is.
+    if (std::fseek(m.fp, static_cast<long>(m.info.offset_to_point_data + m.read_count * rl), SEEK_SET) != 0) {
+      m.fail("cannot seek in the point data");
+    }
+  }
+  return get<double>(record.data() + time_at);
+}
+
+void LasReader::seek(std::uint64_t point_index) {
+  Impl& m = *impl_;
+  if (point_index > m.info.point_count) {
+    m.fail(fmt::format("seek to point {} of {}", point_index, m.info.point_count));
+  }
+  if (m.laz_points) {
+    m.laz_points->seek(point_index);
+  } else if (std::fseek(m.fp, static_cast<long>(m.info.offset_to_point_data + point_index * m.info.point_record_length),
+                        SEEK_SET) != 0) {
+    m.fail("cannot seek in the point data");
+  }
+  m.read_count = point_index;
+}
+
 std::size_t LasReader::read(std::vector<LasPoint>& out, std::size_t max_points) {
   Impl& m = *impl_;
   const LasHeaderInfo& info = m.info;

@@ -91,8 +91,22 @@ class LasReader {
   const std::filesystem::path& path() const;
   // Replaces `out` with up to `max_points` next points; returns how many (0 at the end).
   std::size_t read(std::vector<LasPoint>& out, std::size_t max_points = 1 << 20);
+  // Index of the next record read() returns (the count read since the last rewind or
+  // seek, from where that put it).
   std::uint64_t points_read() const;
   void rewind();
+
+  // Random access, for reading a time span of a time-ordered scan
+  // (io/scan_time_range.hpp). An entry is a record a read can start at without
+  // decoding what lies before it: every record of LAS, the first record of each chunk
+  // of LAZ.
+  std::uint64_t entry_count() const;
+  std::uint64_t entry_point(std::uint64_t entry) const;  // record index of the entry
+  // GPS time of the entry's record, read on its own: the read position is kept. NaN
+  // for a point format without GPS time (0 and 2).
+  double entry_gps_time(std::uint64_t entry);
+  // The next read() starts at record `point_index` (<= point_count); InputError beyond.
+  void seek(std::uint64_t point_index);
 
  private:
   struct Impl;

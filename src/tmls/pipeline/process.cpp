@@ -213,7 +213,9 @@ ProcessSummary run_process(const ProcessOptions& options, Feedback& outer_feedba
       dr_clock.done(static_cast<double>(coarse.size()));
 
       StageClock ex_clock(stages, "target extraction");
-      extraction = scan::extract_targets(config, data, coarse, feedback);
+      scan::ExtractionOptions extraction_options;
+      extraction_options.windows.enabled = !options.extract_from_whole_scan;
+      extraction = scan::extract_targets(config, data, coarse, extraction_options, feedback);
       observations = extraction.observations;
       ex_clock.done(static_cast<double>(extraction.points_read));
       feedback.info(fmt::format("targets: {} found in the scan and matched, {} bright clusters unmatched",

@@ -29,6 +29,9 @@ struct ProcessOptions {
   // each target and why), unless this is set: then the output is dead-reckoned from
   // the first pose and says so.
   bool unreferenced = false;
+  // Target extraction reads the whole scan rather than the spans near the targets
+  // (docs/pointcloud.md "Reading only near the targets"); the same targets either way.
+  bool extract_from_whole_scan = false;
   bool validate(std::string* error) const;
 };
 

@@ -86,7 +86,9 @@ json targets_json(const TargetTable& t, const nav::SolverResult& nav, const scan
             {"found", t.checks_found},
             {"total", t.checks_total}}},
           {"list", list},
-          {"unmatched_clusters", ex.unmatched.size()}};
+          {"unmatched_clusters", ex.unmatched.size()},
+          {"extraction",
+           {{"scan_points", ex.scan_points}, {"points_read", ex.points_read}, {"windows", ex.windows}}}};
 }
 
 

@@ -15,6 +15,27 @@ Vec3 HorizontalRigid::apply(const Vec3& p) const {
   return Vec3(c * p.x() - s * p.y(), s * p.x() + c * p.y(), p.z()) + translation;
 }
 
+HorizontalRigid fit_horizontal(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
+  Vec3 ma = Vec3::Zero(), mb = Vec3::Zero();
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    ma += a[k];
+    mb += b[k];
+  }
+  ma /= static_cast<double>(a.size());
+  mb /= static_cast<double>(b.size());
+  double sxx = 0, sxy = 0;  // sum of dot and cross of centred horizontal vectors
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    const Vec3 da = a[k] - ma, db = b[k] - mb;
+    sxx += da.x() * db.x() + da.y() * db.y();
+    sxy += da.x() * db.y() - da.y() * db.x();
+  }
+  HorizontalRigid t;
+  t.rotation_rad = std::atan2(sxy, sxx);
+  t.translation = Vec3::Zero();
+  t.translation = mb - t.apply(ma);
+  return t;
+}
+
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
@@ -63,28 +84,6 @@ class TargetGrid {
   double cell_;
   std::unordered_map<std::int64_t, std::vector<int>> cells_;
 };
-
-// Rigid transform taking a onto b (horizontal rotation + 3D shift), least squares.
-HorizontalRigid fit_horizontal(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
-  Vec3 ma = Vec3::Zero(), mb = Vec3::Zero();
-  for (std::size_t k = 0; k < a.size(); ++k) {
-    ma += a[k];
-    mb += b[k];
-  }
-  ma /= static_cast<double>(a.size());
-  mb /= static_cast<double>(b.size());
-  double sxx = 0, sxy = 0;  // sum of dot and cross of centred horizontal vectors
-  for (std::size_t k = 0; k < a.size(); ++k) {
-    const Vec3 da = a[k] - ma, db = b[k] - mb;
-    sxx += da.x() * db.x() + da.y() * db.y();
-    sxy += da.x() * db.y() - da.y() * db.x();
-  }
-  HorizontalRigid t;
-  t.rotation_rad = std::atan2(sxy, sxx);
-  t.translation = Vec3::Zero();
-  t.translation = mb - t.apply(ma);
-  return t;
-}
 
 double horizontal_distance(const Vec3& a, const Vec3& b) { return std::hypot(a.x() - b.x(), a.y() - b.y()); }
 

@@ -41,6 +41,11 @@ struct HorizontalRigid {
   Vec3 apply(const Vec3& p) const;
 };
 
+// The transform taking points a onto b (a rotation about Up and a 3D shift), least
+// squares (2D Kabsch on the centred horizontal parts, the mean height difference).
+// One pair: the shift alone.
+HorizontalRigid fit_horizontal(const std::vector<Vec3>& a, const std::vector<Vec3>& b);
+
 struct MatchResult {
   std::vector<int> target_of;     // per centre: index into targets, -1 = none
   std::vector<double> distance_m; // per centre: distance to its target after alignment (NaN: none)

@@ -11,24 +11,11 @@
 
 #include "tmls/core/error.hpp"
 #include "tmls/io/las.hpp"
+#include "tmls/io/scan_time_range.hpp"
 #include "tmls/io/scan_time_base.hpp"
 #include "tmls/scan/georeference.hpp"
 
 namespace tmls::scan {
-
-bool ExtractionOptions::validate(std::string* error) const {
-  auto fail = [&](const std::string& m) {
-    if (error) *error = m;
-    return false;
-  };
-  if (min_points < 6) return fail("target extraction: min_points must be at least 6");
-  if (min_profiles < 3) return fail("target extraction: min_profiles must be at least 3");
-  if (!(link_factor > 0.0)) return fail("target extraction: link_factor must be > 0");
-  if (!(close_gap_s > 0.0) || !(close_distance_m >= 0.0)) return fail("target extraction: bad closing rule");
-  if (chunk_points < 1024) return fail("target extraction: chunk_points must be at least 1024");
-  if (!(match.gate_m > 0.0)) return fail("target extraction: match gate must be > 0");
-  return true;
-}
 
 namespace {
 
@@ -113,6 +100,283 @@ ExtractedTarget fit_cluster(const Cluster& cluster, const Georeferencer& geo, do
 
 }  // namespace
 
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// The angle wraps by a full turn in formats 6-10 (-180 to 180 degrees); the legacy
+// formats' 8-bit angle (-90 to 90) by half a turn at most.
+double wrap_deg_of(const LasReader& reader) { return reader.header().point_format >= 6 ? 180.0 : 90.0; }
+
+// Clusters of bright points fed in time order (docs/pointcloud.md "Clusters"), closed
+// and fitted as the scan moves on.
+class ClusterSet {
+ public:
+  ClusterSet(const Georeferencer& geo, const ExtractionOptions& options, double diameter_m, ExtractionResult& result)
+      : geo_(geo),
+        options_(options),
+        diameter_m_(diameter_m),
+        link2_(options.link_factor * diameter_m * options.link_factor * diameter_m),
+        result_(result) {}
+
+  // A run of points read on its own (the scan from its start, or a time span of it):
+  // its first point begins no profile.
+  void begin_run() { previous_angle_ = kNaN; }
+
+  // The next point of a time-ordered run. SPEC 2: a profile begins where the scan
+  // angle wraps round; the clusters left behind close then. Returns whether it began one.
+  bool next_point(double t_scanner, double angle_deg, double wrap_deg) {
+    const bool wrap = std::fabs(angle_deg - previous_angle_) > wrap_deg;
+    previous_angle_ = angle_deg;
+    if (wrap) {
+      ++profile_;
+      close_stale(t_scanner);
+    }
+    return wrap;
+  }
+
+  // A bright point of the profile next_point last saw.
+  void take_bright(double t_scanner, const Vec3& p_scanner) {
+    ++result_.bright_points;
+    if (open_points_ >= options_.max_bright_points) {
+      capped_ = true;
+    } else {
+      add_bright(t_scanner, p_scanner, profile_);
+    }
+  }
+
+  // One bright point, in time order, into the clusters: connected components, linked
+  // through the last two profiles of each cluster.
+  void add_bright(double t_scanner, const Vec3& p_scanner, std::uint32_t profile) {
+    const Vec3 p_nav = geo_.to_nav(t_scanner, p_scanner, cursor_);
+    Cluster* home = nullptr;
+    for (Cluster& c : open_) {
+      // Newest first: the point just before is nearly always the link.
+      for (std::size_t k = c.points.size(); k > c.previous_begin && !home; --k) {
+        if ((c.points[k - 1].position_coarse - p_nav).squaredNorm() < link2_) home = &c;
+      }
+      if (home) break;
+    }
+    if (!home) {
+      open_.emplace_back();
+      home = &open_.back();
+    }
+    if (!home->points.empty() && home->points.back().profile != profile) {
+      home->previous_begin = home->latest_begin;
+      home->latest_begin = home->points.size();
+    }
+    home->points.push_back({t_scanner, p_nav, profile});
+    home->sum += p_nav;
+    home->last_time_s = t_scanner;
+    home->last_scanner_origin = geo_.pose_at(t_scanner, cursor_).origin_nav;
+    ++open_points_;
+  }
+
+  // Closes the clusters left behind at the start of a profile (at most once per profile).
+  void close_stale(double t_scanner) {
+    if (open_.empty()) return;
+    const ScannerPose now = geo_.pose_at(t_scanner, cursor_);
+    for (auto it = open_.begin(); it != open_.end();) {
+      if (t_scanner - it->last_time_s > options_.close_gap_s &&
+          (now.origin_nav - it->last_scanner_origin).norm() > options_.close_distance_m) {
+        it = close(it);
+      } else {
+        ++it;
+      }
+    }
+  }
+
+  void close_all() {
+    while (!open_.empty()) close(open_.begin());
+  }
+
+  bool none_open() const { return open_.empty(); }
+  bool capped() const { return capped_; }
+  std::vector<ExtractedTarget>& fitted() { return fitted_; }
+
+ private:
+  std::list<Cluster>::iterator close(std::list<Cluster>::iterator it) {
+    Cluster& c = *it;
+    std::uint32_t profiles = 0, last = std::numeric_limits<std::uint32_t>::max();
+    for (const BrightPoint& p : c.points) {
+      if (p.profile != last) ++profiles;
+      last = p.profile;
+    }
+    if (static_cast<int>(c.points.size()) < options_.min_points ||
+        static_cast<int>(profiles) < options_.min_profiles) {
+      ++result_.small_clusters;
+    } else {
+      fitted_.push_back(fit_cluster(c, geo_, diameter_m_));
+    }
+    open_points_ -= c.points.size();
+    return open_.erase(it);
+  }
+
+  const Georeferencer& geo_;
+  const ExtractionOptions& options_;
+  double diameter_m_;
+  double link2_;
+  ExtractionResult& result_;
+  std::list<Cluster> open_;
+  std::size_t open_points_ = 0;
+  std::vector<ExtractedTarget> fitted_;
+  bool capped_ = false;
+  Georeferencer::Cursor cursor_;
+  std::uint32_t profile_ = 0;
+  double previous_angle_ = kNaN;
+};
+
+// The scan's time span against the trajectory's, in scanner time.
+struct ScanTimes {
+  double inside_from = 0.0, inside_to = 0.0;  // the trajectory's span
+  double first = kInf, last = -kInf;
+  std::uint64_t inside = 0;
+  void see(double t) {
+    first = std::min(first, t);
+    last = std::max(last, t);
+    inside += (t >= inside_from && t <= inside_to) ? 1 : 0;
+  }
+};
+
+void sort_by_time(std::vector<ExtractedTarget>& fitted) {
+  std::sort(fitted.begin(), fitted.end(),
+            [](const ExtractedTarget& a, const ExtractedTarget& b) { return a.time_s < b.time_s; });
+}
+
+// The fitted centres (no `problem`) in time order matched to the survey's targets;
+// `which[m]` is the index into `fitted` of centre m.
+MatchResult match_fitted(const std::vector<ExtractedTarget>& fitted, const std::vector<Target>& targets,
+                         const MatchOptions& options, std::vector<std::size_t>* which) {
+  which->clear();
+  for (std::size_t k = 0; k < fitted.size(); ++k) {
+    if (fitted[k].problem.empty()) which->push_back(k);
+  }
+  std::stable_sort(which->begin(), which->end(),
+                   [&](std::size_t a, std::size_t b) { return fitted[a].time_s < fitted[b].time_s; });
+  std::vector<Vec3> centres;
+  std::vector<double> times;
+  for (std::size_t k : *which) {
+    centres.push_back(fitted[k].position_coarse_nav);
+    times.push_back(fitted[k].time_s);
+  }
+  return match_targets(centres, times, targets, options);
+}
+
+std::vector<MatchedTarget> matched_targets(const MatchResult& match, const std::vector<std::size_t>& which,
+                                           const std::vector<ExtractedTarget>& fitted) {
+  std::vector<MatchedTarget> out;
+  for (std::size_t m = 0; m < which.size(); ++m) {
+    if (match.target_of[m] >= 0) {
+      out.push_back({static_cast<std::size_t>(match.target_of[m]), fitted[which[m]].position_coarse_nav});
+    }
+  }
+  return out;
+}
+
+bool inside_any(const std::vector<TimeSpan>& spans, double t) {
+  return std::any_of(spans.begin(), spans.end(), [&](const TimeSpan& s) { return s.begin_s <= t && t <= s.end_s; });
+}
+
+// What reading only near the targets did.
+struct WindowedRead {
+  bool used = false;                 // false: nothing was kept, the scan is to be read in full
+  bool whole_scan = false;           // the lead-in reached the end: a full read, in time order
+  std::vector<TimeSpan> spans_read;  // the lead-in from the scan's start, then the windows
+  std::string why_not;               // when !used
+};
+
+// docs/pointcloud.md "Reading only near the targets": the scan from its start until
+// `lead_in_matches` targets are matched; then the windows planned from them
+// (target_windows.hpp), each as a run of its own. `set` holds the clusters.
+WindowedRead read_near_targets(ScanTimeRange& range, const SurveyConfig& config, const SurveyData& data,
+                               const Trajectory& coarse, const ExtractionOptions& options, ClusterSet& set,
+                               ScanTimes& times, ProgressScope& progress) {
+  WindowedRead out;
+  if (!range.ordered()) {
+    out.why_not = "not in time order (" + range.disorder() + ")";
+    return out;
+  }
+  const double min_intensity = config.targets.min_intensity;
+  const double wrap_deg = wrap_deg_of(range.reader(0));
+  std::vector<TimeSpan> windows;
+  std::size_t fitted_seen = 0;
+  double lead_in_end = kInf;
+  std::vector<std::size_t> which;
+  auto plan = [&]() {
+    fitted_seen = set.fitted().size();
+    const MatchResult match = match_fitted(set.fitted(), data.targets, options.match, &which);
+    if (match.matched < options.windows.lead_in_matches) return;
+    windows = plan_target_windows(coarse, config.calibration.scanner_time_offset_s, data.targets,
+                                  matched_targets(match, which, set.fitted()), match.seed, options.windows);
+  };
+  auto lead_in = [&](std::span<const LasPoint> points) {
+    for (const LasPoint& pt : points) {
+      const bool profile_start = set.next_point(pt.gps_time, pt.scan_angle_deg, wrap_deg);
+      if (windows.empty() && set.fitted().size() != fitted_seen) plan();
+      // The lead-in ends at a profile start with no cluster open, outside every window:
+      // the clusters so far are those of a full read.
+      if (!windows.empty() && profile_start && set.none_open() && !inside_any(windows, pt.gps_time)) {
+        lead_in_end = pt.gps_time;
+        return false;
+      }
+      times.see(pt.gps_time);
+      if (pt.intensity >= min_intensity) set.take_bright(pt.gps_time, Vec3(pt.x, pt.y, pt.z));
+    }
+    progress.update(range.points_read());
+    return true;
+  };
+  set.begin_run();
+  if (!range.read_span(-kInf, kInf, options.chunk_points, lead_in)) {
+    out.why_not = "not in time order (" + range.disorder() + ")";
+    return out;
+  }
+  out.used = true;
+  if (lead_in_end == kInf) {
+    out.whole_scan = true;
+    return out;
+  }
+  out.spans_read.push_back({-kInf, lead_in_end});
+  auto window = [&](std::span<const LasPoint> points) {
+    for (const LasPoint& pt : points) {
+      set.next_point(pt.gps_time, pt.scan_angle_deg, wrap_deg);
+      times.see(pt.gps_time);
+      if (pt.intensity >= min_intensity) set.take_bright(pt.gps_time, Vec3(pt.x, pt.y, pt.z));
+    }
+    progress.update(range.points_read());
+    return true;
+  };
+  for (const TimeSpan& w : windows) {
+    if (w.begin_s <= lead_in_end) continue;  // read by the lead-in (lead_in_end lies in no window)
+    set.begin_run();
+    if (!range.read_span(w.begin_s, w.end_s, options.chunk_points, window)) {
+      out.used = false;
+      out.why_not = "not in time order (" + range.disorder() + ")";
+      return out;
+    }
+    // A window ends a run: what is still open is cut by its end.
+    set.close_all();
+    out.spans_read.push_back(w);
+  }
+  return out;
+}
+
+}  // namespace
+
+bool ExtractionOptions::validate(std::string* error) const {
+  auto fail = [&](const std::string& m) {
+    if (error) *error = m;
+    return false;
+  };
+  if (min_points < 6) return fail("target extraction: min_points must be at least 6");
+  if (min_profiles < 3) return fail("target extraction: min_profiles must be at least 3");
+  if (!(link_factor > 0.0)) return fail("target extraction: link_factor must be > 0");
+  if (!(close_gap_s > 0.0) || !(close_distance_m >= 0.0)) return fail("target extraction: bad closing rule");
+  if (chunk_points < 1024) return fail("target extraction: chunk_points must be at least 1024");
+  if (!(match.gate_m > 0.0)) return fail("target extraction: match gate must be > 0");
+  return windows.validate(error);
+}
+
 ExtractionResult extract_targets(const SurveyConfig& config, const SurveyData& data, const Trajectory& coarse,
                                  Feedback& feedback) {
   return extract_targets(config, data, coarse, ExtractionOptions{}, feedback);
@@ -126,72 +390,11 @@ ExtractionResult extract_targets(const SurveyConfig& config, const SurveyData& d
   if (coarse.empty() || config.files.scan.empty()) return result;
   const Georeferencer geo(coarse, config.calibration, config.survey.start_chainage_m,
                           config.survey.chainage_direction);
-  const double diameter = config.targets.diameter_m;
   const double min_intensity = config.targets.min_intensity;
-  const double link_m = options.link_factor * diameter;
-  const double link2 = link_m * link_m;
-
-  std::vector<ExtractedTarget> fitted;
-  std::list<Cluster> open;
-  std::size_t open_points = 0;
-  bool capped = false;
-
-  auto close = [&](std::list<Cluster>::iterator it) {
-    Cluster& c = *it;
-    std::uint32_t profiles = 0, last = std::numeric_limits<std::uint32_t>::max();
-    for (const BrightPoint& p : c.points) {
-      if (p.profile != last) ++profiles;
-      last = p.profile;
-    }
-    if (static_cast<int>(c.points.size()) < options.min_points || static_cast<int>(profiles) < options.min_profiles) {
-      ++result.small_clusters;
-    } else {
-      fitted.push_back(fit_cluster(c, geo, diameter));
-    }
-    open_points -= c.points.size();
-    return open.erase(it);
-  };
-
-  // Closes the clusters left behind at the start of a profile (at most once per profile).
-  Georeferencer::Cursor cursor;
-  auto close_stale = [&](double t_scanner) {
-    if (open.empty()) return;
-    const ScannerPose now = geo.pose_at(t_scanner, cursor);
-    for (auto it = open.begin(); it != open.end();) {
-      if (t_scanner - it->last_time_s > options.close_gap_s &&
-          (now.origin_nav - it->last_scanner_origin).norm() > options.close_distance_m) {
-        it = close(it);
-      } else {
-        ++it;
-      }
-    }
-  };
-  // One bright point, in time order, into the clusters.
-  auto add_bright = [&](double t_scanner, const Vec3& p_scanner, std::uint32_t profile) {
-    const Vec3 p_nav = geo.to_nav(t_scanner, p_scanner, cursor);
-    // Connected components, linked through the last two profiles of each cluster.
-    Cluster* home = nullptr;
-    for (Cluster& c : open) {
-      // Newest first: the point just before is nearly always the link.
-      for (std::size_t k = c.points.size(); k > c.previous_begin && !home; --k) {
-        if ((c.points[k - 1].position_coarse - p_nav).squaredNorm() < link2) home = &c;
-      }
-      if (home) break;
-    }
-    if (!home) {
-      open.emplace_back();
-      home = &open.back();
-    }
-    if (!home->points.empty() && home->points.back().profile != profile) {
-      home->previous_begin = home->latest_begin;
-      home->latest_begin = home->points.size();
-    }
-    home->points.push_back({t_scanner, p_nav, profile});
-    home->sum += p_nav;
-    home->last_time_s = t_scanner;
-    home->last_scanner_origin = geo.pose_at(t_scanner, cursor).origin_nav;
-    ++open_points;
-  };
+  ScanTimes times;
+  times.inside_from = geo.start_time_scanner_s();
+  times.inside_to = geo.end_time_scanner_s();
+  auto set = std::make_unique<ClusterSet>(geo, options, config.targets.diameter_m, result);
 
   std::uint64_t total = 0;
   std::vector<std::unique_ptr<LasReader>> readers;
@@ -199,57 +402,112 @@ ExtractionResult extract_targets(const SurveyConfig& config, const SurveyData& d
     readers.push_back(std::make_unique<LasReader>(path));
     total += readers.back()->header().point_count;
   }
+  result.scan_points = total;
   ProgressScope progress(feedback, "target extraction", total);
-  // A scan in time order (the usual case) streams straight through. A scan that is
-  // not (a tile-wise export, files listed out of order) is read again from the start:
-  // the profile starts are found wherever two points follow each other closely in
-  // time in the file, the bright points are kept, and both are sorted by time
-  // (docs/formats.md#scan-files), so the clusters do not depend on the order.
-  std::vector<double> profile_starts;
-  struct Stored {
-    double time_s;
-    Vec3 p_scanner;
+
+  // Reading only near the targets, when the survey lists them and the scan is in
+  // time order; otherwise, or when that proves unsafe, the whole scan.
+  std::uint64_t windowed_points = 0;
+  WindowedRead windowed;
+  if (options.windows.enabled && !data.targets.empty()) {
+    ScanTimeRange range(config.files.scan);
+    windowed = read_near_targets(range, config, data, coarse, options, *set, times, progress);
+    windowed_points = range.points_read();
+    if (!windowed.used) {
+      feedback.info("target extraction: the scan is " + windowed.why_not + "; reading all of it");
+    }
+  }
+  auto start_again = [&]() {
+    result.bright_points = 0;
+    result.small_clusters = 0;
+    set = std::make_unique<ClusterSet>(geo, options, config.targets.diameter_m, result);
+    times = ScanTimes{times.inside_from, times.inside_to};
+    progress.update(0);
   };
-  std::vector<Stored> stored;
-  struct RunEnd {
-    double time_s;
-    double angle_deg;
-    double wrap_deg;
-    bool start;
-  };
-  std::vector<RunEnd> run_ends;
-  double previous_time_in_run = std::numeric_limits<double>::quiet_NaN(), last_angle = 0.0;
-  std::vector<LasPoint> chunk;
-  // The scan's time span against the trajectory's, in scanner time.
-  double scan_first = std::numeric_limits<double>::infinity(), scan_last = -scan_first;
-  const double inside_from = geo.start_time_scanner_s(), inside_to = geo.end_time_scanner_s();
-  std::uint64_t inside = 0;
-  // Returns false when `ordered` and a point goes back in time.
-  auto read_all = [&](bool ordered) {
-    std::uint32_t profile = 0;
-    double previous_angle = std::numeric_limits<double>::quiet_NaN();
-    double previous_time = -std::numeric_limits<double>::infinity();
-    for (auto& reader : readers) {
-      reader->rewind();
-      // The angle wraps by a full turn in formats 6-10 (-180 to 180 degrees); the
-      // legacy formats' 8-bit angle (-90 to 90) by half a turn at most.
-      const double wrap_deg = reader->header().point_format >= 6 ? 180.0 : 90.0;
-      while (reader->read(chunk, options.chunk_points) > 0) {
-        for (const LasPoint& pt : chunk) {
-          const double angle = pt.scan_angle_deg;
-          const double dt = pt.gps_time - previous_time;
-          scan_first = std::min(scan_first, pt.gps_time);
-          scan_last = std::max(scan_last, pt.gps_time);
-          inside += (pt.gps_time >= inside_from && pt.gps_time <= inside_to) ? 1 : 0;
-          if (ordered && dt < 0.0) return false;
-          // SPEC 2: a profile begins where the scan angle wraps round.
-          const bool wrap = std::fabs(angle - previous_angle) > wrap_deg;
-          previous_angle = angle;
-          previous_time = pt.gps_time;
-          if (ordered && wrap) {
-            ++profile;
-            close_stale(pt.gps_time);
-          } else if (!ordered) {
+
+  std::vector<ExtractedTarget> fitted;
+  MatchResult match;
+  std::vector<std::size_t> which;
+  bool done = false;
+  if (windowed.used) {
+    set->close_all();
+    fitted = std::move(set->fitted());
+    sort_by_time(fitted);
+    match = match_fitted(fitted, data.targets, options.match, &which);
+    result.points_read = windowed_points;
+    done = true;
+    if (!windowed.whole_scan) {
+      result.windows = static_cast<int>(windowed.spans_read.size()) - 1;
+      // Every target must lie well inside what was read by the final alignment too
+      // (half the windows' lengths around its place predicted from the targets matched
+      // now): else a window may have missed it, and the scan is read in full.
+      TargetWindowOptions check = options.windows;
+      check.half_length_m *= 0.5;
+      check.growth_per_m *= 0.5;
+      const std::vector<MatchedTarget> matched = matched_targets(match, which, fitted);
+      const std::vector<TimeSpan> needed =
+          matched.empty() ? std::vector<TimeSpan>{}
+                          : plan_target_windows(coarse, config.calibration.scanner_time_offset_s, data.targets,
+                                                matched, match.seed, check);
+      if (matched.empty() || !spans_cover(windowed.spans_read, needed)) {
+        feedback.info("target extraction: the targets matched place some target outside the spans read near them; "
+                      "reading the whole scan");
+        done = false;
+        result.windows = 0;
+        fitted.clear();
+        start_again();
+      }
+    }
+  } else if (windowed_points > 0) {
+    start_again();
+  }
+
+  if (!done) {
+    // A scan in time order (the usual case) streams straight through. A scan that is
+    // not (a tile-wise export, files listed out of order) is read again from the start:
+    // the profile starts are found wherever two points follow each other closely in
+    // time in the file, the bright points are kept, and both are sorted by time
+    // (docs/formats.md#scan-files), so the clusters do not depend on the order.
+    std::vector<double> profile_starts;
+    struct Stored {
+      double time_s;
+      Vec3 p_scanner;
+    };
+    std::vector<Stored> stored;
+    struct RunEnd {
+      double time_s;
+      double angle_deg;
+      double wrap_deg;
+      bool start;
+    };
+    std::vector<RunEnd> run_ends;
+    double previous_time_in_run = kNaN, last_angle = 0.0;
+    std::vector<LasPoint> chunk;
+    bool stored_capped = false;
+    // Returns false when `ordered` and a point goes back in time.
+    auto read_all = [&](bool ordered) {
+      double previous_time = -kInf;
+      set->begin_run();
+      double previous_angle = kNaN;  // for the unordered pass's profile starts
+      for (auto& reader : readers) {
+        reader->rewind();
+        const double wrap_deg = wrap_deg_of(*reader);
+        while (reader->read(chunk, options.chunk_points) > 0) {
+          result.points_read += chunk.size();  // decoded, whether used or not
+          for (const LasPoint& pt : chunk) {
+            const double angle = pt.scan_angle_deg;
+            const double dt = pt.gps_time - previous_time;
+            times.see(pt.gps_time);
+            if (ordered && dt < 0.0) return false;
+            previous_time = pt.gps_time;
+            if (ordered) {
+              set->next_point(pt.gps_time, angle, wrap_deg);
+              if (pt.intensity >= min_intensity) set->take_bright(pt.gps_time, Vec3(pt.x, pt.y, pt.z));
+              continue;
+            }
+            // SPEC 2: a profile begins where the scan angle wraps round.
+            const bool wrap = std::fabs(angle - previous_angle) > wrap_deg;
+            previous_angle = angle;
             if (!(dt >= 0.0 && dt < kProfileGapS)) {
               // A jump: the previous run ends, a new one starts (the wrap between
               // them, if any, is decided once the runs are sorted by time).
@@ -264,61 +522,65 @@ ExtractionResult extract_targets(const SurveyConfig& config, const SurveyData& d
             }
             previous_time_in_run = pt.gps_time;
             last_angle = angle;
+            if (pt.intensity < min_intensity) continue;
+            ++result.bright_points;
+            if (stored.size() >= options.max_bright_points) {
+              stored_capped = true;
+            } else {
+              stored.push_back({pt.gps_time, Vec3(pt.x, pt.y, pt.z)});
+            }
           }
-          if (pt.intensity < min_intensity) continue;
-          ++result.bright_points;
-          const std::size_t held = ordered ? open_points : stored.size();
-          if (held >= options.max_bright_points) {
-            capped = true;
-          } else if (ordered) {
-            add_bright(pt.gps_time, Vec3(pt.x, pt.y, pt.z), profile);
-          } else {
-            stored.push_back({pt.gps_time, Vec3(pt.x, pt.y, pt.z)});
-          }
+          progress.update(windowed_points + result.points_read);
         }
-        result.points_read += chunk.size();
-        progress.update(result.points_read);
+      }
+      return true;
+    };
+    result.points_read = 0;
+    if (!read_all(true)) {
+      feedback.info("target extraction: the scan is not in time order; reading it again to sort its bright points");
+      windowed_points += result.points_read;
+      start_again();
+      result.points_read = 0;
+      read_all(false);
+      std::stable_sort(stored.begin(), stored.end(),
+                       [](const Stored& a, const Stored& b) { return a.time_s < b.time_s; });
+      if (std::isfinite(previous_time_in_run)) run_ends.push_back({previous_time_in_run, last_angle, 180.0, false});
+      // A run that starts where another one ended, with the angle wrapped between the
+      // two, starts a profile (a tile-wise export splits between profiles).
+      std::stable_sort(run_ends.begin(), run_ends.end(),
+                       [](const RunEnd& a, const RunEnd& b) { return a.time_s < b.time_s; });
+      for (std::size_t k = 1; k < run_ends.size(); ++k) {
+        const RunEnd& before = run_ends[k - 1];
+        const RunEnd& now = run_ends[k];
+        if (now.start && !before.start && now.time_s - before.time_s < kProfileGapS &&
+            std::fabs(now.angle_deg - before.angle_deg) > std::min(now.wrap_deg, before.wrap_deg)) {
+          profile_starts.push_back(now.time_s);
+        }
+      }
+      std::sort(profile_starts.begin(), profile_starts.end());
+      std::uint32_t last_profile = 0;
+      for (const Stored& b : stored) {
+        const auto profile = static_cast<std::uint32_t>(
+            std::upper_bound(profile_starts.begin(), profile_starts.end(), b.time_s) - profile_starts.begin());
+        if (profile != last_profile) set->close_stale(b.time_s);
+        last_profile = profile;
+        set->add_bright(b.time_s, b.p_scanner, profile);
       }
     }
-    return true;
-  };
-  if (!read_all(true)) {
-    feedback.info("target extraction: the scan is not in time order; reading it again to sort its bright points");
-    open.clear();
-    fitted.clear();
-    open_points = 0;
-    capped = false;
-    result.points_read = result.bright_points = 0;
-    result.small_clusters = 0;
-    progress.update(0);
-    read_all(false);
-    std::stable_sort(stored.begin(), stored.end(),
-                     [](const Stored& a, const Stored& b) { return a.time_s < b.time_s; });
-    if (std::isfinite(previous_time_in_run)) run_ends.push_back({previous_time_in_run, last_angle, 180.0, false});
-    // A run that starts where another one ended, with the angle wrapped between the
-    // two, starts a profile (a tile-wise export splits between profiles).
-    std::stable_sort(run_ends.begin(), run_ends.end(),
-                     [](const RunEnd& a, const RunEnd& b) { return a.time_s < b.time_s; });
-    for (std::size_t k = 1; k < run_ends.size(); ++k) {
-      const RunEnd& before = run_ends[k - 1];
-      const RunEnd& now = run_ends[k];
-      if (now.start && !before.start && now.time_s - before.time_s < kProfileGapS &&
-          std::fabs(now.angle_deg - before.angle_deg) > std::min(now.wrap_deg, before.wrap_deg)) {
-        profile_starts.push_back(now.time_s);
-      }
+    set->close_all();
+    fitted = std::move(set->fitted());
+    if (stored_capped) {
+      feedback.warn(fmt::format("target extraction: more than {} bright points at once; the rest were ignored "
+                                "(is [targets] min_intensity = {} too low?)",
+                                options.max_bright_points, min_intensity));
     }
-    std::sort(profile_starts.begin(), profile_starts.end());
-    std::uint32_t last_profile = 0;
-    for (const Stored& b : stored) {
-      const auto profile = static_cast<std::uint32_t>(
-          std::upper_bound(profile_starts.begin(), profile_starts.end(), b.time_s) - profile_starts.begin());
-      if (profile != last_profile) close_stale(b.time_s);
-      last_profile = profile;
-      add_bright(b.time_s, b.p_scanner, profile);
-    }
+    // Everything read counts, the attempts before included.
+    result.points_read += windowed_points;
+    sort_by_time(fitted);
+    match = match_fitted(fitted, data.targets, options.match, &which);
   }
-  while (!open.empty()) close(open.begin());
-  if (result.points_read > 0 && inside == 0) {
+
+  if (times.first <= times.last && times.inside == 0 && (windowed.whole_scan || !done)) {
     // No scan time falls in the trajectory: not a run with no targets, but the
     // time bases apart (docs/formats.md#scan-files).
     const double offset = config.calibration.scanner_time_offset_s;
@@ -327,30 +589,18 @@ ExtractionResult extract_targets(const SurveyConfig& config, const SurveyData& d
     throw InputError(config.files.scan.front().string(), 0, "",
                      fmt::format("the scan's times [{:.3f}, {:.3f}] s (scanner time; + scanner_time_offset_s {} s = "
                                  "[{:.3f}, {:.3f}] s) do not overlap the INS's [{:.3f}, {:.3f}] s; {}",
-                                 scan_first, scan_last, offset, scan_first + offset, scan_last + offset, ins_first,
+                                 times.first, times.last, offset, times.first + offset, times.last + offset, ins_first,
                                  ins_last,
-                                 scan_time_mismatch_cause(scan_first, scan_last, ins_first, ins_last, offset,
+                                 scan_time_mismatch_cause(times.first, times.last, ins_first, ins_last, offset,
                                                           readers.front()->header().adjusted_standard_gps_time())));
   }
-  if (capped) {
+  if (set->capped()) {
     feedback.warn(fmt::format("target extraction: more than {} bright points at once; the rest were ignored "
                               "(is [targets] min_intensity = {} too low?)",
                               options.max_bright_points, min_intensity));
   }
 
   // Matching to targets.csv ids (target_matching.hpp), fitted clusters only.
-  std::sort(fitted.begin(), fitted.end(),
-            [](const ExtractedTarget& a, const ExtractedTarget& b) { return a.time_s < b.time_s; });
-  std::vector<Vec3> centres;
-  std::vector<double> times;
-  std::vector<std::size_t> which;
-  for (std::size_t k = 0; k < fitted.size(); ++k) {
-    if (!fitted[k].problem.empty()) continue;
-    centres.push_back(fitted[k].position_coarse_nav);
-    times.push_back(fitted[k].time_s);
-    which.push_back(k);
-  }
-  const MatchResult match = match_targets(centres, times, data.targets, options.match);
   result.coarse_to_control = match.seed;
   for (std::size_t m = 0; m < which.size(); ++m) {
     if (match.target_of[m] < 0) continue;
@@ -366,10 +616,16 @@ ExtractionResult extract_targets(const SurveyConfig& config, const SurveyData& d
       result.found.push_back(std::move(t));
     }
   }
+  if (result.windows > 0) {
+    feedback.info(fmt::format("target extraction: read {} of {} scan points, in {} windows near the targets after "
+                              "the scan's first {:.1f} s",
+                              result.points_read, result.scan_points, result.windows,
+                              windowed.spans_read.front().end_s - times.first));
+  }
   feedback.info(fmt::format("target extraction: {} bright points, {} clusters fitted, {} matched to targets.csv, "
                             "{} unmatched, {} too small (noise)",
-                            result.bright_points, fitted.size(), result.found.size(), result.unmatched.size(),
-                            result.small_clusters));
+                            result.bright_points, result.found.size() + result.unmatched.size(), result.found.size(),
+                            result.unmatched.size(), result.small_clusters));
   return result;
 }
 

@@ -20,6 +20,7 @@
 #include "tmls/core/trajectory.hpp"
 #include "tmls/io/survey.hpp"
 #include "tmls/scan/target_matching.hpp"
+#include "tmls/scan/target_windows.hpp"
 
 namespace tmls::scan {
 
@@ -42,7 +43,9 @@ struct ExtractionResult {
   std::vector<ExtractedTarget> found;           // matched, with fit details
   std::vector<ExtractedTarget> unmatched;       // bright clusters that match no target
   // Beyond the lead's contract:
-  std::uint64_t points_read = 0;
+  std::uint64_t points_read = 0;                // records decoded, every attempt included
+  std::uint64_t scan_points = 0;                // records in the scan files
+  int windows = 0;                              // spans read near the targets after the lead-in; 0 = whole scan
   std::uint64_t bright_points = 0;
   int small_clusters = 0;                       // fewer than min_points / min_profiles: dropped as noise
   HorizontalRigid coarse_to_control;            // the alignment the matching started from
@@ -58,6 +61,8 @@ struct ExtractionOptions {
   std::size_t max_bright_points = 4'000'000;  // memory bound of open clusters (~40 B each)
   std::size_t chunk_points = std::size_t{1} << 18;
   MatchOptions match;
+  // Reading only near the targets (docs/pointcloud.md "Reading only near the targets").
+  TargetWindowOptions windows;
   bool validate(std::string* error) const;
 };
 

@@ -3,6 +3,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <stdexcept>
@@ -116,6 +117,30 @@ void LazPointReader::read_bytes(std::uint64_t at, void* out, std::size_t n, cons
 void LazPointReader::rewind() {
   chunk_ = 0;
   left_in_chunk_ = 0;
+}
+
+void LazPointReader::seek(std::uint64_t point_index) {
+  if (point_index > data_.point_count) fail(fmt::format("seek to point {} of {}", point_index, data_.point_count));
+  rewind();
+  if (point_index == data_.point_count) {
+    chunk_ = chunks_.size();
+    return;
+  }
+  // The chunk holding the record: the last one that starts at or before it.
+  const auto after = std::upper_bound(chunk_first_point_.begin(), chunk_first_point_.end(), point_index);
+  const auto k = static_cast<std::size_t>(after - chunk_first_point_.begin()) - 1;
+  open_chunk(k);
+  chunk_ = k + 1;
+  std::uint64_t skip = point_index - chunk_first_point_[k];
+  std::vector<std::uint8_t> dropped(data_.record_length);
+  for (; skip > 0; --skip) read(dropped.data(), 1);
+}
+
+void LazPointReader::read_chunk_first_record(std::size_t k, std::uint8_t* out) {
+  if (k >= chunks_.size() || chunks_[k].point_count == 0 || chunks_[k].byte_count < data_.record_length) {
+    fail(fmt::format("LAZ chunk {} of {} has no first record to read", k + 1, chunks_.size()));
+  }
+  read_bytes(chunk_offsets_[k], out, data_.record_length, "first record of a LAZ chunk");
 }
 
 void LazPointReader::open_chunk(std::size_t k) {

@@ -35,7 +35,14 @@ class LazPointReader {
   // The next `n` records (n <= points left) into `out`, back to back.
   void read(std::uint8_t* out, std::size_t n);
   void rewind();
+  // The next read() starts at record `point_index` (<= the point count): its chunk is
+  // opened and the records before it in the chunk decoded and dropped.
+  void seek(std::uint64_t point_index);
   std::size_t chunk_count() const { return chunks_.size(); }
+  std::uint64_t chunk_first_point(std::size_t k) const { return chunk_first_point_[k]; }
+  // The first record of chunk k, which every chunk holds raw (layered and point-wise
+  // compressors alike), read without decoding the chunk; the read position is kept.
+  void read_chunk_first_record(std::size_t k, std::uint8_t* out);
 
  private:
   [[noreturn]] void fail(const std::string& what) const;

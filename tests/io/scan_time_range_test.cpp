@@ -1,0 +1,189 @@
+// LasReader::seek / entries and ScanTimeRange (io/scan_time_range.hpp): a span read
+// from LAS and LAZ gives exactly the records a full read has in that span; a scan out
+// of time order is seen as such.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "io_test_util.hpp"
+#include "tmls/core/error.hpp"
+#include "tmls/io/las.hpp"
+#include "tmls/io/scan_time_range.hpp"
+
+namespace tmls {
+namespace {
+
+namespace fs = std::filesystem;
+
+// Time rising with runs of equal times (several returns of one pulse), three and a
+// bit LAZ chunks of 50000.
+std::vector<LasPoint> timed_points(std::size_t n, double t0) {
+  std::vector<LasPoint> points(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    LasPoint& p = points[i];
+    p.gps_time = t0 + 1e-4 * static_cast<double>(i / 3);
+    p.x = 0.001 * static_cast<double>(i % 977);
+    p.y = -0.002 * static_cast<double>(i % 613);
+    p.z = 0.003 * static_cast<double>(i % 101);
+    p.intensity = static_cast<std::uint16_t>(i % 65521);
+    p.scan_angle_deg = static_cast<float>(std::remainder(0.36 * static_cast<double>(i), 360.0));
+  }
+  return points;
+}
+
+fs::path write_scan(const fs::path& path, const std::vector<LasPoint>& points, bool laz) {
+  LasWriterOptions o;
+  o.offset_given = true;
+  o.laz = laz;
+  LasWriter writer(path, o);
+  writer.write(points);
+  writer.close();
+  return path;
+}
+
+std::vector<LasPoint> read_all(const fs::path& path) {
+  LasReader reader(path);
+  std::vector<LasPoint> all, chunk;
+  while (reader.read(chunk, 7000) > 0) all.insert(all.end(), chunk.begin(), chunk.end());
+  return all;
+}
+
+void expect_same(const std::vector<LasPoint>& a, const std::vector<LasPoint>& b) {
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    ASSERT_EQ(a[i].gps_time, b[i].gps_time) << i;
+    ASSERT_EQ(a[i].x, b[i].x) << i;
+    ASSERT_EQ(a[i].y, b[i].y) << i;
+    ASSERT_EQ(a[i].z, b[i].z) << i;
+    ASSERT_EQ(a[i].intensity, b[i].intensity) << i;
+    ASSERT_EQ(a[i].scan_angle_deg, b[i].scan_angle_deg) << i;
+  }
+}
+
+std::vector<LasPoint> in_span(const std::vector<LasPoint>& all, double t0, double t1) {
+  std::vector<LasPoint> out;
+  std::copy_if(all.begin(), all.end(), std::back_inserter(out),
+               [&](const LasPoint& p) { return p.gps_time >= t0 && p.gps_time <= t1; });
+  return out;
+}
+
+std::vector<LasPoint> read_span(ScanTimeRange& range, double t0, double t1, std::size_t chunk = 4096) {
+  std::vector<LasPoint> got;
+  EXPECT_TRUE(range.read_span(t0, t1, chunk, [&](std::span<const LasPoint> pts) {
+    got.insert(got.end(), pts.begin(), pts.end());
+    return true;
+  }));
+  return got;
+}
+
+class ScanTimeRangeTest : public ::testing::TestWithParam<bool> {};
+
+TEST_P(ScanTimeRangeTest, SeekReadsWhatAFullReadHasFromThere) {
+  test::ScratchDir dir;
+  const bool laz = GetParam();
+  const auto points = timed_points(160'003, 100.0);
+  const fs::path path = write_scan(dir / (laz ? "scan.laz" : "scan.las"), points, laz);
+  const auto all = read_all(path);
+  LasReader reader(path);
+  EXPECT_EQ(reader.entry_count(), laz ? 4u : points.size());
+  const std::uint64_t stride = std::max<std::uint64_t>(1, reader.entry_count() / 1000);
+  for (std::uint64_t k = 0; k < reader.entry_count(); k += stride) {
+    EXPECT_EQ(reader.entry_gps_time(k), all[reader.entry_point(k)].gps_time) << k;
+  }
+  EXPECT_EQ(reader.entry_gps_time(reader.entry_count() - 1), all[reader.entry_point(reader.entry_count() - 1)].gps_time);
+  // Chunk starts, mid-chunk, the last record, the end; and back again.
+  for (std::uint64_t at : {std::uint64_t{0}, std::uint64_t{49'999}, std::uint64_t{50'000}, std::uint64_t{123'457},
+                           std::uint64_t{160'002}, std::uint64_t{160'003}, std::uint64_t{17}}) {
+    reader.seek(at);
+    EXPECT_EQ(reader.points_read(), at);
+    std::vector<LasPoint> got, chunk;
+    while (got.size() < 60'000 && reader.read(chunk, 9'000) > 0) got.insert(got.end(), chunk.begin(), chunk.end());
+    const std::size_t n = std::min<std::size_t>(60'000, all.size() - at);
+    got.resize(std::min(got.size(), n));
+    expect_same(got, std::vector<LasPoint>(all.begin() + static_cast<std::ptrdiff_t>(at),
+                                           all.begin() + static_cast<std::ptrdiff_t>(at + n)));
+  }
+  // An entry's time read between reads leaves the sequential read where it was.
+  reader.seek(1000);
+  std::vector<LasPoint> one;
+  reader.read(one, 1);
+  reader.entry_gps_time(reader.entry_count() - 1);
+  reader.read(one, 1);
+  EXPECT_EQ(one.front().gps_time, all[1001].gps_time);
+  EXPECT_THROW(reader.seek(points.size() + 1), InputError);
+}
+
+TEST_P(ScanTimeRangeTest, SpanHoldsExactlyTheRecordsOfAFullReadInIt) {
+  test::ScratchDir dir;
+  const bool laz = GetParam();
+  const auto points = timed_points(160'003, 100.0);
+  const fs::path path = write_scan(dir / (laz ? "scan.laz" : "scan.las"), points, laz);
+  const auto all = read_all(path);
+  ScanTimeRange range({path});
+  ASSERT_TRUE(range.ordered()) << range.disorder();
+  EXPECT_EQ(range.point_count(), points.size());
+  const double inf = std::numeric_limits<double>::infinity();
+  // Boundaries on a record's time (a run of equal times), between times, across
+  // chunks, before the first and after the last record.
+  const std::vector<std::pair<double, double>> spans = {
+      {all[60'000].gps_time, all[90'001].gps_time}, {101.00005, 102.5}, {-inf, 100.2}, {104.9, inf},
+      {99.0, 99.5},                                 {200.0, 300.0},     {-inf, inf},   {all[3].gps_time, all[3].gps_time}};
+  for (const auto& [t0, t1] : spans) {
+    const std::uint64_t before = range.points_read();
+    const auto got = read_span(range, t0, t1);
+    expect_same(got, in_span(all, t0, t1));
+    // The cost: the span, plus what its LAZ chunk holds before it and a chunk's worth
+    // of reading past its end at most.
+    EXPECT_LE(range.points_read() - before, got.size() + (laz ? 50'000 : 1) + 4096) << t0;
+  }
+  EXPECT_TRUE(range.ordered());
+}
+
+TEST_P(ScanTimeRangeTest, FilesOneAfterTheOtherReadAsOne) {
+  test::ScratchDir dir;
+  const bool laz = GetParam();
+  const auto a = timed_points(70'000, 100.0), b = timed_points(65'000, 103.0);
+  const fs::path pa = write_scan(dir / (laz ? "a.laz" : "a.las"), a, laz);
+  const fs::path pb = write_scan(dir / (laz ? "b.laz" : "b.las"), b, laz);
+  auto all = read_all(pa);
+  const auto second = read_all(pb);
+  all.insert(all.end(), second.begin(), second.end());
+  ScanTimeRange range({pa, pb});
+  ASSERT_TRUE(range.ordered()) << range.disorder();
+  for (const auto& [t0, t1] : std::vector<std::pair<double, double>>{{101.5, 104.0}, {103.0, 103.5}, {102.0, 102.9}}) {
+    expect_same(read_span(range, t0, t1), in_span(all, t0, t1));
+  }
+  // Listed the other way round: the second file starts before the first ends.
+  ScanTimeRange swapped({pb, pa});
+  EXPECT_FALSE(swapped.ordered());
+  EXPECT_FALSE(swapped.read_span(101.0, 102.0, 4096, [](std::span<const LasPoint>) { return true; }));
+}
+
+TEST_P(ScanTimeRangeTest, DisorderIsSeen) {
+  test::ScratchDir dir;
+  const bool laz = GetParam();
+  // Tile-wise: the second half of the survey's time written first.
+  auto points = timed_points(160'000, 100.0);
+  std::rotate(points.begin(), points.begin() + 80'000, points.end());
+  const fs::path tiled = write_scan(dir / (laz ? "tiled.laz" : "tiled.las"), points, laz);
+  EXPECT_FALSE(ScanTimeRange({tiled}).ordered());
+
+  // One stretch out of order inside a file: the samples may step over it, a span read
+  // across it may not.
+  points = timed_points(160'000, 100.0);
+  std::reverse(points.begin() + 100'010, points.begin() + 100'050);
+  const fs::path local = write_scan(dir / (laz ? "local.laz" : "local.las"), points, laz);
+  ScanTimeRange range({local}, 16);
+  const double t = points[100'000].gps_time;
+  EXPECT_FALSE(range.read_span(t, t + 0.01, 4096, [](std::span<const LasPoint>) { return true; }));
+  EXPECT_FALSE(range.ordered());
+  EXPECT_FALSE(range.disorder().empty());
+}
+
+INSTANTIATE_TEST_SUITE_P(LasAndLaz, ScanTimeRangeTest, ::testing::Values(false, true),
+                         [](const ::testing::TestParamInfo<bool>& p) { return p.param ? "Laz" : "Las"; });
+
+}  // namespace
+}  // namespace tmls

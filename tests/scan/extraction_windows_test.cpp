@@ -1,0 +1,220 @@
+// Target extraction reading only near the targets (docs/pointcloud.md "Reading only
+// near the targets"), on a 40 m synthetic tunnel: the same result as the whole scan
+// from a fraction of its points; out of time order, the whole scan and still the
+// targets; the window planning itself on a straight track.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "synthetic_tunnel.hpp"
+#include "tmls/core/angles.hpp"
+#include "tmls/io/las.hpp"
+#include "tmls/scan/target_windows.hpp"
+#include "tmls/scan/targets.hpp"
+
+namespace tmls::scan {
+namespace {
+
+using testing::SyntheticTunnel;
+
+// Three targets close to the start (the lead-in ends after them), three far apart.
+SyntheticTunnel long_tunnel(bool with_sign) {
+  SyntheticTunnel t;
+  t.length_m = 40.0;
+  t.points_per_profile = 1500;
+  t.discs = {{"T1", 1.5, deg_to_rad(-75.0), 0.15}, {"T2", 2.5, deg_to_rad(70.0), 0.15},
+             {"T3", 4.0, deg_to_rad(-100.0), 0.15}, {"T4", 16.0, deg_to_rad(80.0), 0.15},
+             {"T5", 27.0, deg_to_rad(-80.0), 0.15}, {"T6", 36.0, deg_to_rad(75.0), 0.15}};
+  // A reflective sign between the targets: bright, in no target's window.
+  if (with_sign) t.discs.push_back({"SIGN", 10.0, deg_to_rad(95.0), 0.45});
+  return t;
+}
+
+// Dead reckoning from (0, 0, 0), turned by 20 degrees: the windows need the alignment.
+Trajectory coarse_of(const SyntheticTunnel& t) {
+  Trajectory out = t.trajectory();
+  const double turn = deg_to_rad(20.0);
+  const Mat3 R = rot_z(-turn);
+  const Vec3 p0 = out.position_nav[0];
+  for (std::size_t k = 0; k < out.size(); ++k) {
+    out.position_nav[k] = R * (out.position_nav[k] - p0);
+    out.attitude[k].heading = wrap_two_pi(out.attitude[k].heading + turn);
+  }
+  return out;
+}
+
+class ExtractionWindows : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new std::filesystem::path(testing::test_dir("extraction-windows"));
+    plain_ = new SyntheticTunnel(long_tunnel(false));
+    signed_ = new SyntheticTunnel(long_tunnel(true));
+    plain_->write_scan(*dir_ / "scan.las");
+    signed_->write_scan(*dir_ / "sign.las");
+  }
+  static void TearDownTestSuite() {
+    std::filesystem::remove_all(*dir_);
+    delete dir_;
+    delete plain_;
+    delete signed_;
+  }
+  static SurveyData data(const SyntheticTunnel& t) {
+    SurveyData d;
+    for (const Target& target : t.targets()) {
+      if (target.id != "SIGN") d.targets.push_back(target);
+    }
+    d.targets[3].role = TargetRole::Check;
+    return d;
+  }
+  static ExtractionResult extract(const SyntheticTunnel& t, const std::filesystem::path& scan, bool windows) {
+    ExtractionOptions options;
+    options.windows.enabled = windows;
+    return extract_targets(t.config(scan), data(t), coarse_of(t), options);
+  }
+  static std::filesystem::path* dir_;
+  static SyntheticTunnel* plain_;
+  static SyntheticTunnel* signed_;
+};
+std::filesystem::path* ExtractionWindows::dir_ = nullptr;
+SyntheticTunnel* ExtractionWindows::plain_ = nullptr;
+SyntheticTunnel* ExtractionWindows::signed_ = nullptr;
+
+void expect_same_targets(const ExtractionResult& a, const ExtractionResult& b) {
+  ASSERT_EQ(a.found.size(), b.found.size());
+  ASSERT_EQ(a.observations.size(), b.observations.size());
+  for (std::size_t k = 0; k < a.found.size(); ++k) {
+    SCOPED_TRACE(a.found[k].id);
+    EXPECT_EQ(a.found[k].id, b.found[k].id);
+    EXPECT_EQ(a.found[k].points, b.found[k].points);
+    EXPECT_EQ(a.found[k].profiles, b.found[k].profiles);
+    // Bit for bit: the same points in the same order give the same fit.
+    EXPECT_EQ(a.found[k].time_s, b.found[k].time_s);
+    EXPECT_EQ(a.found[k].position_scanner, b.found[k].position_scanner);
+    EXPECT_EQ(a.found[k].fit_residual_m, b.found[k].fit_residual_m);
+    EXPECT_EQ(a.found[k].match_distance_m, b.found[k].match_distance_m);
+    EXPECT_EQ(a.observations[k].id, b.observations[k].id);
+    EXPECT_EQ(a.observations[k].time_s, b.observations[k].time_s);
+    EXPECT_EQ(a.observations[k].position_scanner, b.observations[k].position_scanner);
+  }
+}
+
+TEST_F(ExtractionWindows, SameResultAsTheWholeScanFromAFractionOfIt) {
+  const ExtractionResult whole = extract(*plain_, *dir_ / "scan.las", false);
+  const ExtractionResult windows = extract(*plain_, *dir_ / "scan.las", true);
+  ASSERT_EQ(whole.found.size(), 6u);
+  EXPECT_EQ(whole.windows, 0);
+  EXPECT_EQ(whole.points_read, whole.scan_points);
+  expect_same_targets(windows, whole);
+  EXPECT_EQ(windows.unmatched.size(), whole.unmatched.size());
+  EXPECT_EQ(windows.bright_points, whole.bright_points);
+  EXPECT_EQ(windows.small_clusters, whole.small_clusters);
+  EXPECT_EQ(windows.coarse_to_control.rotation_rad, whole.coarse_to_control.rotation_rad);
+  // The lead-in to ~7 m (T3 + 3 m) and the rest of its last chunk (256 K points, 3.1 m
+  // here), then T4, T5 and T6 each +-3 m: about 28 of 40 m.
+  EXPECT_EQ(windows.windows, 3);
+  EXPECT_EQ(windows.scan_points, whole.scan_points);
+  EXPECT_LT(windows.points_read, 0.75 * static_cast<double>(whole.points_read));
+  EXPECT_GT(windows.points_read, 0.4 * static_cast<double>(whole.points_read));
+}
+
+TEST_F(ExtractionWindows, BrightThingsAwayFromTheTargetsAreNotRead) {
+  // docs/pointcloud.md: unmatched clusters are found only where the extraction read.
+  const ExtractionResult whole = extract(*signed_, *dir_ / "sign.las", false);
+  const ExtractionResult windows = extract(*signed_, *dir_ / "sign.las", true);
+  expect_same_targets(windows, whole);
+  EXPECT_EQ(whole.unmatched.size(), 1u);
+  EXPECT_TRUE(windows.unmatched.empty());
+  EXPECT_LT(windows.bright_points, whole.bright_points);
+}
+
+TEST_F(ExtractionWindows, OutOfTimeOrderTheWholeScanStillFindsTheTargets) {
+  // Blocks of whole profiles written back to front over two files, as a tile-wise
+  // export: no time order to search, so the whole scan is read and sorted.
+  std::vector<LasPoint> all, part;
+  {
+    LasReader reader(*dir_ / "scan.las");
+    while (reader.read(part) > 0) all.insert(all.end(), part.begin(), part.end());
+  }
+  const std::size_t block = 40 * static_cast<std::size_t>(plain_->points_per_profile);
+  const std::size_t blocks = (all.size() + block - 1) / block;
+  const std::filesystem::path a = *dir_ / "odd.las", b = *dir_ / "even.las";
+  {
+    LasWriterOptions opt;
+    opt.offset_given = true;
+    LasWriter odd(a, opt), even(b, opt);
+    for (std::size_t k = blocks; k-- > 0;) {
+      const std::size_t first = k * block, n = std::min(block, all.size() - first);
+      (k % 2 ? odd : even).write(std::span(all).subspan(first, n));
+    }
+    odd.close();
+    even.close();
+  }
+  SurveyConfig config = plain_->config(*dir_ / "scan.las");
+  config.files.scan = {a, b};
+  ExtractionOptions options;
+  const ExtractionResult shuffled = extract_targets(config, data(*plain_), coarse_of(*plain_), options);
+  const ExtractionResult windows = extract(*plain_, *dir_ / "scan.las", true);
+  EXPECT_EQ(shuffled.windows, 0);
+  EXPECT_GE(shuffled.points_read, all.size());
+  ASSERT_EQ(shuffled.found.size(), 6u);
+  for (std::size_t k = 0; k < shuffled.found.size(); ++k) {
+    EXPECT_EQ(shuffled.found[k].id, windows.found[k].id);
+    EXPECT_EQ(shuffled.found[k].points, windows.found[k].points);
+    EXPECT_LT((shuffled.found[k].position_scanner - windows.found[k].position_scanner).norm(), 1e-9);
+  }
+  std::filesystem::remove(a);
+  std::filesystem::remove(b);
+}
+
+// A straight track heading north at 1 m/s from (0, 0), 200 Hz; targets 2.7 m to the side.
+Trajectory straight_north(double length_m) {
+  Trajectory t;
+  for (int k = 0; k <= static_cast<int>(length_m * 200.0); ++k) {
+    const double time = k / 200.0;
+    t.time_s.push_back(time);
+    t.chainage_m.push_back(time);
+    t.position_nav.push_back(Vec3(0.0, time, 0.0));
+    t.attitude.push_back({0.0, 0.0, 0.0});
+  }
+  return t;
+}
+
+TEST(TargetWindows, AroundEachTargetGrowingAwayFromTheMatchedOnes) {
+  const Trajectory coarse = straight_north(100.0);
+  // Control frame = coarse + (500, 1000, 40).
+  const Vec3 shift(500.0, 1000.0, 40.0);
+  std::vector<Target> targets = {{"A", shift + Vec3(2.7, 10.0, 1.0)},
+                                 {"B", shift + Vec3(-2.7, 12.0, 1.5)},
+                                 {"C", shift + Vec3(2.7, 14.0, 0.5)},
+                                 {"D", shift + Vec3(-2.7, 60.0, 1.0)}};
+  std::vector<MatchedTarget> matched;
+  for (std::size_t j = 0; j < 3; ++j) matched.push_back({j, targets[j].position_nav - shift});
+  TargetWindowOptions options;
+  const double offset = 0.25;  // scanner time = survey time - offset
+  const auto spans = plan_target_windows(coarse, offset, targets, matched, HorizontalRigid{}, options);
+  ASSERT_EQ(spans.size(), 2u);
+  // A, B, C merged: 10 - 3 to 14 + 3 m, widened to the epochs either side.
+  EXPECT_NEAR(spans[0].begin_s, 7.0 - offset, 0.006);
+  EXPECT_NEAR(spans[0].end_s, 17.0 - offset, 0.006);
+  // D, 46 m from C, its nearest matched one: 3 + 0.005 * 46 m either side.
+  const double half = 3.0 + 0.005 * std::hypot(5.4, 46.0);
+  EXPECT_NEAR(spans[1].begin_s, 60.0 - half - offset, 0.006);
+  EXPECT_NEAR(spans[1].end_s, 60.0 + half - offset, 0.006);
+
+  // A target off to the side of the track farther than max_target_offset_m: no window.
+  targets.push_back({"FAR", shift + Vec3(40.0, 80.0, 0.0)});
+  EXPECT_EQ(plan_target_windows(coarse, offset, targets, matched, HorizontalRigid{}, options).size(), 2u);
+}
+
+TEST(TargetWindows, MergeAndCover) {
+  const auto merged = merge_spans({{5.0, 6.0}, {1.0, 2.0}, {1.5, 3.0}, {3.0, 4.0}});
+  ASSERT_EQ(merged.size(), 2u);
+  EXPECT_EQ(merged[0].begin_s, 1.0);
+  EXPECT_EQ(merged[0].end_s, 4.0);
+  EXPECT_TRUE(spans_cover(merged, {{1.5, 3.5}, {5.0, 6.0}}));
+  EXPECT_FALSE(spans_cover(merged, {{3.5, 5.5}}));  // across a gap
+  EXPECT_FALSE(spans_cover(merged, {{0.5, 1.5}}));
+}
+
+}  // namespace
+}  // namespace tmls::scan
