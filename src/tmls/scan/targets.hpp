@@ -30,7 +30,7 @@ struct ExtractedTarget {
   Vec3 position_scanner = Vec3::Zero();
   int points = 0;                      // points used in the fit
   double fit_residual_m = 0.0;         // RMS of the disc fit (boundary distance to the circle); < 0: no fit
-  // Beyond the lead's contract:
+  // Fit and matching details (diagnostics/, report):
   Vec3 position_coarse_nav = Vec3::Zero();  // centre placed with the coarse trajectory
   Vec3 normal_scanner = Vec3::Zero();  // disc normal at the crossing, towards the scanner
   int profiles = 0;                    // profiles across the disc
@@ -42,7 +42,7 @@ struct ExtractionResult {
   std::vector<TargetObservation> observations;  // matched ones (control and check), for the estimator
   std::vector<ExtractedTarget> found;           // matched, with fit details
   std::vector<ExtractedTarget> unmatched;       // bright clusters that match no target
-  // Beyond the lead's contract:
+  // Statistics of the extraction (report.json "targets"):
   std::uint64_t points_read = 0;                // records decoded, every attempt included
   std::uint64_t scan_points = 0;                // records in the scan files
   int windows = 0;                              // spans read near the targets after the lead-in; 0 = whole scan
