@@ -43,12 +43,7 @@ fs::path write_scan(const fs::path& path, const std::vector<LasPoint>& points, b
   return path;
 }
 
-std::vector<LasPoint> read_all(const fs::path& path) {
-  LasReader reader(path);
-  std::vector<LasPoint> all, chunk;
-  while (reader.read(chunk, 7000) > 0) all.insert(all.end(), chunk.begin(), chunk.end());
-  return all;
-}
+using test::read_all;
 
 void expect_same(const std::vector<LasPoint>& a, const std::vector<LasPoint>& b) {
   ASSERT_EQ(a.size(), b.size());

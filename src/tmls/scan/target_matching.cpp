@@ -84,8 +84,6 @@ class TargetGrid {
   std::unordered_map<std::int64_t, std::vector<int>> cells_;
 };
 
-double horizontal_distance(const Vec3& a, const Vec3& b) { return std::hypot(a.x() - b.x(), a.y() - b.y()); }
-
 struct Solution {
   std::vector<int> target_of;
   std::vector<double> distance;

@@ -15,6 +15,7 @@
 // A centre matches a target when it lies within `gate_m` of it, unambiguously
 // (the second nearest at least gate/2 farther). Two centres on one target within
 // `same_crossing_s`: the nearer one keeps it.
+#include <cmath>
 #include <vector>
 
 #include "tmls/core/rotation.hpp"
@@ -40,6 +41,9 @@ struct HorizontalRigid {
   Vec3 translation = Vec3::Zero();
   Vec3 apply(const Vec3& p) const;
 };
+
+// The distance of a and b in plan (east, north), heights ignored.
+inline double horizontal_distance(const Vec3& a, const Vec3& b) { return std::hypot(a.x() - b.x(), a.y() - b.y()); }
 
 // The transform taking points a onto b (a rotation about Up and a 3D shift), least
 // squares (2D Kabsch on the centred horizontal parts, the mean height difference).

@@ -29,8 +29,6 @@ namespace {
 // Neighbours spread less than this horizontally give no rotation (as in the matching).
 constexpr double kMinSpreadForRotationM = 1.0;
 
-double horizontal_distance(const Vec3& a, const Vec3& b) { return std::hypot(a.x() - b.x(), a.y() - b.y()); }
-
 // p_coarse = A^-1 (p_control).
 Vec3 to_coarse(const HorizontalRigid& A, const Vec3& q) {
   const Vec3 d = q - A.translation;
