@@ -221,6 +221,36 @@ TEST(TimeOffsetSlow, OdometerTimeOffsetFromTheStartsAndStopsOfASimulatedSurvey) 
   }
 }
 
+// A survey's estimate finds the windows from the inclinometer's epochs first and forms
+// the specific force only within the triangle's reach of them: the same fit, to the
+// bit, as the whole series (docs/estimator.md section 14).
+TEST(TimeOffsetSlow, OdometerTimeOffsetFromTheWindowsAloneIsTheWholeSeriesFit) {
+  const SimRun run = simulate(1, [&](sim::ScenarioConfig& c) {
+    c.calibration.odometer_time_offset_s = 0.05;
+    c.calibration.declared_odometer_time_offset_s = 0.0;
+  });
+  const TimeOffsetOptions options;
+  OdometerDelayFit windowed;
+  const EstimatedQuantity q = estimate_odometer_time_offset(run.config, run.data, options, &windowed);
+  const SpecificForceSeries force = along_track_specific_force(run.config, run.data);
+  const OdometerDelayFit whole = fit_odometer_delay(force, odometer_distance(run.config, run.data), options);
+  ASSERT_TRUE(whole.observable) << whole.reason;
+  EXPECT_TRUE(q.estimated);
+  EXPECT_EQ(windowed.observable, whole.observable);
+  EXPECT_EQ(windowed.reason, whole.reason);
+  EXPECT_EQ(windowed.offset_s, whole.offset_s);
+  EXPECT_EQ(windowed.sigma_s, whole.sigma_s);
+  EXPECT_EQ(windowed.time_constant_s, whole.time_constant_s);
+  EXPECT_EQ(windowed.time_constant_sigma_s, whole.time_constant_sigma_s);
+  EXPECT_EQ(windowed.gain, whole.gain);
+  EXPECT_EQ(windowed.residual_rms_m_s2, whole.residual_rms_m_s2);
+  EXPECT_EQ(windowed.jackknife_blocks, whole.jackknife_blocks);
+  EXPECT_EQ(windowed.windows, whole.windows);
+  EXPECT_EQ(windowed.samples, whole.samples);
+  // The fit reads a small part of the survey.
+  EXPECT_LT(windowed.samples * 4, force.time_s.size());
+}
+
 // The scanner's offset declared 40 ms late on a survey whose speed changes by 25 %
 // between its eight controls (the check targets made controls too; the ideal trolley,
 // whose along-track errors do not follow the speed): found within 3 sigma from the

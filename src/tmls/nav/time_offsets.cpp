@@ -1,7 +1,9 @@
 #include "tmls/nav/time_offsets.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 
 #include <Eigen/Dense>
@@ -55,6 +57,8 @@ constexpr double kMaxStepS = 0.1;
 constexpr double kHuberThreshold = 1.345;
 // The speed at a window's ends is the mean over this span (s).
 constexpr double kSpeedSpanS = 1.0;
+// The odometer's distance is looked up first within this many samples of the last lookup.
+constexpr std::size_t kNearbySamples = 64;
 
 // The triangle-smoothed odometer acceleration at survey time t: (s(t+h) - 2 s(t) + s(t-h)) / h^2.
 double smoothed_acceleration(const std::function<double(double)>& distance_m, double t, double h) {
@@ -66,16 +70,16 @@ struct Window {
   std::size_t begin = 0, end = 0;
 };
 
-// Exact response of x' = (u - x) / T to u linear between two epochs (first-order hold).
-double lowpass_step(double x0, double u0, double u1, double dt, double T) {
-  if (T <= 1e-9) return u1;
-  const double e = std::exp(-dt / T);
-  return u1 + (x0 - u0) * e - (u1 - u0) * (T / dt) * (1.0 - e);
-}
+// Below this time constant (s) the inclinometer follows its input at once: x = u.
+constexpr double kInstantResponseS = 1e-9;
+// The responses the model keeps, one per time constant (the most recently used).
+constexpr std::size_t kCachedResponses = 4;
 
 // LP_T[a_odo](t - D) at the window epochs. The odometer's acceleration is taken once on
 // a uniform grid of its own (so that its quantisation noise does not depend on D), the
 // response runs on that grid, and D enters only where the smooth response is read.
+// The response on the grid depends on T alone: it is kept for the last few T, which
+// the coarse search (T held), the derivative in D and the jackknife's restarts share.
 class DelayModel {
  public:
   DelayModel(const SpecificForceSeries& force, const std::vector<Window>& windows,
@@ -90,42 +94,82 @@ class DelayModel {
       for (std::size_t i = 0; i < n; ++i)
         g.a.push_back(smoothed_acceleration(distance_m, g.t0 + static_cast<double>(i) * kGridIntervalS, h));
       grids_.push_back(std::move(g));
+      rows_ += static_cast<Eigen::Index>(w.end - w.begin);
     }
   }
 
-  Eigen::VectorXd response(double D, double T) const {
-    Eigen::VectorXd m(rows());
+  // m = LP_T[a_odo](t_k - D) at the window epochs, in row order.
+  void response(double D, double T, Eigen::VectorXd& m) {
+    const std::vector<std::vector<double>>& x = lowpassed(T);
+    m.resize(rows_);
     Eigen::Index r = 0;
-    std::vector<double> x;
     for (std::size_t wi = 0; wi < windows_.size(); ++wi) {
       const Grid& g = grids_[wi];
-      x.resize(g.a.size());
-      x[0] = g.a[0];
-      for (std::size_t i = 1; i < g.a.size(); ++i) x[i] = lowpass_step(x[i - 1], g.a[i - 1], g.a[i], kGridIntervalS, T);
+      const std::vector<double>& xw = x[wi];
       for (std::size_t k = windows_[wi].begin; k < windows_[wi].end; ++k) {
         const double u = std::clamp((force_.time_s[k] - D - g.t0) / kGridIntervalS, 0.0,
                                     static_cast<double>(g.a.size() - 1));
         const auto i = std::min(static_cast<std::size_t>(u), g.a.size() - 2);
         const double f = u - static_cast<double>(i);
-        m(r++) = x[i] + f * (x[i + 1] - x[i]);
+        m(r++) = xw[i] + f * (xw[i + 1] - xw[i]);
       }
     }
+  }
+  Eigen::VectorXd response(double D, double T) {
+    Eigen::VectorXd m;
+    response(D, T, m);
     return m;
   }
-  Eigen::Index rows() const {
-    Eigen::Index n = 0;
-    for (const Window& w : windows_) n += static_cast<Eigen::Index>(w.end - w.begin);
-    return n;
-  }
+  Eigen::Index rows() const { return rows_; }
 
  private:
   struct Grid {
     double t0 = 0.0;
     std::vector<double> a;  // smoothed odometer acceleration every kGridIntervalS from t0
   };
+  struct Response {
+    double T = std::numeric_limits<double>::quiet_NaN();  // NaN: empty (equal to no T)
+    std::uint64_t last_used = 0;
+    std::vector<std::vector<double>> x;  // LP_T[a] on each window's grid
+  };
+
+  // Exact response of x' = (u - x) / T to u linear between grid epochs (first-order hold):
+  // x1 = u1 + (x0 - u0) e - (u1 - u0) (T / dt) (1 - e), e = exp(-dt / T), started at rest
+  // (x = u) kGridLeadS before the window.
+  static void run_lowpass(const std::vector<double>& a, double T, std::vector<double>& x) {
+    x.resize(a.size());
+    if (T <= kInstantResponseS) {
+      std::copy(a.begin(), a.end(), x.begin());
+      return;
+    }
+    const double e = std::exp(-kGridIntervalS / T);
+    const double hold = T / kGridIntervalS, one_minus_e = 1.0 - e;
+    x[0] = a[0];
+    for (std::size_t i = 1; i < a.size(); ++i) x[i] = a[i] + (x[i - 1] - a[i - 1]) * e - (a[i] - a[i - 1]) * hold * one_minus_e;
+  }
+
+  const std::vector<std::vector<double>>& lowpassed(double T) {
+    ++clock_;
+    for (Response& c : cache_)
+      if (c.T == T) {
+        c.last_used = clock_;
+        return c.x;
+      }
+    Response& c = *std::min_element(cache_.begin(), cache_.end(),
+                                    [](const Response& l, const Response& r) { return l.last_used < r.last_used; });
+    c.T = T;
+    c.last_used = clock_;
+    c.x.resize(grids_.size());
+    for (std::size_t wi = 0; wi < grids_.size(); ++wi) run_lowpass(grids_[wi].a, T, c.x[wi]);
+    return c.x;
+  }
+
   const SpecificForceSeries& force_;
   const std::vector<Window>& windows_;
   std::vector<Grid> grids_;
+  Eigen::Index rows_ = 0;
+  std::array<Response, kCachedResponses> cache_;
+  std::uint64_t clock_ = 0;
 };
 
 // The linear parameters (G, b_w) for a response m, weighted: returns them in beta.
@@ -148,37 +192,31 @@ double median(std::vector<double> v) {
   return *mid;
 }
 
-}  // namespace
-
-OdometerDelayFit fit_odometer_delay(const SpecificForceSeries& force, const std::function<double(double)>& distance_m,
-                                    const TimeOffsetOptions& o) {
-  std::string err;
-  if (!o.validate(&err)) throw std::invalid_argument("TimeOffsetOptions: " + err);
-  OdometerDelayFit fit;
-  const std::size_t n = force.time_s.size();
+// The windows around the starts and stops among the epochs time_s (docs/estimator.md
+// section 14): |a_odo| above the threshold, grown by the margin, kept where the speed
+// changes (a start or a stop; a wheel slip leaves the speed as it was). Needs the
+// epochs' times only, so that the specific force is formed where it is fitted.
+std::vector<Window> find_windows(const std::vector<double>& time_s, const std::function<double(double)>& distance_m,
+                                 const TimeOffsetOptions& o) {
+  const std::size_t n = time_s.size();
   const double h = o.smoothing_half_width_s;
-  if (n < 3) {
-    fit.reason = "no inclinometer data";
-    return fit;
-  }
   std::vector<double> dts;
-  for (std::size_t k = 1; k < n; ++k) dts.push_back(force.time_s[k] - force.time_s[k - 1]);
-  const double dt = median(dts);
+  dts.reserve(n);
+  for (std::size_t k = 1; k < n; ++k) dts.push_back(time_s[k] - time_s[k - 1]);
+  const double dt = median(std::move(dts));
   const double max_gap = 5.0 * dt;
 
-  // Windows: |a_odo| above the threshold, grown by the margin, kept where the speed
-  // changes (a start or a stop; a wheel slip leaves the speed as it was).
   std::vector<char> moving(n, 0);
   for (std::size_t k = 0; k < n; ++k)
-    moving[k] = std::abs(smoothed_acceleration(distance_m, force.time_s[k], h)) > o.min_acceleration_m_s2;
+    moving[k] = std::abs(smoothed_acceleration(distance_m, time_s[k], h)) > o.min_acceleration_m_s2;
   std::vector<char> in(n, 0);
   {
     std::size_t lo = 0, hi = 0;
     for (std::size_t k = 0; k < n; ++k) {
       if (!moving[k]) continue;
-      while (force.time_s[lo] < force.time_s[k] - o.window_margin_s) ++lo;
+      while (time_s[lo] < time_s[k] - o.window_margin_s) ++lo;
       hi = std::max(hi, k);
-      while (hi + 1 < n && force.time_s[hi + 1] <= force.time_s[k] + o.window_margin_s) ++hi;
+      while (hi + 1 < n && time_s[hi + 1] <= time_s[k] + o.window_margin_s) ++hi;
       for (std::size_t j = lo; j <= hi; ++j) in[j] = 1;
     }
   }
@@ -190,14 +228,38 @@ OdometerDelayFit fit_odometer_delay(const SpecificForceSeries& force, const std:
       continue;
     }
     Window w{k, k + 1};
-    while (w.end < n && in[w.end] && force.time_s[w.end] - force.time_s[w.end - 1] <= max_gap) ++w.end;
+    while (w.end < n && in[w.end] && time_s[w.end] - time_s[w.end - 1] <= max_gap) ++w.end;
     k = w.end;
     // Keep h of data on each side for the triangle on the inclinometer.
-    const double t0 = force.time_s[w.begin], t1 = force.time_s[w.end - 1];
+    const double t0 = time_s[w.begin], t1 = time_s[w.end - 1];
     if (t1 - t0 < 2.0 * kSpeedSpanS + 2.0 * h) continue;
     const double dv = speed(t1 - kSpeedSpanS, t1) - speed(t0, t0 + kSpeedSpanS);
     if (std::abs(dv) >= o.min_speed_change_m_s) windows.push_back(w);
   }
+  return windows;
+}
+
+// The epochs [begin, end) whose specific force the fit reads for the windows: the
+// windows' own and those within the triangle's half-width h of them.
+std::vector<Window> triangle_reach(const std::vector<double>& time_s, const std::vector<Window>& windows, double h) {
+  std::vector<Window> reach;
+  reach.reserve(windows.size());
+  for (const Window& w : windows) {
+    Window r = w;
+    while (r.begin > 0 && time_s[w.begin] - time_s[r.begin - 1] < h) --r.begin;
+    while (r.end < time_s.size() && time_s[r.end] - time_s[w.end - 1] < h) ++r.end;
+    reach.push_back(r);
+  }
+  return reach;
+}
+
+// D, T, G and b_w over the windows (the header's model); force.force_m_s2 is read only
+// within triangle_reach of the windows.
+OdometerDelayFit fit_in_windows(const SpecificForceSeries& force, const std::vector<Window>& windows,
+                                const std::function<double(double)>& distance_m, const TimeOffsetOptions& o) {
+  OdometerDelayFit fit;
+  const std::size_t n = force.time_s.size();
+  const double h = o.smoothing_half_width_s;
   fit.windows = windows.size();
   if (windows.empty()) {
     fit.reason = fmt::format("no start or stop (speed change of {:.2f} m/s) with inclinometer data",
@@ -206,7 +268,7 @@ OdometerDelayFit fit_odometer_delay(const SpecificForceSeries& force, const std:
   }
 
   // The inclinometer side smoothed by the same triangle as the odometer's second difference.
-  const DelayModel delay(force, windows, distance_m, h, o.max_offset_s);
+  DelayModel delay(force, windows, distance_m, h, o.max_offset_s);
   const Eigen::Index rows = delay.rows();
   Eigen::VectorXd y(rows);
   {
@@ -386,11 +448,11 @@ OdometerDelayFit fit_odometer_delay(const SpecificForceSeries& force, const std:
     t_b.push_back(t);
   }
   auto jackknife_sigma = [](const std::vector<double>& v) {
-    const double n = static_cast<double>(v.size());
+    const double count = static_cast<double>(v.size());
     double mean = 0.0, ss = 0.0;
-    for (double x : v) mean += x / n;
+    for (double x : v) mean += x / count;
     for (double x : v) ss += (x - mean) * (x - mean);
-    return std::sqrt((n - 1.0) / n * ss);
+    return std::sqrt((count - 1.0) / count * ss);
   };
   fit.jackknife_blocks = blocks.size();
   fit.sigma_s = jackknife_sigma(d_b);
@@ -411,44 +473,107 @@ OdometerDelayFit fit_odometer_delay(const SpecificForceSeries& force, const std:
   return fit;
 }
 
-SpecificForceSeries along_track_specific_force(const SurveyConfig& config, const SurveyData& data) {
-  SpecificForceSeries out;
-  if (!data.inclinometer || data.imu.size() < 2) return out;
-  const InclinometerSeries& inc = *data.inclinometer;
-  const ImuSeries& imu = data.imu;
-  const Mat3 R_body_imu = R_parent_from_mounting(config.calibration.imu_mounting);
-  out.time_s.reserve(inc.size());
-  out.force_m_s2.reserve(inc.size());
-  std::size_t hint = 0;
-  for (std::size_t k = 0; k < inc.size(); ++k) {
-    const double t = inc.time_s[k];
-    if (t < imu.time_s.front() || t > imu.time_s.back()) continue;
-    const std::size_t i = find_interval(imu.time_s, t, hint);
-    hint = i;
-    const std::size_t j = std::min(i + 1, imu.size() - 1);
-    const double p0 = body_attitude(imu.attitude_nav_imu[i], R_body_imu).pitch;
-    const double p1 = body_attitude(imu.attitude_nav_imu[j], R_body_imu).pitch;
-    const double span = imu.time_s[j] - imu.time_s[i];
-    const double pitch_ins = span > 0.0 ? p0 + (p1 - p0) * (t - imu.time_s[i]) / span : p0;
-    // f_x = a + g sin p in b (the inclinometer's pitch is atan2(f_x, |f_yz|), |f| = g).
-    const double pitch_inc = inc.pitch_rad[k] - config.calibration.inclinometer_zero_pitch_rad;
-    out.time_s.push_back(t);
-    out.force_m_s2.push_back(kGravityM_s2 * (std::sin(pitch_inc) - std::sin(pitch_ins)));
+}  // namespace
+
+OdometerDelayFit fit_odometer_delay(const SpecificForceSeries& force, const std::function<double(double)>& distance_m,
+                                    const TimeOffsetOptions& o) {
+  std::string err;
+  if (!o.validate(&err)) throw std::invalid_argument("TimeOffsetOptions: " + err);
+  if (force.time_s.size() < 3) {
+    OdometerDelayFit fit;
+    fit.reason = "no inclinometer data";
+    return fit;
   }
+  return fit_in_windows(force, find_windows(force.time_s, distance_m, o), distance_m, o);
+}
+
+namespace {
+
+// The inclinometer's along-track specific force, epoch by epoch (along_track_specific_force).
+class SpecificForce {
+ public:
+  SpecificForce(const SurveyConfig& config, const SurveyData& data)
+      : inc_(*data.inclinometer),
+        imu_(data.imu),
+        R_body_imu_(R_parent_from_mounting(config.calibration.imu_mounting)),
+        zero_pitch_rad_(config.calibration.inclinometer_zero_pitch_rad) {}
+
+  // The series' epochs: the inclinometer's within the INS's span (none without two INS epochs).
+  SpecificForceSeries epochs() {
+    SpecificForceSeries out;
+    if (imu_.size() < 2) return out;
+    out.time_s.reserve(inc_.size());
+    source_.clear();
+    source_.reserve(inc_.size());
+    for (std::size_t k = 0; k < inc_.size(); ++k) {
+      const double t = inc_.time_s[k];
+      if (t < imu_.time_s.front() || t > imu_.time_s.back()) continue;
+      out.time_s.push_back(t);
+      source_.push_back(k);
+    }
+    return out;
+  }
+
+  // y at the series' epoch e (of epochs(), in increasing e for the search's hint).
+  double at(std::size_t e) {
+    const std::size_t k = source_[e];
+    const double t = inc_.time_s[k];
+    const std::size_t i = find_interval(imu_.time_s, t, hint_);
+    hint_ = i;
+    const std::size_t j = std::min(i + 1, imu_.size() - 1);
+    const double p0 = body_attitude(imu_.attitude_nav_imu[i], R_body_imu_).pitch;
+    const double p1 = body_attitude(imu_.attitude_nav_imu[j], R_body_imu_).pitch;
+    const double span = imu_.time_s[j] - imu_.time_s[i];
+    const double pitch_ins = span > 0.0 ? p0 + (p1 - p0) * (t - imu_.time_s[i]) / span : p0;
+    // f_x = a + g sin p in b (the inclinometer's pitch is atan2(f_x, |f_yz|), |f| = g).
+    const double pitch_inc = inc_.pitch_rad[k] - zero_pitch_rad_;
+    return kGravityM_s2 * (std::sin(pitch_inc) - std::sin(pitch_ins));
+  }
+
+ private:
+  const InclinometerSeries& inc_;
+  const ImuSeries& imu_;
+  const Mat3 R_body_imu_;
+  const double zero_pitch_rad_;
+  std::vector<std::size_t> source_;  // the inclinometer epoch of each series epoch
+  std::size_t hint_ = 0;
+};
+
+}  // namespace
+
+SpecificForceSeries along_track_specific_force(const SurveyConfig& config, const SurveyData& data) {
+  if (!data.inclinometer) return {};
+  SpecificForce force(config, data);
+  SpecificForceSeries out = force.epochs();
+  out.force_m_s2.reserve(out.time_s.size());
+  for (std::size_t e = 0; e < out.time_s.size(); ++e) out.force_m_s2.push_back(force.at(e));
   return out;
 }
 
 std::function<double(double)> odometer_distance(const SurveyConfig& config, const SurveyData& data) {
   const OdometerSeries& odo = data.odometer;
   const double offset = config.calibration.odometer_time_offset_s, scale = config.survey.grid_scale_factor;
-  return [&odo, offset, scale](double t_survey) {
+  // The interval of the previous call is searched around first: the callers ask at
+  // nearby times in turn (one caller at a time: the hint is the function's own state).
+  return [&odo, offset, scale, hint = std::size_t{0}](double t_survey) mutable {
     const double t = t_survey - offset;
     const auto& ot = odo.time_s;
     if (ot.empty()) return 0.0;
     if (t <= ot.front()) return scale * odo.distance_m.front();
     if (t >= ot.back()) return scale * odo.distance_m.back();
-    const auto it = std::upper_bound(ot.begin(), ot.end(), t);
+    // The first sample after t, as over the whole series: every sample before lo is at
+    // or before t and the one at hi (if any) after it.
+    std::size_t lo = 0, hi = ot.size();
+    if (ot[hint] <= t) {
+      lo = hint;
+      if (hint + kNearbySamples < hi && t < ot[hint + kNearbySamples]) hi = hint + kNearbySamples;
+    } else {
+      hi = hint + 1;
+      if (hint >= kNearbySamples && ot[hint - kNearbySamples] <= t) lo = hint - kNearbySamples;
+    }
+    const auto it = std::upper_bound(ot.begin() + static_cast<std::ptrdiff_t>(lo), ot.begin() + static_cast<std::ptrdiff_t>(hi), t);
     const auto i = static_cast<std::size_t>(it - ot.begin()) - 1;
+    hint = i;
     const double w = (t - ot[i]) / (ot[i + 1] - ot[i]);
     return scale * (odo.distance_m[i] + w * (odo.distance_m[i + 1] - odo.distance_m[i]));
   };
@@ -464,7 +589,24 @@ EstimatedQuantity estimate_odometer_time_offset(const SurveyConfig& config, cons
   if (!data.inclinometer) {
     fit.reason = "no inclinometer";
   } else if (odo.size() >= 2) {
-    fit = fit_odometer_delay(along_track_specific_force(config, data), odometer_distance(config, data), options);
+    // The windows from the epochs' times first, then the specific force only where the
+    // fit reads it: the same fit as fit_odometer_delay(along_track_specific_force(...)),
+    // without forming y over the cruise (docs/estimator.md section 14).
+    std::string err;
+    if (!options.validate(&err)) throw std::invalid_argument("TimeOffsetOptions: " + err);
+    SpecificForce specific_force(config, data);
+    SpecificForceSeries force = specific_force.epochs();
+    if (force.time_s.size() < 3) {
+      fit.reason = "no inclinometer data";
+    } else {
+      const std::function<double(double)> distance = odometer_distance(config, data);
+      const std::vector<Window> windows = find_windows(force.time_s, distance, options);
+      // Never read outside the reach: NaN there would show in the fit.
+      force.force_m_s2.assign(force.time_s.size(), std::numeric_limits<double>::quiet_NaN());
+      for (const Window& r : triangle_reach(force.time_s, windows, options.smoothing_half_width_s))
+        for (std::size_t e = r.begin; e < r.end; ++e) force.force_m_s2[e] = specific_force.at(e);
+      fit = fit_in_windows(force, windows, distance, options);
+    }
   }
   if (fit.observable) {
     q.estimated = true;
