@@ -225,7 +225,7 @@ TEST(TimeOffsetSlow, OdometerTimeOffsetFromTheStartsAndStopsOfASimulatedSurvey) 
 // the specific force only within the triangle's reach of them: the same fit, to the
 // bit, as the whole series (docs/estimator.md section 14).
 TEST(TimeOffsetSlow, OdometerTimeOffsetFromTheWindowsAloneIsTheWholeSeriesFit) {
-  const SimRun run = simulate(1, [&](sim::ScenarioConfig& c) {
+  const OffsetRun run = simulate(1, [&](sim::ScenarioConfig& c) {
     c.calibration.odometer_time_offset_s = 0.05;
     c.calibration.declared_odometer_time_offset_s = 0.0;
   });
