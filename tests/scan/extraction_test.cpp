@@ -124,26 +124,11 @@ TEST_F(Extraction, NoTargetAboveTheThresholdFindsNothing) {
 TEST_F(Extraction, PointsInAnyOrderGiveTheSameTargets) {
   const SurveyConfig ordered = tunnel_->config(*dir_ / "scan.las");
   const ExtractionResult reference = extract_targets(ordered, data(), tunnel_->trajectory());
-  std::vector<LasPoint> all, part;
-  {
-    LasReader reader(*dir_ / "scan.las");
-    while (reader.read(part) > 0) all.insert(all.end(), part.begin(), part.end());
-  }
+  const std::vector<LasPoint> all = testing::read_scan(*dir_ / "scan.las");
   for (const std::size_t block : {std::size_t{7919}, static_cast<std::size_t>(3 * tunnel_->points_per_profile)}) {
     SCOPED_TRACE(block);
-    const std::size_t blocks = (all.size() + block - 1) / block;
     const std::filesystem::path a = *dir_ / "odd.las", b = *dir_ / "even.las";
-    {
-      LasWriterOptions opt;
-      opt.offset_given = true;
-      LasWriter odd(a, opt), even(b, opt);
-      for (std::size_t k = blocks; k-- > 0;) {
-        const std::size_t first = k * block, n = std::min(block, all.size() - first);
-        (k % 2 ? odd : even).write(std::span(all).subspan(first, n));
-      }
-      odd.close();
-      even.close();
-    }
+    testing::write_blocks_back_to_front(all, block, a, b);
     SurveyConfig shuffled = ordered;
     shuffled.files.scan = {a, b};
     const ExtractionResult r = extract_targets(shuffled, data(), tunnel_->trajectory());

@@ -130,25 +130,10 @@ TEST_F(ExtractionWindows, BrightThingsAwayFromTheTargetsAreNotRead) {
 TEST_F(ExtractionWindows, OutOfTimeOrderTheWholeScanStillFindsTheTargets) {
   // Blocks of whole profiles written back to front over two files, as a tile-wise
   // export: no time order to search, so the whole scan is read and sorted.
-  std::vector<LasPoint> all, part;
-  {
-    LasReader reader(*dir_ / "scan.las");
-    while (reader.read(part) > 0) all.insert(all.end(), part.begin(), part.end());
-  }
+  const std::vector<LasPoint> all = testing::read_scan(*dir_ / "scan.las");
   const std::size_t block = 40 * static_cast<std::size_t>(plain_->points_per_profile);
-  const std::size_t blocks = (all.size() + block - 1) / block;
   const std::filesystem::path a = *dir_ / "odd.las", b = *dir_ / "even.las";
-  {
-    LasWriterOptions opt;
-    opt.offset_given = true;
-    LasWriter odd(a, opt), even(b, opt);
-    for (std::size_t k = blocks; k-- > 0;) {
-      const std::size_t first = k * block, n = std::min(block, all.size() - first);
-      (k % 2 ? odd : even).write(std::span(all).subspan(first, n));
-    }
-    odd.close();
-    even.close();
-  }
+  testing::write_blocks_back_to_front(all, block, a, b);
   SurveyConfig config = plain_->config(*dir_ / "scan.las");
   config.files.scan = {a, b};
   ExtractionOptions options;

@@ -4,9 +4,11 @@
 // profile scanner at lever arm (0, 0, h) with zero boresight, flat retro-reflective
 // discs tangent to the wall, and optional distractors. Exact truth: target centres
 // in n and in s at their crossing, and every point's noiseless position.
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <random>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -159,6 +161,31 @@ inline std::filesystem::path test_dir(const std::string& name) {
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   return dir;
+}
+
+// Every point of a scan file, in file order.
+inline std::vector<LasPoint> read_scan(const std::filesystem::path& path) {
+  std::vector<LasPoint> all, part;
+  LasReader reader(path);
+  while (reader.read(part) > 0) all.insert(all.end(), part.begin(), part.end());
+  return all;
+}
+
+// `points` as a tile-wise export writes them, out of time order: blocks of `block`
+// points from the last to the first, alternately into `odd` and `even`.
+inline void write_blocks_back_to_front(const std::vector<LasPoint>& points, std::size_t block,
+                                       const std::filesystem::path& odd_path,
+                                       const std::filesystem::path& even_path) {
+  const std::size_t blocks = (points.size() + block - 1) / block;
+  LasWriterOptions opt;
+  opt.offset_given = true;
+  LasWriter odd(odd_path, opt), even(even_path, opt);
+  for (std::size_t k = blocks; k-- > 0;) {
+    const std::size_t first = k * block, n = std::min(block, points.size() - first);
+    (k % 2 ? odd : even).write(std::span(points).subspan(first, n));
+  }
+  odd.close();
+  even.close();
 }
 
 }  // namespace tmls::scan::testing
