@@ -99,9 +99,9 @@ class DelayModel {
   }
 
   // m = LP_T[a_odo](t_k - D) at the window epochs, in row order.
-  void response(double D, double T, Eigen::VectorXd& m) {
+  Eigen::VectorXd response(double D, double T) {
     const std::vector<std::vector<double>>& x = lowpassed(T);
-    m.resize(rows_);
+    Eigen::VectorXd m(rows_);
     Eigen::Index r = 0;
     for (std::size_t wi = 0; wi < windows_.size(); ++wi) {
       const Grid& g = grids_[wi];
@@ -114,10 +114,6 @@ class DelayModel {
         m(r++) = xw[i] + f * (xw[i + 1] - xw[i]);
       }
     }
-  }
-  Eigen::VectorXd response(double D, double T) {
-    Eigen::VectorXd m;
-    response(D, T, m);
     return m;
   }
   Eigen::Index rows() const { return rows_; }

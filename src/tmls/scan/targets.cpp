@@ -293,16 +293,23 @@ WindowedRead read_near_targets(ScanTimeRange& range, const SurveyConfig& config,
                                const Trajectory& coarse, const ExtractionOptions& options, ClusterSet& set,
                                ScanTimes& times, ProgressScope& progress) {
   WindowedRead out;
-  if (!range.ordered()) {
+  auto disordered = [&]() {
+    out.used = false;
     out.why_not = "not in time order (" + range.disorder() + ")";
     return out;
-  }
+  };
+  if (!range.ordered()) return disordered();
   const double min_intensity = config.targets.min_intensity;
   const double wrap_deg = wrap_deg_of(range.reader(0));
   std::vector<TimeSpan> windows;
   std::size_t fitted_seen = 0;
   double lead_in_end = kInf;
   std::vector<std::size_t> which;
+  // A point of a run, once the profile it belongs to is known.
+  auto take = [&](const LasPoint& pt) {
+    times.see(pt.gps_time);
+    if (pt.intensity >= min_intensity) set.take_bright(pt.gps_time, Vec3(pt.x, pt.y, pt.z));
+  };
   auto plan = [&]() {
     fitted_seen = set.fitted().size();
     const MatchResult match = match_fitted(set.fitted(), data.targets, options.match, &which);
@@ -320,17 +327,13 @@ WindowedRead read_near_targets(ScanTimeRange& range, const SurveyConfig& config,
         lead_in_end = pt.gps_time;
         return false;
       }
-      times.see(pt.gps_time);
-      if (pt.intensity >= min_intensity) set.take_bright(pt.gps_time, Vec3(pt.x, pt.y, pt.z));
+      take(pt);
     }
     progress.update(range.points_read());
     return true;
   };
   set.begin_run();
-  if (!range.read_span(-kInf, kInf, options.chunk_points, lead_in)) {
-    out.why_not = "not in time order (" + range.disorder() + ")";
-    return out;
-  }
+  if (!range.read_span(-kInf, kInf, options.chunk_points, lead_in)) return disordered();
   out.used = true;
   if (lead_in_end == kInf) {
     out.whole_scan = true;
@@ -340,8 +343,7 @@ WindowedRead read_near_targets(ScanTimeRange& range, const SurveyConfig& config,
   auto window = [&](std::span<const LasPoint> points) {
     for (const LasPoint& pt : points) {
       set.next_point(pt.gps_time, pt.scan_angle_deg, wrap_deg);
-      times.see(pt.gps_time);
-      if (pt.intensity >= min_intensity) set.take_bright(pt.gps_time, Vec3(pt.x, pt.y, pt.z));
+      take(pt);
     }
     progress.update(range.points_read());
     return true;
@@ -349,11 +351,7 @@ WindowedRead read_near_targets(ScanTimeRange& range, const SurveyConfig& config,
   for (const TimeSpan& w : windows) {
     if (w.begin_s <= lead_in_end) continue;  // read by the lead-in (lead_in_end lies in no window)
     set.begin_run();
-    if (!range.read_span(w.begin_s, w.end_s, options.chunk_points, window)) {
-      out.used = false;
-      out.why_not = "not in time order (" + range.disorder() + ")";
-      return out;
-    }
+    if (!range.read_span(w.begin_s, w.end_s, options.chunk_points, window)) return disordered();
     // A window ends a run: what is still open is cut by its end.
     set.close_all();
     out.spans_read.push_back(w);
