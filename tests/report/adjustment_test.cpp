@@ -170,10 +170,12 @@ TEST(ReportAdjustment, ABadFindingIsNotGoodWithItsCauseInWords) {
 TEST(ReportAdjustment, SeveralRejectedControlsAreAModelErrorWithTheCauseNotAListOfGrossErrors) {
   const fs::path dir = fixture_folder("several");
   reject_in_targets_csv(dir, {"T4", "T5"});
-  // The adjustment gives no finding; the residuals follow the heading change (the curve
-  // begins at 80 m): the report names the odometer lever arm.
+  // The adjustment names the cause (nav::assess_adjustment): the line gives it after the
+  // count, and the further findings go below it.
   Json a = healthy();
-  a["findings"] = Json::array();
+  a["findings"] = Json::array({{{"cause", "odometer_lever_arm"}, {"bad", true},
+                                {"words", "3 controls rejected: the along-track residuals follow the heading change"}},
+                               {{"cause", "variance_factor"}, {"bad", true}, {"words", "s0^2 = 6.1 is above its bound"}}});
   a["controls"] = Json::array({control("T1", 10.4, 0.0, 0.5, 0.2, 0.1, 0.3, false),
                                control("T2", 78.0, 0.0, -0.4, 0.1, 0.2, 0.2, false),
                                control("T3", 143.0, 9.0, -118.0, 0.3, 0.4, 9.0, true),
@@ -184,25 +186,11 @@ TEST(ReportAdjustment, SeveralRejectedControlsAreAModelErrorWithTheCauseNotAList
   EXPECT_EQ(stats.verdict, "NOT GOOD");
   const std::string html = slurp(dir / "report.html");
   EXPECT_NE(html.find("<b>NOT GOOD</b>3 controls rejected at once (T3, T4, T5): that points to a model error, not 3 gross errors; "
-                      "likely cause: odometer lever arm: the along-track residuals follow the heading change"),
+                      "likely cause: 3 controls rejected: the along-track residuals follow the heading change"),
             std::string::npos);
-  // The same residuals growing with distance on a straight survey: odometer scale.
-  Json b = a;
-  b["controls"] = Json::array({control("T1", 10.4, 0.0, 1.0, 0.2, 0.1, 0.3, false),
-                               control("T2", 78.0, 0.0, -20.0, 0.1, 0.2, 0.2, false),
-                               control("T3", 143.0, 0.0, -40.0, 0.3, 0.4, 9.0, true),
-                               control("T4", 182.0, 0.0, -52.0, -0.2, 0.1, 11.0, true),
-                               control("T5", 249.6, 0.0, -71.0, 0.4, -0.3, 11.2, true)});
-  EXPECT_NE(likely_cause_from_residuals(b["controls"]).find("odometer scale"), std::string::npos);
-  // Lateral residuals growing: heading.
-  Json c = Json::array({control("T1", 10.4, 0.0, 0.1, 0.5, 0.1, 0.3, false), control("T2", 78.0, 0.0, -0.2, 6.0, 0.2, 0.2, false),
-                        control("T3", 143.0, 9.0, 0.3, 13.0, 0.4, 9.0, true), control("T4", 182.0, 14.3, 0.1, 17.0, 0.1, 11.0, true)});
-  EXPECT_NE(likely_cause_from_residuals(c).find("heading"), std::string::npos);
-  // Noise: no cause, and the verdict says what to check.
-  Json d = Json::array({control("T1", 10.4, 0.0, 0.5, 0.2, 0.1, 0.3, false), control("T2", 78.0, 0.0, -0.4, -0.1, 0.2, 0.2, false),
-                        control("T3", 143.0, 9.0, 0.2, 0.3, -0.4, 9.0, true)});
-  EXPECT_EQ(likely_cause_from_residuals(d), "");
-  a["controls"] = d;
+  EXPECT_NE(html.find("<li>s0^2 = 6.1 is above its bound</li>"), std::string::npos);
+  // A report.json that names no cause: still NOT GOOD, and the line says what to check.
+  a["findings"] = Json::array();
   set_adjustment(dir, a);
   EXPECT_EQ(write_html_report(dir, no_cloud()).verdict, "NOT GOOD");
   EXPECT_NE(slurp(dir / "report.html").find("the residuals do not tell its cause: check [calibration] odometer_lever_arm_m"),

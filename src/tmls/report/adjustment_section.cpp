@@ -2,24 +2,17 @@
 
 #include <fmt/format.h>
 
-#include <algorithm>
 #include <cmath>
 #include <limits>
 
 #include "tmls/core/chainage.hpp"
 #include "tmls/core/numbers.hpp"
-#include "tmls/core/sample_statistics.hpp"
 #include "tmls/report/html_page.hpp"
 
 namespace tmls::report {
 namespace {
 
 using nlohmann::json;
-
-// A pattern counts when it explains most of the residuals' spread (|r| >= 0.8) and
-// the spread is beyond what a control's own accuracy gives (a few mm).
-constexpr double kPatternCorrelation = 0.8;
-constexpr double kPatternSpread_m = 0.005;
 
 double num(const json& j, const char* key) {
   if (!j.is_object() || !j.contains(key) || !j[key].is_number()) return kNaN;
@@ -51,48 +44,6 @@ void quantity_row(std::string& h, const json& q, const char* name, const char* u
 
 }  // namespace
 
-std::string likely_cause_from_residuals(const json& controls) {
-  if (!controls.is_array()) return {};
-  std::vector<double> distance, heading, along, lateral, vertical;
-  for (const json& c : controls) {
-    const double d = num(c, "distance_m"), h = num(c, "heading_change_rad");
-    const double a = num(c, "along_m"), l = num(c, "lateral_m"), v = num(c, "vertical_m");
-    if (!std::isfinite(d) || !std::isfinite(a) || !std::isfinite(l) || !std::isfinite(v)) continue;
-    distance.push_back(d);
-    heading.push_back(std::isfinite(h) ? h : 0.0);
-    along.push_back(a);
-    lateral.push_back(l);
-    vertical.push_back(v);
-  }
-  if (distance.size() < 3) return {};
-  struct Candidate {
-    double spread_m, correlation;
-    std::string words;
-  };
-  const double r_along_heading = correlation(heading, along), r_along_distance = correlation(distance, along);
-  std::vector<Candidate> candidates = {
-      {spread(along), std::abs(r_along_heading),
-       "odometer lever arm: the along-track residuals follow the heading change, as a wheel on one rail does when "
-       "[calibration] odometer_lever_arm_m is wrong or missing"},
-      {spread(along), std::abs(r_along_distance),
-       "odometer scale: the along-track residuals grow with the distance travelled (a scale that drifted, or wheel slip)"},
-      {spread(lateral), std::abs(correlation(distance, lateral)),
-       "heading: the lateral residuals grow along the track (a heading error the model does not hold, such as an INS "
-       "heading step or crab)"},
-      {spread(vertical), std::abs(correlation(distance, vertical)),
-       "pitch: the vertical residuals grow along the track (a pitch error the model does not hold)"},
-  };
-  // Along-track: the heading pattern wins only where it explains more than distance does.
-  if (std::abs(r_along_heading) <= std::abs(r_along_distance)) candidates[0].correlation = 0.0;
-  else candidates[1].correlation = 0.0;
-  const Candidate* best = nullptr;
-  for (const Candidate& c : candidates) {
-    if (c.spread_m < kPatternSpread_m || c.correlation < kPatternCorrelation) continue;
-    if (!best || c.spread_m > best->spread_m) best = &c;
-  }
-  return best ? best->words : std::string();
-}
-
 AdjustmentVerdict adjustment_verdict(const json& report, const std::vector<std::string>& rejected) {
   AdjustmentVerdict v;
   const json adjustment = report.is_object() && report.contains("adjustment") ? report["adjustment"] : json();
@@ -105,8 +56,9 @@ AdjustmentVerdict adjustment_verdict(const json& report, const std::vector<std::
   if (rejected.size() > 1) {
     std::string ids;
     for (const std::string& id : rejected) ids += (ids.empty() ? "" : ", ") + id;
-    std::string cause = bad.empty() ? likely_cause_from_residuals(adjustment.is_object() ? adjustment.value("controls", json()) : json())
-                                    : bad.front();
+    // The cause in words is the adjustment's own finding (nav::assess_adjustment reads
+    // the residual pattern of all controls); the page does not infer one of its own.
+    const std::string cause = bad.empty() ? std::string() : bad.front();
     v.not_good = true;
     v.line = fmt::format("{} controls rejected at once ({}): that points to a model error, not {} gross errors; ", rejected.size(),
                          html_escape(ids), rejected.size());

@@ -25,13 +25,6 @@ struct AdjustmentVerdict {
 // `rejected_controls`: the ids of the controls the adjustment rejected (targets.csv).
 AdjustmentVerdict adjustment_verdict(const nlohmann::json& report, const std::vector<std::string>& rejected_controls);
 
-// The likely cause of several rejections from the residual pattern of the controls
-// (report.json adjustment.controls), when the adjustment names none: along-track
-// residuals that follow the heading change (odometer lever arm) or grow with distance
-// (odometer scale), lateral ones that grow (heading), vertical ones that grow (pitch).
-// Empty when the controls do not tell.
-std::string likely_cause_from_residuals(const nlohmann::json& controls);
-
 // The "Adjustment statistics" part of the report page (HTML appended to `html`).
 void adjustment_section(std::string& html, const nlohmann::json& report);
 
