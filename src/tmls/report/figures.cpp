@@ -3,15 +3,18 @@
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <cstring>
+#include <cstdint>
 #include <cmath>
 #include <limits>
+#include <utility>
+#include <vector>
 
 #include "tmls/core/angles.hpp"
 #include "tmls/core/chainage.hpp"
 #include "tmls/core/numbers.hpp"
 #include "tmls/report/gnuplot.hpp"
 #include "tmls/report/plot_style.hpp"
+#include "tmls/report/png_image.hpp"
 
 namespace tmls::report {
 namespace {
@@ -108,21 +111,63 @@ std::pair<double, double> contrast(const Raster& r) {
   return {lo, hi > lo ? hi : lo + 1.0};
 }
 
-// The raster as a binary float32 array file of values 0..1 (-1 = no point) and the
-// plot source that reads it: much faster in gnuplot than a text matrix.
-std::string image_source(const std::string& file, const Raster& r, FigureScript& fig, bool absolute_scale = false) {
+// A colour ramp of the images: linear in RGB between stops at positions 0..1 of the
+// scaled value; `empty` for cells without a point.
+struct ColourRamp {
+  Rgb8 empty;
+  std::vector<std::pair<double, Rgb8>> stops;  // rising positions, first 0, last 1
+
+  Rgb8 at(double t) const {
+    std::size_t k = 1;
+    while (k + 1 < stops.size() && t >= stops[k].first) ++k;
+    const auto& [p0, c0] = stops[k - 1];
+    const auto& [p1, c1] = stops[k];
+    const double f = std::clamp((t - p0) / (p1 - p0), 0.0, 1.0);
+    auto mix = [f](std::uint8_t a, std::uint8_t b) {
+      return static_cast<std::uint8_t>(std::lround(a + f * (static_cast<double>(b) - a)));
+    };
+    return {mix(c0.r, c1.r), mix(c0.g, c1.g), mix(c0.b, c1.b)};
+  }
+};
+
+// The lining: black to white; no return blue-grey.
+const ColourRamp kLiningRamp{{0xdb, 0xe4, 0xee}, {{0.0, {0x00, 0x00, 0x00}}, {1.0, {0xff, 0xff, 0xff}}}};
+// The cross-sections: dark blue through blue to orange; no point white.
+const ColourRamp kSectionRamp{{0xff, 0xff, 0xff},
+                              {{0.0, {0x2b, 0x3a, 0x67}}, {0.6, {0x3e, 0x8e, 0xd0}}, {1.0, {0xf2, 0x8e, 0x2b}}}};
+
+// 64 grey levels: as many as the eye tells apart here, and a PNG a third the size.
+constexpr int kImageLevels = 64;
+
+// The raster as a PNG in the figure (FigureScript::images, its top row the largest y)
+// and the plot source gnuplot draws in its place: a stand-in of 2 x 2 cells over the
+// same rectangle, so that gnuplot places it, clips it and draws the axes over it as it
+// would the raster, without turning every cell into colour itself.
+std::string image_source(const std::string& file, const Raster& r, const ColourRamp& ramp, FigureScript& fig,
+                         bool absolute_scale = false) {
   // Absolute: the LAS intensity range, so that several sections compare.
   const auto [lo, hi] = absolute_scale ? std::pair<double, double>(0.0, 65535.0) : contrast(r);
-  std::string bytes(r.value.size() * sizeof(float), '\0');
-  for (std::size_t k = 0; k < r.value.size(); ++k) {
-    const float v = r.value[k];
-    // 64 grey levels: as many as the eye tells apart here, and a PNG a third the size.
-    const float n = std::isfinite(v) ? static_cast<float>(std::round(63.0 * std::clamp((v - lo) / (hi - lo), 0.0, 1.0)) / 63.0) : -1.0f;
-    std::memcpy(bytes.data() + k * sizeof(float), &n, sizeof(float));
+  std::vector<Rgb8> palette{ramp.empty};  // index 0: no point; 1 + level otherwise
+  for (int level = 0; level < kImageLevels; ++level) {
+    palette.push_back(ramp.at(static_cast<double>(level) / (kImageLevels - 1)));
   }
-  fig.files.emplace_back(file, std::move(bytes));
-  return fmt::format("{} binary array=({},{}) format='%float32' origin=({:.10g},{:.10g}) dx={:.10g} dy={:.10g}", gnuplot_quote(file),
-                     r.width, r.height, r.x0 + 0.5 * r.dx, r.y0 + 0.5 * r.dy, r.dx, r.dy);
+  std::vector<std::uint8_t> index(r.value.size());
+  for (int j = 0; j < r.height; ++j) {
+    for (int i = 0; i < r.width; ++i) {
+      const float v = r.at(i, j);
+      const std::size_t to = static_cast<std::size_t>(r.height - 1 - j) * static_cast<std::size_t>(r.width) +
+                             static_cast<std::size_t>(i);
+      index[to] = std::isfinite(v) ? static_cast<std::uint8_t>(
+                                         1 + std::lround((kImageLevels - 1) * std::clamp((v - lo) / (hi - lo), 0.0, 1.0)))
+                                   : 0;
+    }
+  }
+  fig.images.push_back(encode_png_palette(r.width, r.height, index, palette));
+  const float stand_in[4] = {0.0f, 0.0f, 0.0f, 0.0f};
+  fig.files.emplace_back(file, std::string(reinterpret_cast<const char*>(stand_in), sizeof(stand_in)));
+  const double dx = 0.5 * r.width * r.dx, dy = 0.5 * r.height * r.dy;
+  return fmt::format("{} binary array=(2,2) format='%float32' origin=({:.10g},{:.10g}) dx={:.10g} dy={:.10g}",
+                     gnuplot_quote(file), r.x0 + 0.5 * dx, r.y0 + 0.5 * dy, dx, dy);
 }
 
 }  // namespace
@@ -509,12 +554,12 @@ FigureScript unrolled_figure(const Raster& image, const std::vector<TargetMark>&
   }
   std::string s = kStyle;
   s += "unset grid\nset style textbox opaque fc rgb '#ffffff' noborder margins 1,1\n";
-  const std::string source = image_source("lining.f32", image, fig);
+  const std::string source = image_source("lining.f32", image, kLiningRamp, fig);
   const double x0 = image.x0, x1 = image.x0 + image.width * image.dx;
   s += chainage_xtics(x0, x1, 10);
   s += fmt::format("set xrange [{:.10g}:{:.10g}]\nset yrange [-180:180]\n", x0, x1);
   s += "set ytics ('invert' -180, 'right' -90, 'crown' 0, 'left' 90, 'invert' 180)\n";
-  s += "set palette defined (-0.05 '#dbe4ee', -0.0001 '#dbe4ee', 0 '#000000', 1 '#ffffff')\nset cbrange [-0.05:1]\nunset colorbox\n";
+  s += "set cbrange [0:1]\nunset colorbox\n";
   s += fmt::format("set title {} font ',12'\n", gnuplot_quote(title));
   s += "set key outside bottom center horizontal\n";
   std::string plots = source + " with image notitle";
@@ -554,8 +599,8 @@ FigureScript section_figure(const CrossSection& section) {
   }
   const Raster& r = section.image;
   std::string s = kStyle;
-  const std::string source = image_source("section.f32", r, fig, true);
-  s += "set palette defined (-0.05 '#ffffff', -0.0001 '#ffffff', 0 '#2b3a67', 0.6 '#3e8ed0', 1 '#f28e2b')\nset cbrange [-0.05:1]\nunset colorbox\n";
+  const std::string source = image_source("section.f32", r, kSectionRamp, fig, true);
+  s += "set cbrange [0:1]\nunset colorbox\n";
   s += fmt::format("set xrange [{:.10g}:{:.10g}]\nset yrange [{:.10g}:{:.10g}]\n", r.x0, r.x0 + r.width * r.dx, r.y0,
                    r.y0 + r.height * r.dy);
   s += "unset key\nset size ratio -1\nset xlabel 'right of track centre (m), looking up-chainage'\nset ylabel 'above top of rail (m)'\n";

@@ -16,6 +16,10 @@ struct FigureScript {
   int width = 960, height = 420;
   std::string missing;       // why there is no plot
   std::vector<std::pair<std::string, std::string>> files;  // binary data files (Gnuplot::svg)
+  // PNG files (png_image.hpp) that take the place, in order, of the pictures of the
+  // images gnuplot draws (substitute_svg_images): gnuplot draws a stand-in and the
+  // axes, the pixels are encoded here.
+  std::vector<std::string> images;
 };
 
 // Chainage tick marks in K0+050 notation over [c0, c1], about `ticks` of them.

@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "tmls/report/child_process.hpp"
+#include "tmls/report/png_image.hpp"
 
 namespace tmls::report {
 namespace fs = std::filesystem;
@@ -99,6 +100,30 @@ std::string clean_svg_for_html(std::string svg, const std::string& id_prefix) {
   }
   replace_all(svg, "url(#", "url(#" + id_prefix);
   return svg;
+}
+
+std::string substitute_svg_images(const std::string& svg, const std::vector<std::string>& pngs, std::string* error) {
+  static constexpr std::string_view kDataUrl = "data:image/png;base64,";
+  std::size_t drawn = 0;
+  for (std::size_t at = svg.find(kDataUrl); at != std::string::npos; at = svg.find(kDataUrl, at + 1)) ++drawn;
+  if (drawn != pngs.size()) {
+    if (error) *error = fmt::format("gnuplot drew {} image(s) where {} were expected", drawn, pngs.size());
+    return {};
+  }
+  std::string out;
+  out.reserve(svg.size());
+  std::size_t from = 0;
+  for (const std::string& png : pngs) {
+    const std::size_t at = svg.find(kDataUrl, from) + kDataUrl.size();
+    // The URL ends at its closing quote (base64 holds none).
+    std::size_t end = svg.find_first_of("'\"", at);
+    if (end == std::string::npos) end = svg.size();
+    out.append(svg, from, at - from);
+    out += base64_encode(png);
+    from = end;
+  }
+  out.append(svg, from, std::string::npos);
+  return out;
 }
 
 Gnuplot::Probe Gnuplot::probe(const std::string& program) {

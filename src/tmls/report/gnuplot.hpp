@@ -68,4 +68,9 @@ class Gnuplot {
 // The inlining step of Gnuplot::svg, exposed for tests.
 std::string clean_svg_for_html(std::string svg, const std::string& id_prefix);
 
+// The pictures of the images in a gnuplot SVG (each an <image> of a PNG data URL)
+// replaced, in order, by `pngs` (PNG files), the places and sizes kept. Empty, with
+// the reason in *error, when the SVG does not hold exactly as many images.
+std::string substitute_svg_images(const std::string& svg, const std::vector<std::string>& pngs, std::string* error);
+
 }  // namespace tmls::report

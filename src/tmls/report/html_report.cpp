@@ -207,6 +207,7 @@ class Page {
       ++stats_.figures_missing;
     } else {
       jobs_.push_back({fig.body, fig.width, fig.height, fmt::format("f{}-", ++count_), fig.files});
+      images_.push_back(fig.images);
       html += placeholder(jobs_.size() - 1);
     }
     html += fmt::format("<figcaption>{}</figcaption></figure>\n", caption);
@@ -215,7 +216,12 @@ class Page {
   // All plots added so far in one batch (Gnuplot::svg_batch), put in their places.
   void render() {
     if (jobs_.empty()) return;
-    const std::vector<Gnuplot::Result> results = gp_.svg_batch(jobs_);
+    std::vector<Gnuplot::Result> results = gp_.svg_batch(jobs_);
+    for (std::size_t k = 0; k < results.size(); ++k) {
+      if (!results[k].svg.empty() && !images_[k].empty()) {
+        results[k].svg = substitute_svg_images(results[k].svg, images_[k], &results[k].error);
+      }
+    }
     std::string out;
     out.reserve(html.size());
     std::size_t from = 0;
@@ -236,6 +242,7 @@ class Page {
     out.append(html, from, std::string::npos);
     html = std::move(out);
     jobs_.clear();
+    images_.clear();
   }
 
  private:
@@ -243,6 +250,7 @@ class Page {
   ReportStats& stats_;
   int count_ = 0;
   std::vector<Gnuplot::Job> jobs_;
+  std::vector<std::vector<std::string>> images_;  // FigureScript::images of each job
   // Control characters cannot come from escaped text, so the mark is unique.
   static std::string placeholder(std::size_t k) { return fmt::format("\x01plot {}\x01", k); }
 };
