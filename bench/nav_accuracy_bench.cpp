@@ -2,14 +2,18 @@
 // against their truth, several seeds, dead reckoning alone and both methods.
 //
 //   nav_accuracy_bench [--scenario paper-260m|metro-2km] [--seeds 1,2,3] [--controls-every K]
-//                      [--config FILE] [--heading-step CHAINAGE_M,SIZE_DEG]...
+//                      [--config FILE] [--heading-step CHAINAGE_M,SIZE_DEG]... [--where 1]
+//                      [--odometer-slip-min M]
 //
 // --config FILE applies a scenario file on top of the scenario (the built-in scenarios
 // run the realistic trolley; scenarios/ideal-trolley.toml gives the ideal one).
 // --heading-step C,S adds an INS heading step of S degrees where the trolley passes
 // chainage C m (a re-alignment, [[imu.heading_step]]); repeatable.
 // --controls-every K keeps every K-th control target position (K = 3 on metro-2km:
-// pairs every 450 m instead of 150 m). Prints a Markdown table in millimetres.
+// pairs every 450 m instead of 150 m). Prints a Markdown table in millimetres; --where 1
+// adds, under each row, the chainage of each axis's largest error and the chainages of
+// the controls used. --odometer-slip-min M sets [sensors] odometer_slip_min_m (0: the
+// odometer is not searched for wheel slips, as before that test existed).
 // Uses $TMPDIR/tmls_nav_accuracy-PID/ as scratch for the simulator's output (removed after reading).
 #include <cmath>
 #include <cstdio>
@@ -23,6 +27,7 @@
 
 #include <unistd.h>
 
+#include "tmls/core/trajectory.hpp"
 #include "tmls/io/survey.hpp"
 #include "tmls/nav/evaluation.hpp"
 #include "tmls/nav/solver.hpp"
@@ -85,7 +90,7 @@ std::vector<TargetObservation> thin_controls(const Survey& s, int k) {
 struct Extra {
   double z_lateral = 0.0, z_vertical = 0.0;
   int rejected = 0;
-  int slips = 0;  // wheel slips named
+  int slips = 0;  // wheel slips named (in the odometer and between controls)
   int heading_steps = 0;  // INS heading steps named
   double variance_factor = 0.0;
 };
@@ -94,7 +99,7 @@ Extra extra(const nav::SolverResult& r, const Trajectory& truth) {
   Extra x;
   x.rejected = static_cast<int>(r.rejected_controls.size());
   for (const nav::DetectedStep& st : r.statistics.steps)
-    ++(st.kind == nav::DetectedStep::Kind::WheelSlip ? x.slips : x.heading_steps);
+    ++(st.kind == nav::DetectedStep::Kind::HeadingStep ? x.heading_steps : x.slips);
   x.variance_factor = r.statistics.variance_factor;
   const nav::NormalisedErrorRms z =
       nav::normalised_error_rms(r.trajectory, truth, r.state_time_s, r.position_covariance_nav);
@@ -115,6 +120,41 @@ void row(const char* scenario, std::uint64_t seed, const char* method, const nav
     std::printf(" | | | | | |\n");
 }
 
+// Where the largest error of each axis lies, and the controls (--where).
+void where(const std::vector<nav::DeviationSample>& dev, const nav::SolverResult& r) {
+  const nav::DeviationSample* worst[3] = {nullptr, nullptr, nullptr};
+  for (const nav::DeviationSample& d : dev) {
+    const double v[3] = {d.lateral_m, d.vertical_m, d.along_m};
+    for (int a = 0; a < 3; ++a) {
+      const double w = worst[a] ? (a == 0 ? worst[a]->lateral_m : a == 1 ? worst[a]->vertical_m : worst[a]->along_m) : 0.0;
+      if (!worst[a] || std::abs(v[a]) > std::abs(w)) worst[a] = &d;
+    }
+  }
+  if (!worst[0]) return;
+  std::printf("|   | | max at chainage (m): lateral %+.2f mm at %.1f, vertical %+.2f mm at %.1f, along %+.2f mm at %.1f; "
+              "controls at",
+              worst[0]->lateral_m * 1e3, worst[0]->chainage_m, worst[1]->vertical_m * 1e3, worst[1]->chainage_m,
+              worst[2]->along_m * 1e3, worst[2]->chainage_m);
+  for (const nav::ControlResidual& c : r.statistics.controls) std::printf(" %.1f%s", c.chainage_m, c.rejected ? "(rejected)" : "");
+  // The smoother's own largest lateral and vertical sigma along the track (its
+  // position covariance on the trajectory's axes at the filter nodes).
+  double worst_lat = 0.0, worst_vert = 0.0, at_lat = 0.0, at_vert = 0.0;
+  std::size_t hint = 0;
+  for (std::size_t k = 0; k < r.state_time_s.size() && k < r.position_covariance_nav.size(); ++k) {
+    const double t = r.state_time_s[k];
+    if (t < r.trajectory.time_s.front() || t > r.trajectory.time_s.back()) continue;
+    const Pose p = interpolate_pose(r.trajectory, t, &hint);
+    const Vec3 left(-std::cos(p.attitude.heading), std::sin(p.attitude.heading), 0.0);
+    const double lat = std::sqrt(std::max(0.0, left.dot(r.position_covariance_nav[k] * left)));
+    const double vert = std::sqrt(std::max(0.0, r.position_covariance_nav[k](2, 2)));
+    const double ch = r.trajectory.chainage_m[std::min(hint, r.trajectory.size() - 1)];
+    if (lat > worst_lat) worst_lat = lat, at_lat = ch;
+    if (vert > worst_vert) worst_vert = vert, at_vert = ch;
+  }
+  std::printf("; largest sigma: lateral %.2f mm at %.1f, vertical %.2f mm at %.1f | | | | | | | | | | | |\n",
+              worst_lat * 1e3, at_lat, worst_vert * 1e3, at_vert);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -123,6 +163,8 @@ int main(int argc, char** argv) {
   int every = 1;
   std::string config_file;
   std::vector<sim::ImuHeadingStep> heading_steps;
+  bool print_where = false;
+  double slip_min_m = -1.0;  // < 0: as survey.toml says
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i], v = argv[i + 1];
     if (a == "--scenario") {
@@ -144,6 +186,10 @@ int main(int argc, char** argv) {
       h.chainage_m = std::stod(v.substr(0, comma));
       h.size_rad = deg_to_rad(std::stod(v.substr(comma + 1)));
       heading_steps.push_back(h);
+    } else if (a == "--odometer-slip-min") {
+      slip_min_m = std::stod(v);
+    } else if (a == "--where") {
+      print_where = v != "0";
     } else if (a == "--controls-every") {
       every = std::atoi(v.c_str());
     } else {
@@ -165,7 +211,8 @@ int main(int argc, char** argv) {
   std::map<std::string, std::vector<nav::DeviationStats>> all;
   std::map<std::string, std::vector<Extra>> extras;
   for (std::uint64_t seed : seeds) {
-    const Survey s = simulate(scenario, seed, config_file, heading_steps);
+    Survey s = simulate(scenario, seed, config_file, heading_steps);
+    if (slip_min_m >= 0.0) s.config.sensors.odometer_slip_min_m = slip_min_m;
     const std::vector<TargetObservation> obs = every > 1 ? thin_controls(s, every) : s.data.target_observations;
     for (nav::Method m : {nav::Method::Paper, nav::Method::Default}) {
       nav::SolverOptions o;
@@ -176,9 +223,11 @@ int main(int argc, char** argv) {
         row(label.c_str(), seed, "dead reckoning", d);
         all["dead reckoning"].push_back(d);
       }
-      const auto d = nav::summarize(nav::compute_deviations(r.trajectory, s.truth));
+      const std::vector<nav::DeviationSample> dev = nav::compute_deviations(r.trajectory, s.truth);
+      const auto d = nav::summarize(dev);
       const Extra x = extra(r, s.truth);
       row(label.c_str(), seed, nav::to_string(m), d, &x);
+      if (print_where) where(dev, r);
       all[nav::to_string(m)].push_back(d);
       extras[nav::to_string(m)].push_back(x);
     }

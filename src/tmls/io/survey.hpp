@@ -68,6 +68,9 @@ struct SensorAccuracy {
   double odometer_scale = 0.00045;                                     // relative
   double inclinometer_static_rad = deg_to_rad(0.01);
   double odometer_slip_m_per_sqrt_m = 0.01 / 31.622776601683793;       // from odometer_slip_m_per_sqrt_km
+  // The smallest wheel slip (a spin or skid within a fraction of a second) found in the
+  // odometer itself, named and removed (docs/estimator.md section 15); 0: not searched.
+  double odometer_slip_min_m = 0.002;
   // Gauss-Markov wander beyond bias and random walk (docs/estimator.md): the INS
   // heading and pitch errors (in time) and the trolley's crab (in distance).
   double attitude_wander_rad = deg_to_rad(0.005);                      // from attitude_wander_deg

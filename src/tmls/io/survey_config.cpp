@@ -354,6 +354,7 @@ SurveyConfig read_survey_config(const fs::path& folder_or_toml, Feedback& feedba
     v = a.odometer_slip_m_per_sqrt_m * std::sqrt(1000.0);
     s.number_in("odometer_slip_m_per_sqrt_km", v, 0.0, 1.0);
     a.odometer_slip_m_per_sqrt_m = v / std::sqrt(1000.0);
+    s.number_in("odometer_slip_min_m", a.odometer_slip_min_m, 0.0, 1.0);
     v = rad_to_deg(a.attitude_wander_rad);
     s.number_in("attitude_wander_deg", v, 0.0, 10.0);
     a.attitude_wander_rad = deg_to_rad(v);
@@ -482,6 +483,7 @@ void write_survey_config(const SurveyConfig& config, const fs::path& toml_path) 
   out += fmt::format("inclinometer_static_deg = {}\n", num(rad_to_deg(a.inclinometer_static_rad)));
   out += fmt::format("control_point_m = {}\n", num(a.control_point_m));
   out += fmt::format("odometer_slip_m_per_sqrt_km = {}\n", num(a.odometer_slip_m_per_sqrt_m * std::sqrt(1000.0)));
+  out += fmt::format("odometer_slip_min_m = {}\n", num(a.odometer_slip_min_m));
   out += fmt::format("attitude_wander_deg = {}\n", num(rad_to_deg(a.attitude_wander_rad)));
   out += fmt::format("attitude_wander_correlation_s = {}\n", num(a.attitude_wander_correlation_s));
   out += fmt::format("crab_wander_deg = {}\n", num(rad_to_deg(a.crab_wander_rad)));

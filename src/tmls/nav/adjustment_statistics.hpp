@@ -66,12 +66,13 @@ struct EstimatedQuantity {
   bool significant() const { return estimated && sigma > 0.0 && std::abs(value - declared) > 3.0 * sigma; }
 };
 
-// An event in the data: a wheel slip (along-track step) or an INS heading step.
+// An event in the data: a wheel slip (along-track step) that the controls expose or
+// that the odometer shows itself, or an INS heading step.
 struct DetectedStep {
-  enum class Kind { WheelSlip, HeadingStep } kind = Kind::WheelSlip;
+  enum class Kind { WheelSlip, OdometerSlip, HeadingStep } kind = Kind::WheelSlip;
   double time_s = 0.0;
   double chainage_m = 0.0;
-  double from_chainage_m = 0.0;  // a slip: the chainage of the control before it (the step lies between)
+  double from_chainage_m = 0.0;  // a slip between controls: the chainage of the control before it (else = chainage_m)
   double size = 0.0;        // m (slip) or rad (heading)
   double sigma = 0.0;
 };

@@ -10,7 +10,8 @@
 
 namespace tmls::nav {
 
-void correction_pass(const SurveyConfig& config, const SurveyData& data, const SolverOptions& options,
+void correction_pass(const SurveyConfig& config, const SurveyData& data, const OdometerSeries& odometer,
+                     const SolverOptions& options,
                      const std::vector<Node>& nodes, const NodeStates& states, const Vec3& anchor,
                      const PiecewiseLinear& roll_fix, const OutputGrid& grid,
                      const std::vector<HeadingCorrection>& heading_corrections, SolverResult& result,
@@ -47,7 +48,7 @@ void correction_pass(const SurveyConfig& config, const SurveyData& data, const S
   tr.reserve(n_out);
   tr.sigma_nav.reserve(n_out);
   ProgressScope progress(feedback, "trajectory correction", n_epochs);
-  DeadReckoningStream dr(imu, data.odometer, R_parent_from_mounting(config.calibration.imu_mounting),
+  DeadReckoningStream dr(imu, odometer, R_parent_from_mounting(config.calibration.imu_mounting),
                          config.survey.grid_scale_factor, config.calibration.odometer_lever_arm_body,
                          config.calibration.odometer_time_offset_s);
   dr.set_heading_corrections(heading_corrections);

@@ -34,8 +34,10 @@ struct NodeStates {
   std::vector<Mat3> P_position;
 };
 
+// odometer: the one the first pass read (wheel slips removed, odometer_slips.hpp);
 // heading_corrections: the INS heading steps the first pass removed (the same).
-void correction_pass(const SurveyConfig& config, const SurveyData& data, const SolverOptions& options,
+void correction_pass(const SurveyConfig& config, const SurveyData& data, const OdometerSeries& odometer,
+                     const SolverOptions& options,
                      const std::vector<Node>& nodes, const NodeStates& states, const Vec3& anchor,
                      const PiecewiseLinear& roll_fix, const OutputGrid& grid,
                      const std::vector<HeadingCorrection>& heading_corrections, SolverResult& result,

@@ -63,6 +63,7 @@ bool SolverOptions::validate(std::string* error) const {
     return fail("the minimum heading changes must be >= 0");
   const char* step_error = nullptr;
   if (!heading_steps.validate(&step_error)) return fail(step_error);
+  if (!odometer_slips.validate(error)) return false;
   if (!time_offsets.validate(error)) return false;
   return true;
 }
@@ -101,15 +102,19 @@ const std::vector<StateOutput>& state_outputs() {
 struct FirstPass {
   std::vector<Node> nodes;
   std::vector<double> step_distance_m;  // dead-reckoning distance at each heading step
+  std::vector<double> slip_distance_m;  // dead-reckoning distance at each odometer slip
   double heading_min = std::numeric_limits<double>::infinity();
   double heading_max = -std::numeric_limits<double>::infinity();
 };
 
 // The heading steps to model (`modelled`): removed from the INS heading, a node at each
 // with the step's variance on the heading error (docs/estimator.md eq. 13.3).
-FirstPass first_pass(const SurveyConfig& config, const SurveyData& data, const SolverOptions& options,
-                     const OutputGrid& grid, const std::vector<HeadingStep>& steps, bool modelled,
-                     ObservationSites& obs, Trajectory& dr_out, Feedback& feedback) {
+// odometer: the distance to dead-reckon (the wheel slips of `slips` removed where they
+// are modelled); the slips' dead-reckoning distances are recorded at their survey time.
+FirstPass first_pass(const SurveyConfig& config, const SurveyData& data, const OdometerSeries& odometer,
+                     const SolverOptions& options, const OutputGrid& grid, const std::vector<HeadingStep>& steps,
+                     bool modelled, const std::vector<OdometerSlip>& slips, ObservationSites& obs, Trajectory& dr_out,
+                     Feedback& feedback) {
   const ImuSeries& imu = data.imu;
   const std::size_t n_epochs = imu.size();
   const double imu_rate = static_cast<double>(n_epochs - 1) / (imu.time_s.back() - imu.time_s.front());
@@ -123,14 +128,16 @@ FirstPass first_pass(const SurveyConfig& config, const SurveyData& data, const S
   FirstPass fp;
   fp.nodes.reserve(n_epochs / node_stride + site_epochs.size() + step_variance.size() + 2);
   fp.step_distance_m.assign(steps.size(), 0.0);
+  fp.slip_distance_m.assign(slips.size(), 0.0);
+  const double odometer_offset_s = config.calibration.odometer_time_offset_s;
   dr_out.reserve(grid.size());
   ProgressScope progress(feedback, "dead reckoning", n_epochs);
-  DeadReckoningStream dr(imu, data.odometer, R_parent_from_mounting(config.calibration.imu_mounting),
+  DeadReckoningStream dr(imu, odometer, R_parent_from_mounting(config.calibration.imu_mounting),
                          config.survey.grid_scale_factor, config.calibration.odometer_lever_arm_body,
-                         config.calibration.odometer_time_offset_s);
+                         odometer_offset_s);
   if (modelled) dr.set_heading_corrections(heading_corrections(steps));
   BlockIntegrator block(noise_densities(config, options));
-  std::size_t next_site = 0, span_k = 0, next_step = 0;
+  std::size_t next_site = 0, span_k = 0, next_step = 0, next_slip = 0;
   std::vector<StaticTilt>& tilts = obs.tilts;
   while (dr.next()) {
     const DeadReckoningEpoch& e = dr.current();
@@ -150,6 +157,8 @@ FirstPass first_pass(const SurveyConfig& config, const SurveyData& data, const S
       }
     }
     while (next_step < steps.size() && steps[next_step].epoch <= j) fp.step_distance_m[next_step++] = e.distance_m;
+    while (next_slip < slips.size() && slips[next_slip].time_s + odometer_offset_s <= e.time_s)
+      fp.slip_distance_m[next_slip++] = e.distance_m;
     fill_sites(obs.sites, next_site, dr.previous(), e);
     while (span_k < tilts.size() && e.time_s > tilts[span_k].span.end_s) ++span_k;
     if (span_k < tilts.size() && tilts[span_k].span.contains(e.time_s)) {
@@ -166,6 +175,7 @@ FirstPass first_pass(const SurveyConfig& config, const SurveyData& data, const S
     }
     if ((j & 0xffff) == 0) progress.update(j);
   }
+  while (next_slip < slips.size()) fp.slip_distance_m[next_slip++] = dr.current().distance_m;
   // Site node index (nodes sit at every site epoch).
   std::size_t k = 0;
   for (Site& s : obs.sites) {
@@ -244,6 +254,33 @@ std::vector<DetectedStep> name_heading_steps(const SurveyConfig& config, const s
   return out;
 }
 
+// The odometer's wheel slips as DetectedSteps at their survey time and dead-reckoning
+// chainage, named in the warnings (docs/estimator.md section 15).
+std::vector<DetectedStep> name_odometer_slips(const SurveyConfig& config, const std::vector<OdometerSlip>& slips,
+                                              const std::vector<double>& distance_m, bool modelled,
+                                              const WarnFn& warn) {
+  const double dir = config.survey.chainage_direction < 0 ? -1.0 : 1.0;
+  const double scale = config.survey.grid_scale_factor;
+  std::vector<DetectedStep> out;
+  for (std::size_t i = 0; i < slips.size(); ++i) {
+    DetectedStep d;
+    d.kind = DetectedStep::Kind::OdometerSlip;
+    d.time_s = slips[i].time_s + config.calibration.odometer_time_offset_s;
+    d.chainage_m = config.survey.start_chainage_m + dir * distance_m[i];
+    d.from_chainage_m = d.chainage_m;
+    d.size = scale * slips[i].size_m;
+    d.sigma = scale * slips[i].sigma_m;
+    out.push_back(d);
+    warn(fmt::format("wheel slip: the odometer counts {:+.1f} mm +- {:.1f} mm within {:.1f} s at t = {:.3f} s, "
+                     "chainage {} ({}, beyond the trolley's smooth motion); {}",
+                     d.size * 1e3, d.sigma * 1e3, slips[i].end_s - slips[i].begin_s, d.time_s,
+                     format_chainage(d.chainage_m, 1), d.size > 0.0 ? "the wheel spun" : "the wheel skidded",
+                     modelled ? "removed from the odometer distance"
+                              : "not removed by --method paper: the controls either side see it along the track"));
+  }
+  return out;
+}
+
 }  // namespace
 
 SolverResult solve_trajectory(const SurveyConfig& config, const SurveyData& data,
@@ -278,10 +315,22 @@ SolverResult solve_trajectory(const SurveyConfig& config, const SurveyData& data
       find_heading_steps(imu, data.odometer, config.calibration.odometer_time_offset_s, config.survey.grid_scale_factor,
                          q.heading_rad2_per_s, options.heading_steps);
   const bool model_steps = options.method == Method::Default;
+  // Wheel slips in the odometer (docs/estimator.md section 15); the default method
+  // dead-reckons the odometer without them.
+  OdometerSlipOptions slip_options = options.odometer_slips;
+  slip_options.min_step_m = config.sensors.odometer_slip_min_m;
+  const std::vector<OdometerSlip> odometer_slips = find_odometer_slips(data.odometer, slip_options);
+  OdometerSeries slip_free;
+  if (model_steps && !odometer_slips.empty()) slip_free = remove_odometer_slips(data.odometer, odometer_slips, slip_options);
+  const OdometerSeries& odometer = slip_free.size() > 0 ? slip_free : data.odometer;
   ObservationSites obs = collect_sites(config, data, observations, options.target_pick_sigma_m, warn);
-  const FirstPass fp =
-      first_pass(config, data, options, grid, heading_steps, model_steps, obs, result.dead_reckoning, feedback);
-  const std::vector<DetectedStep> named_steps = name_heading_steps(config, heading_steps, fp.step_distance_m, model_steps, warn);
+  const FirstPass fp = first_pass(config, data, odometer, options, grid, heading_steps, model_steps, odometer_slips, obs,
+                                  result.dead_reckoning, feedback);
+  std::vector<DetectedStep> named_steps = name_heading_steps(config, heading_steps, fp.step_distance_m, model_steps, warn);
+  {
+    const std::vector<DetectedStep> slips = name_odometer_slips(config, odometer_slips, fp.slip_distance_m, model_steps, warn);
+    named_steps.insert(named_steps.end(), slips.begin(), slips.end());
+  }
   const std::vector<Node>& nodes = fp.nodes;
   const PiecewiseLinear roll_fix = roll_stage(data, options, obs.tilts, warn);
   finish_sites(obs, roll_fix);
@@ -418,7 +467,7 @@ SolverResult solve_trajectory(const SurveyConfig& config, const SurveyData& data
   // The sensor time offsets, reported beside the adjustment's calibration (docs/estimator.md section 14).
   report_time_offsets(config, data, options.time_offsets, result.statistics, warn);
 
-  correction_pass(config, data, options, nodes, states, adj.anchor(), roll_fix, grid,
+  correction_pass(config, data, odometer, options, nodes, states, adj.anchor(), roll_fix, grid,
                   model_steps ? heading_corrections(heading_steps) : std::vector<HeadingCorrection>{}, result, feedback);
   roll_diagnostics(config, data, obs.tilts, roll_fix, result);
   return result;

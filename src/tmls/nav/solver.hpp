@@ -11,6 +11,7 @@
 #include "tmls/io/survey.hpp"
 #include "tmls/nav/adjustment_statistics.hpp"
 #include "tmls/nav/heading_steps.hpp"
+#include "tmls/nav/odometer_slips.hpp"
 #include "tmls/nav/time_offsets.hpp"
 
 namespace tmls::nav {
@@ -45,6 +46,11 @@ struct SolverOptions {
   // the default method removes them from the dead reckoning and re-opens the heading
   // error there, the paper's method (Han 2022 has no such model) leaves them in.
   HeadingStepBounds heading_steps;
+  // Wheel slips in the odometer (docs/estimator.md section 15): found and named by both
+  // methods; the default method removes them from the odometer distance before dead
+  // reckoning, the paper's method leaves them in. min_step_m is taken from
+  // [sensors] odometer_slip_min_m.
+  OdometerSlipOptions odometer_slips;
   TimeOffsetOptions time_offsets;     // sensor time offsets from the data (docs/estimator.md section 14)
   bool validate(std::string* error) const;
 };

@@ -124,12 +124,13 @@ json adjustment_json(const nav::AdjustmentStatistics& st) {
   }
   json steps = json::array();
   for (const nav::DetectedStep& s : st.steps) {
-    const bool slip = s.kind == nav::DetectedStep::Kind::WheelSlip;
-    json j = {{"kind", slip ? "wheel_slip" : "heading_step"},
+    const bool between = s.kind == nav::DetectedStep::Kind::WheelSlip;
+    const bool slip = between || s.kind == nav::DetectedStep::Kind::OdometerSlip;
+    json j = {{"kind", between ? "wheel_slip" : slip ? "odometer_slip" : "heading_step"},
               {"time_s", number_or_null(s.time_s)},
               {"chainage_m", number_or_null(s.chainage_m)}};
     if (slip) {
-      j["from_chainage_m"] = number_or_null(s.from_chainage_m);
+      if (between) j["from_chainage_m"] = number_or_null(s.from_chainage_m);
       j["size_m"] = number_or_null(s.size);
       j["sigma_m"] = number_or_null(s.sigma);
     } else {

@@ -139,9 +139,12 @@ void adjustment_section(std::string& h, const json& report) {
   if (steps.is_array() && !steps.empty()) {
     h += "<table><tr><th class=\"l\">step found in the data</th><th>time (s)</th><th>chainage</th><th>size</th><th>&sigma;</th></tr>\n";
     for (const json& s : steps) {
-      const bool slip = text(s, "kind") == "wheel_slip";
+      const std::string kind = text(s, "kind");
+      const bool slip = kind == "wheel_slip" || kind == "odometer_slip";
       h += fmt::format("<tr><td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
-                       slip ? "wheel slip (along-track)" : "INS heading step", fixed(num(s, "time_s"), 2), chainage_text(num(s, "chainage_m")),
+                       kind == "wheel_slip"      ? "wheel slip (along-track, between controls)"
+                       : kind == "odometer_slip" ? "wheel slip (in the odometer)"
+                                                 : "INS heading step", fixed(num(s, "time_s"), 2), chainage_text(num(s, "chainage_m")),
                        slip ? mm(num(s, "size_m")) + " mm" : fixed(num(s, "size_deg"), 4) + "&deg;",
                        slip ? mm(num(s, "sigma_m")) + " mm" : fixed(num(s, "sigma_deg"), 4) + "&deg;");
     }
