@@ -200,14 +200,17 @@ void add_partner_controls(sim::ScenarioConfig& c) {
 }
 
 // A 40 mm spin of the odometer wheel between the second and the third control pair
-// of paper-260m is named: one wheel slip between those pairs, its size within 3 sigma
+// of paper-260m, where the odometer's own test does not look ([sensors]
+// odometer_slip_min_m = 0: a slip it cannot see, a creep, shows to the controls the
+// same way), is named: one wheel slip between those pairs, its size within 3 sigma
 // of the truth, and no control rejected; the same survey without it names none. (With
 // controls 85 m apart the along-track innovation has a sigma of about 10 mm, mostly
 // the odometer scale's wander, so slips from about 33 mm on are named. With single
 // controls a slip and a gross error in the control beside it look alike, and the
 // control is rejected instead: docs/estimator.md section 10.)
 TEST(AccuracySlow, WheelSlipBetweenControlPairsIsNamed) {
-  const SimRun plain = simulate("paper-260m", 1, {}, add_partner_controls);
+  SimRun plain = simulate("paper-260m", 1, {}, add_partner_controls);
+  plain.config.sensors.odometer_slip_min_m = 0.0;
   const SolverResult r0 = solve_trajectory(plain.config, plain.data, plain.data.target_observations, SolverOptions{});
   EXPECT_TRUE(r0.statistics.steps.empty());
   EXPECT_TRUE(r0.rejected_controls.empty());
@@ -222,10 +225,11 @@ TEST(AccuracySlow, WheelSlipBetweenControlPairsIsNamed) {
   for (double t : pair_times)
     if (pairs.empty() || t - pairs.back() > 5.0) pairs.push_back(t);
   ASSERT_GE(pairs.size(), 4u);
-  const SimRun s = simulate("paper-260m", 1, {}, [&](sim::ScenarioConfig& c) {
+  SimRun s = simulate("paper-260m", 1, {}, [&](sim::ScenarioConfig& c) {
     add_partner_controls(c);
     c.odometer.slip_events.push_back({0.5 * (pairs[1] + pairs[2]), 0.040, 0.2});
   });
+  s.config.sensors.odometer_slip_min_m = 0.0;
   const SolverResult r = solve_trajectory(s.config, s.data, s.data.target_observations, SolverOptions{});
   EXPECT_TRUE(r.rejected_controls.empty());
   ASSERT_EQ(r.statistics.steps.size(), 1u);
@@ -238,6 +242,60 @@ TEST(AccuracySlow, WheelSlipBetweenControlPairsIsNamed) {
   for (const std::string& w : r.warnings)
     named = named || (w.find("wheel slip") != std::string::npos && w.find("at chainage K0+") != std::string::npos);
   EXPECT_TRUE(named) << "a wheel-slip warning naming its chainage as K0+...";
+}
+
+// Wheel slips in the odometer itself (docs/estimator.md section 15): on paper-260m
+// with the realistic trolley and its slips replaced by known ones (a 10 mm spin in the
+// start ramp, a 6 mm skid in cruise, a 20 mm skid in the stop ramp, cosine steps over
+// 0.2 s), over 3 seeds each is named once by both methods, within 0.05 s of its middle
+// and its size within 3 sigma, and nothing else is named; the default method removes
+// them and keeps the along-track error within 3 mm mean, below the same surveys
+// without the test. The ideal trolley's surveys name none.
+TEST(AccuracySlow, OdometerSlipsAreNamedAndRemoved) {
+  const fs::path trolley = fs::path(TMLS_SOURCE_DIR) / "scenarios" / "realistic-trolley.toml";
+  const fs::path ideal = fs::path(TMLS_SOURCE_DIR) / "scenarios" / "ideal-trolley.toml";
+  struct Given {
+    double time_s, size_m;
+  };
+  const std::vector<Given> given = {{33.5, 0.010}, {150.0, -0.006}, {293.0, -0.020}};
+  const int seeds = 3;
+  double along = 0.0, along_left_in = 0.0;
+  for (std::uint64_t seed = 1; seed <= static_cast<std::uint64_t>(seeds); ++seed) {
+    SimRun s = simulate("paper-260m", seed, trolley, [&](sim::ScenarioConfig& c) {
+      c.odometer.slips_at_start = c.odometer.slips_at_stop = c.odometer.slips_on_wet_rail = 0;
+      for (const Given& g : given) c.odometer.slip_events.push_back({g.time_s, g.size_m, 0.2});
+    });
+    for (Method m : {Method::Paper, Method::Default}) {
+      SolverOptions o;
+      o.method = m;
+      const SolverResult r = solve_trajectory(s.config, s.data, s.data.target_observations, o);
+      std::vector<DetectedStep> slips;
+      for (const DetectedStep& d : r.statistics.steps)
+        if (d.kind == DetectedStep::Kind::OdometerSlip) slips.push_back(d);
+      ASSERT_EQ(slips.size(), given.size()) << seed << " " << to_string(m);
+      for (std::size_t i = 0; i < given.size(); ++i) {
+        EXPECT_NEAR(slips[i].time_s, given[i].time_s + 0.1, 0.05) << seed << " " << i;
+        EXPECT_NEAR(slips[i].size, given[i].size_m, 3.0 * slips[i].sigma) << seed << " " << i;
+        EXPECT_LT(slips[i].sigma, 0.0005) << seed << " " << i;
+      }
+      int named = 0;
+      for (const std::string& w : r.warnings) named += w.find("wheel slip: the odometer counts") != std::string::npos;
+      EXPECT_EQ(named, static_cast<int>(given.size())) << seed;
+      if (m == Method::Default) {
+        EXPECT_TRUE(r.rejected_controls.empty()) << seed;
+        along += summarize(compute_deviations(r.trajectory, s.truth)).along.mean_abs / seeds;
+      }
+    }
+    s.config.sensors.odometer_slip_min_m = 0.0;
+    const SolverResult left_in = solve_trajectory(s.config, s.data, s.data.target_observations, SolverOptions{});
+    along_left_in += summarize(compute_deviations(left_in.trajectory, s.truth)).along.mean_abs / seeds;
+    const SimRun clean = simulate("paper-260m", seed, ideal);
+    const SolverResult r0 = solve_trajectory(clean.config, clean.data, clean.data.target_observations, SolverOptions{});
+    EXPECT_TRUE(r0.statistics.steps.empty()) << seed;
+  }
+  std::printf("odometer slips: along-track mean %.2f mm removed, %.2f mm left in\n", along * 1e3, along_left_in * 1e3);
+  EXPECT_LE(along, 0.003);
+  EXPECT_LT(along, along_left_in);
 }
 
 // A re-alignment of the INS: a heading step of 0.1 deg in one sample, half way between

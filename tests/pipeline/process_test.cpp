@@ -204,7 +204,8 @@ TEST_F(ProcessPaper260Slow, OutputFolderMeetsSpecAndTruth) {
 
 // A survey whose INS re-aligns mid-way (scenarios/heading-step.toml: 0.1 deg at
 // chainage 132.5 m), without a scan: report.json names the heading step in
-// adjustment.steps with its chainage and size, and a warning names it in K notation.
+// adjustment.steps with its chainage and size, and a warning names it in K notation;
+// the odometer's wheel slips are there too.
 TEST(ProcessSlow, HeadingStepInReportJson) {
   const fs::path root = fresh_dir("process-heading-step");
   sim::ScenarioConfig scenario = sim::make_scenario("paper-260m", 1);
@@ -230,6 +231,17 @@ TEST(ProcessSlow, HeadingStepInReportJson) {
     EXPECT_GT(st["time_s"].get<double>(), 0.0);
   }
   EXPECT_EQ(found, 1);
+  // The realistic trolley's wheel slips (a spin at the start, a skid at the stop, one
+  // on a wet rail), found in the odometer (docs/estimator.md section 15).
+  int slips = 0;
+  for (const auto& st : steps) {
+    if (st["kind"] != "odometer_slip") continue;
+    ++slips;
+    EXPECT_GE(std::abs(st["size_m"].get<double>()), 0.005);
+    EXPECT_GT(st["sigma_m"].get<double>(), 0.0);
+    EXPECT_LT(st["sigma_m"].get<double>(), 0.0005);
+  }
+  EXPECT_EQ(slips, 3);
   EXPECT_TRUE(j["targets"]["control"]["rejected"].empty());
   bool named = false;
   for (const auto& w : j["warnings"])

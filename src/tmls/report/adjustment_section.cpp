@@ -142,7 +142,7 @@ void adjustment_section(std::string& h, const json& report) {
       const std::string kind = text(s, "kind");
       const bool slip = kind == "wheel_slip" || kind == "odometer_slip";
       h += fmt::format("<tr><td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
-                       kind == "wheel_slip"      ? "wheel slip (along-track, between controls)"
+                       kind == "wheel_slip"      ? "wheel slip (along-track)"
                        : kind == "odometer_slip" ? "wheel slip (in the odometer)"
                                                  : "INS heading step", fixed(num(s, "time_s"), 2), chainage_text(num(s, "chainage_m")),
                        slip ? mm(num(s, "size_m")) + " mm" : fixed(num(s, "size_deg"), 4) + "&deg;",
