@@ -11,8 +11,9 @@
 // chainage C m (a re-alignment, [[imu.heading_step]]); repeatable.
 // --controls-every K keeps every K-th control target position (K = 3 on metro-2km:
 // pairs every 450 m instead of 150 m). Prints a Markdown table in millimetres; --where 1
-// adds, under each row, the chainage of each axis's largest error and the chainages of
-// the controls used. --odometer-slip-min M sets [sensors] odometer_slip_min_m (0: the
+// adds, under each row, the chainage of each axis's largest error, the chainages of
+// the controls used, the smoother's largest lateral and vertical sigma and the mean
+// |error| its sigmas predict (sqrt(2/pi) sigma over the nodes). --odometer-slip-min M sets [sensors] odometer_slip_min_m (0: the
 // odometer is not searched for wheel slips, as before that test existed).
 // Uses $TMPDIR/tmls_nav_accuracy-PID/ as scratch for the simulator's output (removed after reading).
 #include <cmath>
@@ -139,6 +140,10 @@ void where(const std::vector<nav::DeviationSample>& dev, const nav::SolverResult
   // The smoother's own largest lateral and vertical sigma along the track (its
   // position covariance on the trajectory's axes at the filter nodes).
   double worst_lat = 0.0, worst_vert = 0.0, at_lat = 0.0, at_vert = 0.0;
+  // And the mean |error| those sigmas predict, sqrt(2/pi) sigma averaged over the nodes
+  // (in time, as the deviations are): what an estimator with this error model can reach.
+  double expect_lat = 0.0, expect_vert = 0.0;
+  int nodes = 0;
   std::size_t hint = 0;
   for (std::size_t k = 0; k < r.state_time_s.size() && k < r.position_covariance_nav.size(); ++k) {
     const double t = r.state_time_s[k];
@@ -148,11 +153,17 @@ void where(const std::vector<nav::DeviationSample>& dev, const nav::SolverResult
     const double lat = std::sqrt(std::max(0.0, left.dot(r.position_covariance_nav[k] * left)));
     const double vert = std::sqrt(std::max(0.0, r.position_covariance_nav[k](2, 2)));
     const double ch = r.trajectory.chainage_m[std::min(hint, r.trajectory.size() - 1)];
+    expect_lat += lat;
+    expect_vert += vert;
+    ++nodes;
     if (lat > worst_lat) worst_lat = lat, at_lat = ch;
     if (vert > worst_vert) worst_vert = vert, at_vert = ch;
   }
-  std::printf("; largest sigma: lateral %.2f mm at %.1f, vertical %.2f mm at %.1f | | | | | | | | | | | |\n",
-              worst_lat * 1e3, at_lat, worst_vert * 1e3, at_vert);
+  const double mean_abs_per_sigma = std::sqrt(2.0 / 3.141592653589793) / std::max(nodes, 1);
+  std::printf("; largest sigma: lateral %.2f mm at %.1f, vertical %.2f mm at %.1f; mean |error| the sigmas predict: "
+              "lateral %.2f mm, vertical %.2f mm | | | | | | | | | | | |\n",
+              worst_lat * 1e3, at_lat, worst_vert * 1e3, at_vert, expect_lat * mean_abs_per_sigma * 1e3,
+              expect_vert * mean_abs_per_sigma * 1e3);
 }
 
 }  // namespace

@@ -54,6 +54,13 @@ void correction_pass(const SurveyConfig& config, const SurveyData& data, const O
   dr.set_heading_corrections(heading_corrections);
   BlockIntegrator block(noise_densities(config, options));
   MovingAverageStream smoother(kind, window, n_epochs, 3);
+  // The position sigmas at the nodes (E, N, U), interpolated linearly between them.
+  std::vector<Vec3> node_sigma;
+  if (corrected) {
+    node_sigma.reserve(nodes.size());
+    for (const Mat3& P : states.P_position)
+      node_sigma.push_back(P.diagonal().cwiseMax(0.0).cwiseSqrt());
+  }
   std::size_t node_k = 0;  // block from node_k to node_k + 1
   VecE x_a = states.x[0], mismatch = VecE::Zero();
   double chainage_distance = 0.0;
@@ -118,10 +125,7 @@ void correction_pass(const SurveyConfig& config, const SurveyData& data, const O
       if (corrected) {
         const std::size_t k1 = std::min(node_k + 1, nodes.size() - 1);
         const double w = (j == nodes[node_k].epoch) ? 0.0 : frac;
-        for (int a = 0; a < 3; ++a)
-          sig(a) = (1.0 - w) * std::sqrt(std::max(states.P_position[node_k](a, a), 0.0)) +
-                   w * std::sqrt(std::max(states.P_position[k1](a, a), 0.0));
-        sig *= result.statistics.sigma_scale;
+        sig = ((1.0 - w) * node_sigma[node_k] + w * node_sigma[k1]) * result.statistics.sigma_scale;
       }
       tr.sigma_nav.push_back(sig);
     }

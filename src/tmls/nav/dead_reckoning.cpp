@@ -62,11 +62,18 @@ bool DeadReckoningStream::next() {
   if (heading_correction_rad_ != 0.0) e.R_nav_body = rot_z(heading_correction_rad_) * e.R_nav_body;
   e.attitude = attitude_from_R_nav(e.R_nav_body);
   {
-    const double sh = std::sin(e.attitude.heading), ch = std::cos(e.attitude.heading);
-    const double sp = std::sin(e.attitude.pitch), cp = std::cos(e.attitude.pitch);
-    e.forward_nav = Vec3(sh * cp, ch * cp, sp);
-    e.J_forward_heading = Vec3(ch * cp, -sh * cp, 0.0);
-    e.J_forward_pitch = Vec3(-sh * sp, -ch * sp, cp);
+    // f = R_nav_body [1,0,0]' = (sin h cos p, cos h cos p, sin p) is R's first column; its
+    // derivatives follow from f itself (cos p = |f_EN|), without another sin and cos.
+    const Vec3 f = e.R_nav_body.col(0);
+    const double cp = std::sqrt(f.x() * f.x() + f.y() * f.y());
+    e.forward_nav = f;
+    e.J_forward_heading = Vec3(f.y(), -f.x(), 0.0);
+    if (cp > 1e-12) {
+      e.J_forward_pitch = Vec3(-f.x() * f.z() / cp, -f.y() * f.z() / cp, cp);
+    } else {  // pointing straight up or down: the heading is the attitude's
+      const double sh = std::sin(e.attitude.heading), ch = std::cos(e.attitude.heading), sp = f.z();
+      e.J_forward_pitch = Vec3(-sh * sp, -ch * sp, 0.0);
+    }
   }
   const double wheel_distance = scale_ * (odometer_at(e.time_s) - distance0_);
   if (j == 0) {
