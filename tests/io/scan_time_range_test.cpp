@@ -5,11 +5,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 
 #include "io_test_util.hpp"
 #include "tmls/core/error.hpp"
 #include "tmls/io/las.hpp"
+#include "tmls/io/laz/chunk_table.hpp"
 #include "tmls/io/scan_time_range.hpp"
 
 namespace tmls {
@@ -175,6 +177,57 @@ TEST_P(ScanTimeRangeTest, DisorderIsSeen) {
   EXPECT_FALSE(range.read_span(t, t + 0.01, 4096, [](std::span<const LasPoint>) { return true; }));
   EXPECT_FALSE(range.ordered());
   EXPECT_FALSE(range.disorder().empty());
+}
+
+// A LAZ of variable chunks (chunk size 0xFFFFFFFF, the table with point counts) with
+// empty chunks at the start, between two chunks and at the end, as a writer that
+// closes a chunk on demand may leave them: the same records as the file without them.
+void insert_empty_chunks(std::vector<std::uint8_t>& bytes, std::uint64_t points, std::uint32_t chunk_size) {
+  const std::size_t data = test::at<std::uint32_t>(bytes, 96);
+  const auto table_at = static_cast<std::size_t>(test::at<std::int64_t>(bytes, data));
+  auto chunks = laz::parse_chunk_table(std::span(bytes).subspan(table_at), false, 100);
+  for (std::size_t k = 0; k < chunks.size(); ++k) chunks[k].point_count = std::min<std::uint64_t>(chunk_size, points - k * chunk_size);
+  ASSERT_GE(chunks.size(), 2u);
+  chunks.insert(chunks.begin() + 1, laz::ChunkEntry{0, 0});
+  chunks.insert(chunks.begin(), laz::ChunkEntry{0, 0});
+  chunks.push_back(laz::ChunkEntry{0, 0});
+  const auto table = laz::serialize_chunk_table(chunks, true);
+  bytes.resize(table_at);
+  bytes.insert(bytes.end(), table.begin(), table.end());
+  // The LASzip VLR's chunk size: 12 bytes into its payload, after a 54-byte header
+  // whose user ID starts at byte 2.
+  for (std::size_t k = 375; k + 14 < data; ++k) {
+    if (std::memcmp(&bytes[k], "laszip encoded", 14) == 0) {
+      const std::uint32_t variable = 0xFFFFFFFFu;
+      std::memcpy(&bytes[k - 2 + 54 + 12], &variable, 4);
+    }
+  }
+}
+
+TEST(ScanTimeRangeLaz, EmptyChunksAreNoEntriesAndSpansReadAcrossThem) {
+  test::ScratchDir dir;
+  const auto points = timed_points(120'001, 100.0);
+  const fs::path fixed = write_scan(dir / "fixed.laz", points, true);
+  auto bytes = test::read_bytes(fixed);
+  insert_empty_chunks(bytes, points.size(), 50'000);
+  const fs::path path = dir / "variable.laz";
+  test::write_bytes(path, bytes);
+  const auto all = read_all(fixed);
+  expect_same(read_all(path), all);
+
+  LasReader reader(path);
+  ASSERT_EQ(reader.entry_count(), 3u);  // 6 chunks, 3 of them empty
+  for (std::uint64_t k = 0; k < 3; ++k) {
+    EXPECT_EQ(reader.entry_point(k), 50'000 * k);
+    EXPECT_EQ(reader.entry_gps_time(k), all[50'000 * k].gps_time);
+  }
+  ScanTimeRange range({path}, 16);
+  ASSERT_TRUE(range.ordered()) << range.disorder();
+  const double inf = std::numeric_limits<double>::infinity();
+  for (const auto& [t0, t1] : std::vector<std::pair<double, double>>{
+           {all[49'990].gps_time, all[50'010].gps_time}, {-inf, 100.1}, {all[119'000].gps_time, all[119'100].gps_time}}) {
+    expect_same(read_span(range, t0, t1), in_span(all, t0, t1));
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(LasAndLaz, ScanTimeRangeTest, ::testing::Values(false, true),

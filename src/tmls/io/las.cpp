@@ -429,12 +429,12 @@ void LasReader::rewind() {
 
 std::uint64_t LasReader::entry_count() const {
   const Impl& m = *impl_;
-  return m.laz_points ? m.laz_points->chunk_count() : m.info.point_count;
+  return m.laz_points ? m.laz_points->entry_count() : m.info.point_count;
 }
 
 std::uint64_t LasReader::entry_point(std::uint64_t entry) const {
   const Impl& m = *impl_;
-  return m.laz_points ? m.laz_points->chunk_first_point(static_cast<std::size_t>(entry)) : entry;
+  return m.laz_points ? m.laz_points->entry_first_point(static_cast<std::size_t>(entry)) : entry;
 }
 
 double LasReader::entry_gps_time(std::uint64_t entry) {
@@ -447,7 +447,7 @@ double LasReader::entry_gps_time(std::uint64_t entry) {
   if (entry >= entry_count()) m.fail(fmt::format("entry {} of {} read", entry, entry_count()));
   std::vector<std::uint8_t> record(m.info.point_record_length);
   if (m.laz_points) {
-    m.laz_points->read_chunk_first_record(static_cast<std::size_t>(entry), record.data());
+    m.laz_points->read_entry_first_record(static_cast<std::size_t>(entry), record.data());
   } else {
     const std::uint64_t rl = m.info.point_record_length;
     m.read_at(m.info.offset_to_point_data + entry * rl, record.data(), record.size(), "point record");

@@ -98,8 +98,8 @@ class LasReader {
 
   // Random access, for reading a time span of a time-ordered scan
   // (io/scan_time_range.hpp). An entry is a record a read can start at without
-  // decoding what lies before it: every record of LAS, the first record of each chunk
-  // of LAZ.
+  // decoding what lies before it: every record of LAS, the first record of each LAZ
+  // chunk that holds points (a file of variable chunks may hold empty ones).
   std::uint64_t entry_count() const;
   std::uint64_t entry_point(std::uint64_t entry) const;  // record index of the entry
   // GPS time of the entry's record, read on its own: the read position is kept. NaN

@@ -47,6 +47,7 @@ LazPointReader::LazPointReader(const std::filesystem::path& path, const LaszipVl
   }
   std::uint64_t at = chunks_start, first = 0;
   for (const ChunkEntry& c : chunks_) {
+    if (c.point_count > 0) entries_.push_back(chunk_offsets_.size());
     chunk_offsets_.push_back(at);
     chunk_first_point_.push_back(first);
     at += c.byte_count;
@@ -136,9 +137,12 @@ void LazPointReader::seek(std::uint64_t point_index) {
   for (; skip > 0; --skip) read(dropped.data(), 1);
 }
 
-void LazPointReader::read_chunk_first_record(std::size_t k, std::uint8_t* out) {
-  if (k >= chunks_.size() || chunks_[k].point_count == 0 || chunks_[k].byte_count < data_.record_length) {
-    fail(fmt::format("LAZ chunk {} of {} has no first record to read", k + 1, chunks_.size()));
+void LazPointReader::read_entry_first_record(std::size_t e, std::uint8_t* out) {
+  if (e >= entries_.size()) fail(fmt::format("LAZ entry {} of {} read", e + 1, entries_.size()));
+  const std::size_t k = entries_[e];
+  if (chunks_[k].byte_count < data_.record_length) {
+    fail(fmt::format("LAZ chunk {} of {} ({} bytes) is too short for its first record", k + 1, chunks_.size(),
+                     chunks_[k].byte_count));
   }
   read_bytes(chunk_offsets_[k], out, data_.record_length, "first record of a LAZ chunk");
 }

@@ -38,11 +38,14 @@ class LazPointReader {
   // The next read() starts at record `point_index` (<= the point count): its chunk is
   // opened and the records before it in the chunk decoded and dropped.
   void seek(std::uint64_t point_index);
-  std::size_t chunk_count() const { return chunks_.size(); }
-  std::uint64_t chunk_first_point(std::size_t k) const { return chunk_first_point_[k]; }
-  // The first record of chunk k, which every chunk holds raw (layered and point-wise
-  // compressors alike), read without decoding the chunk; the read position is kept.
-  void read_chunk_first_record(std::size_t k, std::uint8_t* out);
+  // Entries: the chunks that hold points, in file order (a file of variable chunks may
+  // also hold empty ones, which have no record to start at).
+  std::size_t entry_count() const { return entries_.size(); }
+  std::uint64_t entry_first_point(std::size_t e) const { return chunk_first_point_[entries_[e]]; }
+  // The first record of entry e's chunk, which every chunk holds raw (layered and
+  // point-wise compressors alike), read without decoding the chunk; the read position
+  // is kept.
+  void read_entry_first_record(std::size_t e, std::uint8_t* out);
 
  private:
   [[noreturn]] void fail(const std::string& what) const;
@@ -57,6 +60,7 @@ class LazPointReader {
   LazPointData data_;
   std::vector<ChunkEntry> chunks_;
   std::vector<std::uint64_t> chunk_offsets_, chunk_first_point_;
+  std::vector<std::size_t> entries_;  // indices of the chunks with points
   std::unique_ptr<ChunkDecoder> decoder_;
   std::vector<std::uint8_t> chunk_bytes_;
   std::uint64_t table_at_ = 0;      // file offset of the chunk table
