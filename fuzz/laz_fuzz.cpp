@@ -1,6 +1,6 @@
 // libFuzzer harness: the LAZ reader. The input is read twice:
 //  - as a file, through LasReader (header, LASzip VLR, chunk table, every point);
-//  - as one chunk, straight into the chunk decoders (point-wise of formats 0 to 3
+//  - as one chunk, straight into the chunk decoders (point-wise of formats 0 to 5
 //    and layered of format 6, with 0 to 3 extra bytes, chosen by the first byte), so
 //    that mutations reach the item decoders without first having to keep a valid
 //    header and chunk table.
@@ -22,9 +22,9 @@ namespace {
 
 void decode_as_chunk(const std::uint8_t* data, std::size_t size) {
   if (size < 3) return;
-  constexpr unsigned kFormats[] = {0, 1, 2, 3, 6};
-  const unsigned format = kFormats[data[0] % 5];
-  const auto extra = static_cast<std::uint16_t>(data[0] / 5 % 4);
+  constexpr unsigned kFormats[] = {0, 1, 2, 3, 4, 5, 6};
+  const unsigned format = kFormats[data[0] % 7];
+  const auto extra = static_cast<std::uint16_t>(data[0] / 7 % 4);
   const std::uint64_t points = 1 + data[1] % 64 * 32;  // up to 2017
   const tmls::laz::LaszipVlr vlr = tmls::laz::LaszipVlr::for_format(format, extra);
   const std::unique_ptr<tmls::laz::ChunkDecoder> decoder = tmls::laz::make_chunk_decoder(vlr);

@@ -1,4 +1,4 @@
-// LAZ of point formats 0 to 3, LASzip's point-wise compressor (docs/formats.md#laz):
+// LAZ of point formats 0 to 5, LASzip's point-wise compressor (docs/formats.md#laz):
 // chunks round trip record for record, LAZ files decode to exactly the records of the
 // LAS of the same points (point-wise chunked and plain point-wise), files written by
 // LAStools decode to the records of their LAS originals, and damage gives InputError
@@ -48,18 +48,23 @@ void put(std::uint8_t* p, T v) {
 
 std::size_t record_length(unsigned format, std::size_t extra) { return las_point_format_length(format) + extra; }
 
-// Records of point format 0-3 (R15 tables 7 to 10) with `extra` extra bytes: a scanner
+// Records of point format 0-5 (R15 tables 7 to 12) with `extra` extra bytes: a scanner
 // turning in a tunnel, with every field changing now and then: returns of several
 // pulses, classification, scan direction and edge bits, user data, point source, the
 // GPS time repeated, interleaved with a second flight line 2e8 s away (a time
-// sequence switch) and jumping; colours partly grey. `awkward` adds records whose
+// sequence switch) and jumping; colours partly grey; wave packets mostly one after the
+// other, now and then repeated, moved or far away. `awkward` adds records whose
 // bytes are all random (returns 0-7, any coordinate jump, NaN times).
 std::vector<std::uint8_t> legacy_records(unsigned format, std::size_t extra, std::size_t n, bool awkward,
                                          unsigned seed = 7) {
   const std::size_t rl = record_length(format, extra);
-  const bool has_time = format == 1 || format == 3;
-  const bool has_rgb = format >= 2;
+  const bool has_time = format == 1 || format >= 3;
+  const bool has_rgb = format == 2 || format == 3 || format == 5;
   const std::size_t rgb_at = format == 2 ? 20 : 28;
+  const bool has_wave = format >= 4;
+  const std::size_t wave_at = format == 4 ? 28 : 34;
+  std::uint64_t wave_offset = 1u << 20;
+  std::uint32_t packet_size = 240;
   std::mt19937 rng(seed);
   std::vector<std::uint8_t> out(n * rl);
   for (std::size_t i = 0; i < n; ++i) {
@@ -94,6 +99,25 @@ std::vector<std::uint8_t> legacy_records(unsigned format, std::size_t extra, std
       put<std::uint16_t>(r + rgb_at + 2, grey ? red : static_cast<std::uint16_t>(red + 300 * (i % 3)));
       put<std::uint16_t>(r + rgb_at + 4, grey ? red : static_cast<std::uint16_t>(red ^ 0x0F0F));
     }
+    if (has_wave) {
+      r[wave_at] = static_cast<std::uint8_t>(i % 50 == 0 ? 2 : 1);  // descriptor index
+      if (i % 7 == 3) {
+        // the same packet (a second return read from it)
+      } else if (i % 101 == 50) {
+        wave_offset += 1000 + i % 17;  // a gap
+      } else if (i % 3001 == 1000) {
+        wave_offset += std::uint64_t{1} << 36;  // beyond a 32-bit step
+      } else {
+        wave_offset += packet_size;
+      }
+      if (i % 211 == 0) packet_size = 240 + static_cast<std::uint32_t>(i % 5) * 16;
+      put<std::uint64_t>(r + wave_at + 1, wave_offset);
+      put<std::uint32_t>(r + wave_at + 9, packet_size);
+      put<float>(r + wave_at + 13, 1000.0f + static_cast<float>(i % 37));  // return point, ps
+      put<float>(r + wave_at + 17, static_cast<float>(1e-6 * std::cos(a)));  // X(t), Y(t), Z(t)
+      put<float>(r + wave_at + 21, static_cast<float>(-1e-6 * std::sin(a)));
+      put<float>(r + wave_at + 25, 3e-7f);
+    }
     for (std::size_t k = 0; k < extra; ++k) r[rl - extra + k] = static_cast<std::uint8_t>(k % 2 == 0 ? i / (k + 1) : 42);
     if (awkward && i % 97 == 5) {
       for (std::size_t k = 0; k < rl; ++k) r[k] = static_cast<std::uint8_t>(rng());
@@ -123,7 +147,7 @@ std::vector<std::uint8_t> decode_chunk(const laz::LaszipVlr& vlr, const std::vec
 }
 
 TEST(LazPointWiseChunk, EveryFormatRoundTripsRecordForRecord) {
-  for (unsigned format : {0u, 1u, 2u, 3u}) {
+  for (unsigned format : {0u, 1u, 2u, 3u, 4u, 5u}) {
     for (std::size_t extra : {0u, 5u}) {
       for (const bool awkward : {false, true}) {
         SCOPED_TRACE(testing::Message() << "format " << format << ", " << extra << " extra bytes"
@@ -185,9 +209,14 @@ TEST(LazPointWiseChunk, ItemsOtherThanVersion2OrOutOfOrderAreRefused) {
   laz::LaszipVlr swapped = laz::LaszipVlr::for_format(1, 0);
   std::swap(swapped.items[0], swapped.items[1]);
   EXPECT_THROW(laz::PointWiseChunkDecoder{swapped}, std::invalid_argument);
-  laz::LaszipVlr wave = laz::LaszipVlr::for_format(1, 0);
-  wave.items.push_back({laz::ItemType::kWavepacket13, 29, 2});
+  // WAVEPACKET13 exists in version 1 only, and follows GPSTIME11 or RGB12.
+  laz::LaszipVlr wave = laz::LaszipVlr::for_format(4, 0);
+  EXPECT_NO_THROW(laz::PointWiseChunkDecoder{wave});
+  wave.items[2].version = 2;
   EXPECT_THROW(laz::PointWiseChunkDecoder{wave}, std::invalid_argument);
+  laz::LaszipVlr wave_first = laz::LaszipVlr::for_format(0, 0);
+  wave_first.items.push_back({laz::ItemType::kWavepacket13, 29, 1});
+  EXPECT_THROW(laz::PointWiseChunkDecoder{wave_first}, std::invalid_argument);
 }
 
 // --- files ----------------------------------------------------------------------
@@ -282,11 +311,13 @@ void expect_same_records(const std::vector<std::uint8_t>& got, const std::vector
 
 TEST(LazPointWiseFile, DecodesToTheRecordsOfTheLas) {
   test::ScratchDir dir;
-  for (unsigned format : {0u, 1u, 2u, 3u}) {
+  for (unsigned format : {0u, 1u, 2u, 3u, 4u, 5u}) {
     SCOPED_TRACE(testing::Message() << "format " << format);
-    const std::size_t extra = format == 3 ? 3 : 0;
-    const auto records = legacy_records(format, extra, 120001, true);  // two chunks of 50000 and a part
-    write_legacy_pair(dir / "a.las", dir / "a.laz", format, extra, records);
+    const std::size_t extra = format == 3 || format == 5 ? 3 : 0;
+    // Two chunks of 50000 and a part; the wave packet formats in chunks of 10000.
+    const bool wave = format >= 4;
+    const auto records = legacy_records(format, extra, wave ? 30001 : 120001, true);
+    write_legacy_pair(dir / "a.las", dir / "a.laz", format, extra, records, wave ? 10000 : laz::kDefaultChunkSize);
     expect_same_records(laz_records(dir / "a.laz"), records, record_length(format, extra));
     EXPECT_EQ(las_records(dir / "a.las"), records);
 

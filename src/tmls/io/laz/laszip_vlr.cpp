@@ -24,13 +24,14 @@ LaszipVlr LaszipVlr::for_format(unsigned point_format, std::uint16_t extra_bytes
     if (extra_bytes > 0) v.items.push_back({ItemType::kByte14, extra_bytes, 3});
     return v;
   }
-  if (point_format > 3) {
-    throw std::invalid_argument(fmt::format("no LAZ writer for point format {} (0 to 3 and 6)", point_format));
+  if (point_format > 5) {
+    throw std::invalid_argument(fmt::format("no LAZ writer for point format {} (0 to 6)", point_format));
   }
   v.compressor = Compressor::kPointWiseChunked;
   v.items.push_back({ItemType::kPoint10, 20, 2});
-  if (point_format == 1 || point_format == 3) v.items.push_back({ItemType::kGpsTime11, 8, 2});
-  if (point_format >= 2) v.items.push_back({ItemType::kRgb12, 6, 2});
+  if (point_format == 1 || point_format >= 3) v.items.push_back({ItemType::kGpsTime11, 8, 2});
+  if (point_format == 2 || point_format == 3 || point_format == 5) v.items.push_back({ItemType::kRgb12, 6, 2});
+  if (point_format >= 4) v.items.push_back({ItemType::kWavepacket13, 29, 1});
   if (extra_bytes > 0) v.items.push_back({ItemType::kByte, extra_bytes, 2});
   return v;
 }

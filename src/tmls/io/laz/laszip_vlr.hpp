@@ -39,9 +39,10 @@ struct LaszipVlr {
   std::vector<LaszipItem> items;
 
   // What LASzip writes for a point format with `extra_bytes` extra bytes: format 6,
-  // the layered chunked compressor with POINT14 v3 and BYTE14 v3; formats 0 to 3, the
-  // point-wise chunked one with POINT10 v2, then GPSTIME11 v2 (1, 3), RGB12 v2 (2, 3)
-  // and BYTE v2. Throws std::invalid_argument for other formats.
+  // the layered chunked compressor with POINT14 v3 and BYTE14 v3; formats 0 to 5, the
+  // point-wise chunked one with POINT10 v2, then GPSTIME11 v2 (1, 3, 4, 5), RGB12 v2
+  // (2, 3, 5), WAVEPACKET13 v1 (4, 5) and BYTE v2. Throws std::invalid_argument for
+  // other formats.
   static LaszipVlr for_format(unsigned point_format, std::uint16_t extra_bytes);
   std::vector<std::uint8_t> serialize() const;
   // Throws std::invalid_argument saying what is wrong with the payload.

@@ -11,6 +11,7 @@
 #include "tmls/io/laz/gpstime11.hpp"
 #include "tmls/io/laz/point10.hpp"
 #include "tmls/io/laz/rgb_coder.hpp"
+#include "tmls/io/laz/wavepacket13.hpp"
 
 namespace tmls::laz {
 namespace {
@@ -18,21 +19,23 @@ namespace {
 // Where the items lie in a record; checked against the order LASzip writes them in.
 struct PointWiseLayout {
   std::size_t record_length = 0;
-  bool gps_time = false, rgb = false;
-  std::size_t gps_time_at = 0, rgb_at = 0, bytes_at = 0, byte_count = 0;
+  bool gps_time = false, rgb = false, wave = false;
+  std::size_t gps_time_at = 0, rgb_at = 0, wave_at = 0, bytes_at = 0, byte_count = 0;
 };
 
 PointWiseLayout layout_of(const LaszipVlr& vlr) {
   PointWiseLayout out;
-  int stage = 0;  // 0 nothing yet, 1 POINT10, 2 GPSTIME11, 3 RGB12, 4 BYTE
+  int stage = 0;  // 0 nothing yet, 1 POINT10, 2 GPSTIME11, 3 RGB12, 4 WAVEPACKET13, 5 BYTE
   auto need = [](bool ok, const LaszipItem& item, const char* what) {
     if (!ok) throw std::invalid_argument(fmt::format("{} of {} bytes {}", item_name(item.type), item.size, what));
   };
   for (const LaszipItem& item : vlr.items) {
-    if (item.version != 2) {
-      throw std::invalid_argument(fmt::format("{} version {} in a point-wise chunk ({}; TMLS reads version 2)",
+    // LASzip has only version 1 of WAVEPACKET13; of the others it writes version 2.
+    const unsigned expected = item.type == ItemType::kWavepacket13 ? 1 : 2;
+    if (item.version != expected) {
+      throw std::invalid_argument(fmt::format("{} version {} in a point-wise chunk ({}; TMLS reads version {})",
                                               item_name(item.type), item.version,
-                                              item.version == 1 ? "LASzip 1.x" : "unknown"));
+                                              item.version == 1 ? "LASzip 1.x" : "unknown", expected));
     }
     switch (item.type) {
       case ItemType::kPoint10:
@@ -51,11 +54,18 @@ PointWiseLayout layout_of(const LaszipVlr& vlr) {
         out.rgb_at = out.record_length;
         stage = 3;
         break;
+      case ItemType::kWavepacket13:
+        need(stage == 2 || stage == 3, item, "must follow GPSTIME11 or RGB12");
+        need(item.size == kWavepacket13Size, item, "(29 expected)");
+        out.wave = true;
+        out.wave_at = out.record_length;
+        stage = 4;
+        break;
       case ItemType::kByte:
-        need(stage >= 1 && stage < 4 && item.size > 0, item, "must be the last item, not empty");
+        need(stage >= 1 && stage < 5 && item.size > 0, item, "must be the last item, not empty");
         out.bytes_at = out.record_length;
         out.byte_count = item.size;
-        stage = 4;
+        stage = 5;
         break;
       default:
         throw std::invalid_argument(fmt::format("{} in a point-wise chunk is not supported", item_name(item.type)));
@@ -96,6 +106,7 @@ struct PointWiseChunkEncoder::Impl {
   PointWiseLayout layout;
   Point10Encoder point;
   GpsTime11Encoder time;
+  Wavepacket13Encoder wave;
   ItemModels<false> items;
   ArithmeticEncoder enc;
   std::vector<std::uint8_t> first;
@@ -114,6 +125,7 @@ void PointWiseChunkEncoder::add(const std::uint8_t* record) {
     m.enc.reset();
     m.point.init(record);
     if (l.gps_time) m.time.init(record + l.gps_time_at);
+    if (l.wave) m.wave.init(record + l.wave_at);
     m.items.start(l, record);
   } else {
     m.point.encode(m.enc, record);
@@ -123,6 +135,7 @@ void PointWiseChunkEncoder::add(const std::uint8_t* record) {
       encode_rgb(m.enc, *m.items.rgb, m.items.last_rgb, rgb);
       m.items.last_rgb = rgb;
     }
+    if (l.wave) m.wave.encode(m.enc, record + l.wave_at);
     const std::uint8_t* bytes = record + l.bytes_at;
     for (std::size_t k = 0; k < l.byte_count; ++k) {
       m.enc.encode_symbol(m.items.bytes[k], static_cast<std::uint8_t>(bytes[k] - m.items.last_bytes[k]));
@@ -147,6 +160,7 @@ struct PointWiseChunkDecoder::Impl {
   PointWiseLayout layout;
   Point10Decoder point;
   GpsTime11Decoder time;
+  Wavepacket13Decoder wave;
   ItemModels<true> items;
   ArithmeticDecoder dec;
   std::span<const std::uint8_t> chunk;
@@ -180,6 +194,7 @@ void PointWiseChunkDecoder::next(std::uint8_t* record) {
     std::memcpy(record, m.chunk.data(), l.record_length);
     m.point.init(record);
     if (l.gps_time) m.time.init(record + l.gps_time_at);
+    if (l.wave) m.wave.init(record + l.wave_at);
     m.items.start(l, record);
     m.dec.start(m.chunk.subspan(l.record_length));
     m.first = false;
@@ -191,6 +206,7 @@ void PointWiseChunkDecoder::next(std::uint8_t* record) {
     m.items.last_rgb = decode_rgb(m.dec, *m.items.rgb, m.items.last_rgb);
     pack_rgb(m.items.last_rgb, record + l.rgb_at);
   }
+  if (l.wave) m.wave.decode(m.dec, record + l.wave_at);
   std::uint8_t* bytes = record + l.bytes_at;
   for (std::size_t k = 0; k < l.byte_count; ++k) {
     m.items.last_bytes[k] = static_cast<std::uint8_t>(m.items.last_bytes[k] + m.dec.decode_symbol(m.items.bytes[k]));
