@@ -2,6 +2,8 @@
 // decoded back exactly, and damage is detected rather than read past.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cstring>
 #include <limits>
 #include <random>
@@ -14,6 +16,7 @@
 #include "tmls/io/laz/layered_chunk.hpp"
 #include "tmls/io/laz/point14.hpp"
 #include "tmls/io/laz/rgb14.hpp"
+#include "tmls/io/laz/streaming_median.hpp"
 
 namespace tmls::laz {
 namespace {
@@ -104,6 +107,28 @@ TEST(LazIntegerCompressor, EveryWidthAndContextRoundTrips) {
       ASSERT_EQ(id.decompress(dec, pred, ctx), real) << bits << " bits, value " << i;
     }
     EXPECT_EQ(dec.overrun(), 0u);
+  }
+}
+
+// The running median against its definition: five values kept sorted, the largest
+// (or the smallest) dropped, the new one inserted, the side switched when the new
+// value lands at or beyond the median.
+TEST(LazStreamingMedian, MatchesItsDefinition) {
+  std::mt19937 rng(3);
+  for (const std::int32_t spread : {3, 1000, std::numeric_limits<std::int32_t>::max()}) {
+    StreamingMedian5 median;
+    std::array<std::int32_t, 5> v{};
+    bool high = true;
+    for (int i = 0; i < 20000; ++i) {
+      const auto x = static_cast<std::int32_t>(static_cast<std::int64_t>(rng() % (2 * static_cast<std::uint64_t>(spread) + 1)) - spread);
+      const bool switch_side = high ? !(x < v[2]) : !(v[2] < x);
+      if (high) v[4] = x;
+      else v[0] = x;
+      std::sort(v.begin(), v.end());
+      if (switch_side) high = !high;
+      median.add(x);
+      ASSERT_EQ(median.get(), v[2]) << "spread " << spread << ", value " << i;
+    }
   }
 }
 

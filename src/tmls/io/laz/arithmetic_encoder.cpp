@@ -16,9 +16,8 @@ void ArithmeticEncoder::done() {
     another_byte = false;
   }
   renormalize();
-  bytes_.push_back(0);
-  bytes_.push_back(0);
-  if (another_byte) bytes_.push_back(0);
+  if (buffer_.size() - size_ < 3) grow();
+  for (int k = another_byte ? 3 : 2; k > 0; --k) buffer_[size_++] = 0;
 }
 
 }  // namespace tmls::laz

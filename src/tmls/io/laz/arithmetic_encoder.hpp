@@ -5,6 +5,7 @@
 // from the top whenever the length drops under 2^24. done() closes the stream so that
 // a decoder which reads 4 bytes ahead never runs past its end.
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include "tmls/io/laz/arithmetic_model.hpp"
@@ -16,32 +17,29 @@ class ArithmeticEncoder {
   static constexpr std::uint32_t kMinLength = 0x01000000u;
   static constexpr std::uint32_t kMaxLength = 0xFFFFFFFFu;
 
-  ArithmeticEncoder() { bytes_.reserve(1 << 12); }
+  ArithmeticEncoder() : buffer_(std::size_t{1} << 12) {}
 
-  void encode_bit(BitModel& m, std::uint32_t bit) {
+  // Bits and symbols are often unpredictable (a corrector's low bit), so both are
+  // coded without a branch on their value: the interval's lower end x and upper end
+  // are chosen by conditional moves.
+  [[gnu::always_inline]] void encode_bit(BitModel& m, std::uint32_t bit) {
     const std::uint32_t x = m.bit_0_prob * (length_ >> BitModel::kLengthShift);
-    if (bit == 0) {
-      length_ = x;
-    } else {
-      add_to_base(x);
-      length_ -= x;
-    }
+    // 0: [base, base + x); 1: [base + x, base + length).
+    add_to_base(bit != 0 ? x : 0u);
+    length_ = bit != 0 ? length_ - x : x;
     if (length_ < kMinLength) renormalize();
     m.count(bit);
   }
 
-  void encode_symbol(SymbolModel& m, std::uint32_t s) {
-    std::uint32_t x;
-    if (s == m.symbols() - 1) {
-      x = m.distribution[s] * (length_ >> SymbolModel::kLengthShift);
-      add_to_base(x);
-      length_ -= x;
-    } else {
-      length_ >>= SymbolModel::kLengthShift;
-      x = m.distribution[s] * length_;
-      add_to_base(x);
-      length_ = m.distribution[s + 1] * length_ - x;
-    }
+  [[gnu::always_inline]] void encode_symbol(SymbolModel& m, std::uint32_t s) {
+    // [base + d[s] l, base + d[s + 1] l) with l = length / 2^15, but the last symbol
+    // takes the interval up to base + length (no rounding loss at the top).
+    const std::uint32_t l = length_ >> SymbolModel::kLengthShift;
+    const std::uint32_t* d = m.distribution.data();
+    const std::uint32_t x = d[s] * l;
+    const std::uint32_t upper = s == m.symbols() - 1 ? length_ : d[s + 1] * l;
+    add_to_base(x);
+    length_ = upper - x;
     if (length_ < kMinLength) renormalize();
     m.count(s);
   }
@@ -69,10 +67,10 @@ class ArithmeticEncoder {
 
   // Flushes the interval; the bytes are then complete.
   void done();
-  const std::vector<std::uint8_t>& bytes() const { return bytes_; }
-  // Back to an empty stream (the buffer's capacity is kept).
+  std::span<const std::uint8_t> bytes() const { return {buffer_.data(), size_}; }
+  // Back to an empty stream (the buffer is kept).
   void reset() {
-    bytes_.clear();
+    size_ = 0;
     base_ = 0;
     length_ = kMaxLength;
   }
@@ -84,23 +82,35 @@ class ArithmeticEncoder {
     if (base_ < before) propagate_carry();
   }
   void propagate_carry() {
-    for (std::size_t k = bytes_.size(); k-- > 0;) {
-      if (bytes_[k] != 0xFF) {
-        ++bytes_[k];
+    std::uint8_t* const begin = buffer_.data();
+    for (std::uint8_t* p = begin + size_; p-- != begin;) {
+      if (*p != 0xFF) {
+        ++*p;
         return;
       }
-      bytes_[k] = 0;
+      *p = 0;
     }
   }
+  // A renormalisation writes at most 4 bytes (length_ > 0), so one check of the room
+  // serves the loop; base and length are kept in locals, as stores through a byte
+  // pointer could alias the members.
   void renormalize() {
+    if (buffer_.size() - size_ < 4) grow();
+    std::uint8_t* p = buffer_.data() + size_;
+    std::uint32_t base = base_, length = length_;
     do {
-      bytes_.push_back(static_cast<std::uint8_t>(base_ >> 24));
-      base_ <<= 8;
-      length_ <<= 8;
-    } while (length_ < kMinLength);
+      *p++ = static_cast<std::uint8_t>(base >> 24);
+      base <<= 8;
+      length <<= 8;
+    } while (length < kMinLength);
+    size_ = static_cast<std::size_t>(p - buffer_.data());
+    base_ = base;
+    length_ = length;
   }
+  void grow() { buffer_.resize(2 * buffer_.size()); }
 
-  std::vector<std::uint8_t> bytes_;
+  std::vector<std::uint8_t> buffer_;  // [0, size_) are out
+  std::size_t size_ = 0;
   std::uint32_t base_ = 0;
   std::uint32_t length_ = kMaxLength;
 };

@@ -9,7 +9,9 @@ namespace tmls::laz {
 SymbolModel::SymbolModel(std::uint32_t symbols, bool decoder_table)
     : symbols_(symbols), symbol_count_(symbols, 1), update_cycle_(symbols), symbols_until_update_(0) {
   if (symbols < 2 || symbols > 2048) throw std::invalid_argument("SymbolModel: 2 to 2048 symbols");
-  distribution.assign(symbols, 0);
+  // One entry more than symbols: the encoder reads distribution[s + 1] for every s
+  // and uses it for all but the last symbol (arithmetic_encoder.hpp).
+  distribution.assign(symbols + 1, kMaxCount);
   if (decoder_table && symbols > 16) {
     std::uint32_t table_bits = 3;
     while (symbols > (1u << (table_bits + 2))) ++table_bits;

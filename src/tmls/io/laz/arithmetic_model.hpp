@@ -28,7 +28,7 @@ class SymbolModel {
     if (--symbols_until_update_ == 0) update();
   }
 
-  std::vector<std::uint32_t> distribution;   // cumulative, scaled to 2^15
+  std::vector<std::uint32_t> distribution;   // cumulative, scaled to 2^15; [symbols] = 2^15
   std::vector<std::uint32_t> table;          // decoder: distribution >> table_shift -> first symbol
   std::uint32_t table_size = 0, table_shift = 0;
 

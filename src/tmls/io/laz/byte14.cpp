@@ -35,11 +35,12 @@ unsigned select_context(unsigned context, unsigned version, bool decoder, std::s
 
 }  // namespace
 
-Byte14Encoder::Byte14Encoder(std::size_t count) : count_(count), enc_(count), changed_(count, false) {}
+Byte14Encoder::Byte14Encoder(std::size_t count) : count_(count), enc_(count), changed_(count, 0), deferred_(count) {}
 
 void Byte14Encoder::init(const std::uint8_t* bytes, unsigned context) {
   for (auto& e : enc_) e.reset();
-  std::fill(changed_.begin(), changed_.end(), false);
+  std::fill(changed_.begin(), changed_.end(), 0);
+  for (auto& d : deferred_) d.clear();
   for (auto& m : models_) m.clear();
   models_[context] = fresh_models(count_, false);
   last_[context].assign(bytes, bytes + count_);
@@ -49,15 +50,24 @@ void Byte14Encoder::init(const std::uint8_t* bytes, unsigned context) {
 
 void Byte14Encoder::encode(const std::uint8_t* bytes, unsigned context) {
   const unsigned from = select_context(context, 3, false, count_, last_context_, models_, last_);
-  std::vector<std::uint8_t>& last = last_[from];
-  std::vector<SymbolModel>& models = models_[context];
-  for (std::size_t k = 0; k < count_; ++k) {
+  // Locals, not the members: a store through a byte pointer could alias them.
+  std::uint8_t* const last = last_[from].data();
+  SymbolModel* const models = models_[context].data();
+  ArithmeticEncoder* const enc = enc_.data();
+  std::uint8_t* const changed = changed_.data();
+  DeferredSymbols* const deferred = deferred_.data();
+  for (std::size_t k = 0, n = count_; k < n; ++k) {
     const auto diff = static_cast<std::uint8_t>(bytes[k] - last[k]);
-    enc_[k].encode_symbol(models[k], diff);
-    if (diff != 0) {
-      changed_[k] = true;
-      last[k] = bytes[k];
+    if (changed[k] == 0) {
+      if (diff == 0) {
+        deferred[k].add(models[k], 0);
+        continue;
+      }
+      changed[k] = 1;
+      deferred[k].flush(enc[k]);
     }
+    enc[k].encode_symbol(models[k], diff);
+    last[k] = bytes[k];
   }
 }
 

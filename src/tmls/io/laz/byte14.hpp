@@ -10,6 +10,7 @@
 
 #include "tmls/io/laz/arithmetic_decoder.hpp"
 #include "tmls/io/laz/arithmetic_encoder.hpp"
+#include "tmls/io/laz/deferred_symbols.hpp"
 
 namespace tmls::laz {
 
@@ -26,7 +27,8 @@ class Byte14Encoder {
  private:
   std::size_t count_;
   std::vector<ArithmeticEncoder> enc_;
-  std::vector<bool> changed_;
+  std::vector<std::uint8_t> changed_;      // per byte: it changed in the chunk
+  std::vector<DeferredSymbols> deferred_;  // per byte, until it changes (deferred_symbols.hpp)
   std::array<std::vector<SymbolModel>, 4> models_;   // empty = context unused
   std::array<std::vector<std::uint8_t>, 4> last_;
   unsigned last_context_ = 0;

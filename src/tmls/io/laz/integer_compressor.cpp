@@ -24,34 +24,6 @@ IntegerCoderModels::IntegerCoderModels(std::uint32_t bits, std::uint32_t context
   corrector_.resize(corr_bits_);
 }
 
-void IntegerCompressor::compress(ArithmeticEncoder& enc, std::int32_t pred, std::int32_t real,
-                                 std::uint32_t context) {
-  std::int32_t c = static_cast<std::int32_t>(static_cast<std::uint32_t>(real) - static_cast<std::uint32_t>(pred));
-  if (c < corr_min_) c = static_cast<std::int32_t>(static_cast<std::uint32_t>(c) + corr_range_);
-  else if (c > corr_max_) c = static_cast<std::int32_t>(static_cast<std::uint32_t>(c) - corr_range_);
-
-  // k: bits needed for c in (-2^k, 2^k]: |c| for c <= 0, c - 1 for c > 0.
-  std::uint32_t c1 = c <= 0 ? 0u - static_cast<std::uint32_t>(c) : static_cast<std::uint32_t>(c) - 1u;
-  k_ = c1 == 0 ? 0 : 32 - static_cast<std::uint32_t>(__builtin_clz(c1));
-  enc.encode_symbol(k_model(context), k_);
-  if (k_ == 0) {
-    enc.encode_bit(corrector_0_, static_cast<std::uint32_t>(c));
-    return;
-  }
-  if (k_ >= 32) return;  // c is corr_min: k alone says it
-  // Map c into [0, 2^k): the positive half above, the negative half below.
-  std::uint32_t u = c >= 0 ? static_cast<std::uint32_t>(c) - 1u
-                           : static_cast<std::uint32_t>(c) + ((1u << k_) - 1u);
-  if (k_ <= bits_high_) {
-    enc.encode_symbol(corrector(k_), u);
-  } else {
-    const std::uint32_t k1 = k_ - bits_high_;
-    const std::uint32_t low = u & ((1u << k1) - 1u);
-    enc.encode_symbol(corrector(k_), u >> k1);
-    enc.write_bits(k1, low);
-  }
-}
-
 std::int32_t IntegerDecompressor::decompress(ArithmeticDecoder& dec, std::int32_t pred, std::uint32_t context) {
   k_ = dec.decode_symbol(k_model(context));
   std::uint32_t c;

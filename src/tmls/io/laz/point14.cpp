@@ -133,6 +133,7 @@ Point14Encoder::~Point14Encoder() = default;
 void Point14Encoder::init(const std::uint8_t* record, unsigned& context) {
   for (auto& e : enc_) e.reset();
   changed_.fill(false);
+  for (auto& d : deferred_) d.clear();
   for (auto& c : contexts_) c.reset();
   const Point14 p = Point14::unpack(record);
   current_ = p.scanner_channel;
@@ -141,6 +142,19 @@ void Point14Encoder::init(const std::uint8_t* record, unsigned& context) {
   contexts_[current_]->start_from(p);
   last_[current_] = p;
   last_[current_].gps_time_changed = false;
+}
+
+[[gnu::always_inline]] inline void Point14Encoder::encode_droppable(std::size_t layer, bool field_changed, SymbolModel& model,
+                                      std::uint32_t symbol) {
+  if (!changed_[layer]) {
+    if (!field_changed) {
+      deferred_[layer].add(model, symbol);
+      return;
+    }
+    changed_[layer] = true;
+    deferred_[layer].flush(enc_[layer]);
+  }
+  enc_[layer].encode_symbol(model, symbol);
 }
 
 void Point14Encoder::encode(const std::uint8_t* record, unsigned& context) {
@@ -208,14 +222,12 @@ void Point14Encoder::encode(const std::uint8_t* record, unsigned& context) {
   c.last_z[l] = p.z;
 
   // Layers 2 and 3: classification and flags, each given its last value.
-  if (p.classification != last->classification) changed_[kClass] = true;
-  enc_[kClass].encode_symbol(
-      lazy(c.classification[((last->classification & 0x1Fu) << 1) + (cpr == 3 ? 1u : 0u)], 256, false),
-      p.classification);
+  encode_droppable(kClass, p.classification != last->classification,
+                   lazy(c.classification[((last->classification & 0x1Fu) << 1) + (cpr == 3 ? 1u : 0u)], 256, false),
+                   p.classification);
   const unsigned last_flags = last->classification_flags | (last->scan_direction << 4) | (last->edge_of_flight_line << 5);
   const unsigned flags = p.classification_flags | (p.scan_direction << 4) | (p.edge_of_flight_line << 5);
-  if (flags != last_flags) changed_[kFlags] = true;
-  enc_[kFlags].encode_symbol(lazy(c.flags[last_flags], 64, false), flags);
+  encode_droppable(kFlags, flags != last_flags, lazy(c.flags[last_flags], 64, false), flags);
 
   // Layer 4: intensity against the last of the same return type.
   if (p.intensity != last->intensity) changed_[kIntensity] = true;
@@ -228,8 +240,8 @@ void Point14Encoder::encode(const std::uint8_t* record, unsigned& context) {
     changed_[kScanAngle] = true;
     c.scan_angle.compress(enc_[kScanAngle], last->scan_angle, p.scan_angle, time_changed ? 1u : 0u);
   }
-  if (p.user_data != last->user_data) changed_[kUserData] = true;
-  enc_[kUserData].encode_symbol(lazy(c.user_data[last->user_data / 4], 256, false), p.user_data);
+  encode_droppable(kUserData, p.user_data != last->user_data, lazy(c.user_data[last->user_data / 4], 256, false),
+                   p.user_data);
   if (source_changed) {
     changed_[kSource] = true;
     c.source.compress(enc_[kSource], last->point_source_id, p.point_source_id, 0);

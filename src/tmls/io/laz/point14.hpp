@@ -16,6 +16,7 @@
 
 #include "tmls/io/laz/arithmetic_decoder.hpp"
 #include "tmls/io/laz/arithmetic_encoder.hpp"
+#include "tmls/io/laz/deferred_symbols.hpp"
 #include "tmls/io/laz/integer_compressor.hpp"
 
 namespace tmls::laz {
@@ -56,8 +57,11 @@ class Point14Encoder {
  private:
   struct Context;
   void encode_gps_time(Context& c, std::uint64_t t);
+  // A symbol of a layer left out until its field changes (deferred_symbols.hpp).
+  void encode_droppable(std::size_t layer, bool field_changed, SymbolModel& model, std::uint32_t symbol);
   std::array<ArithmeticEncoder, kPoint14Layers> enc_;
   std::array<bool, kPoint14Layers> changed_{};
+  std::array<DeferredSymbols, kPoint14Layers> deferred_;
   std::array<std::unique_ptr<Context>, 4> contexts_;
   std::array<Point14, 4> last_{};
   unsigned current_ = 0;
