@@ -62,7 +62,8 @@ Json healthy() {
            {{"odometer_lever_arm_y_m", quantity(true, 0.75, 0.7462, 0.004)},
             {"odometer_time_offset_s", quantity(true, 0.0, 0.0213, 0.003)},
             {"scanner_time_offset_s", quantity(false, 0.25, 0.25, 0.0)}}},
-          {"steps", Json::array({{{"kind", "wheel_slip"}, {"time_s", 40.2}, {"chainage_m", 17.5}, {"size_m", 0.0121}, {"sigma_m", 0.0015}},
+          {"steps", Json::array({{{"kind", "odometer_slip"}, {"time_s", 32.14}, {"chainage_m", 0.2}, {"size_m", 0.0275}, {"sigma_m", 0.00016}},
+                                 {{"kind", "wheel_slip"}, {"time_s", 40.2}, {"chainage_m", 17.5}, {"size_m", 0.0121}, {"sigma_m", 0.0015}},
                                  {{"kind", "heading_step"}, {"time_s", 160.0}, {"chainage_m", 130.0}, {"size_deg", 0.1003}, {"sigma_deg", 0.0021}}})},
           {"findings", Json::array({{{"cause", "gross_error"}, {"bad", false}, {"words", "control T3 is 41 mm off along the track: a gross error"}}})},
           {"good", true}};
@@ -129,6 +130,8 @@ TEST(ReportAdjustment, TheSectionShowsTheVarianceFactorResidualsCalibrationSteps
   EXPECT_NE(html.find("scanner time offset (ms)</td><td>250.0</td><td>&ndash;</td>"), std::string::npos);
   // Steps with time and chainage.
   EXPECT_NE(html.find("<td class=\"l\">wheel slip (along-track)</td><td>40.20</td><td>K0+017.500</td><td>12.1 mm</td><td>1.5 mm</td>"),
+            std::string::npos);
+  EXPECT_NE(html.find("<td class=\"l\">wheel slip (in the odometer)</td><td>32.14</td><td>K0+000.200</td><td>27.5 mm</td>"),
             std::string::npos);
   EXPECT_NE(html.find("<td class=\"l\">INS heading step</td><td>160.00</td><td>K0+130.000</td><td>0.1003&deg;</td>"), std::string::npos);
   EXPECT_NE(html.find("<li class=\"ok\"><b>gross_error</b>: control T3 is 41 mm off"), std::string::npos);
