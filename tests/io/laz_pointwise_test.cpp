@@ -202,10 +202,31 @@ TEST(LazPointWiseChunk, DamageIsReportedNotReadPast) {
   EXPECT_NO_THROW(dec.check_end());
 }
 
-TEST(LazPointWiseChunk, ItemsOtherThanVersion2OrOutOfOrderAreRefused) {
-  laz::LaszipVlr v1 = laz::LaszipVlr::for_format(1, 0);
-  v1.items[0].version = 1;
-  EXPECT_THROW(laz::PointWiseChunkDecoder{v1}, std::invalid_argument);
+// LASzip 1.x's items: every format, each item of version 1 (and mixed with version 2,
+// which the chunk allows item by item).
+TEST(LazPointWiseChunk, Version1ItemsRoundTripRecordForRecord) {
+  for (unsigned format : {0u, 1u, 2u, 3u, 5u}) {
+    for (const bool all : {true, false}) {
+      SCOPED_TRACE(testing::Message() << "format " << format << (all ? ", all version 1" : ", POINT10 v1 only"));
+      const std::size_t extra = format == 3 ? 4 : 0;
+      laz::LaszipVlr vlr = laz::LaszipVlr::for_format(format, static_cast<std::uint16_t>(extra));
+      for (auto& item : vlr.items) {
+        if (item.type != laz::ItemType::kWavepacket13 && (all || item.type == laz::ItemType::kPoint10)) item.version = 1;
+      }
+      const std::size_t rl = vlr.record_length(), n = 12000;
+      const auto records = legacy_records(format, extra, n, !all);
+      const auto chunk = encode_chunk(vlr, records, n);
+      const auto back = decode_chunk(vlr, chunk, n);
+      for (std::size_t i = 0; i < n; ++i) ASSERT_EQ(std::memcmp(&back[i * rl], &records[i * rl], rl), 0) << "record " << i;
+      if (all) EXPECT_LT(chunk.size(), records.size() / 2) << "a regular scan compresses";
+    }
+  }
+}
+
+TEST(LazPointWiseChunk, ItemsOfOtherVersionsOrOutOfOrderAreRefused) {
+  laz::LaszipVlr v3 = laz::LaszipVlr::for_format(1, 0);
+  v3.items[0].version = 3;
+  EXPECT_THROW(laz::PointWiseChunkDecoder{v3}, std::invalid_argument);
   laz::LaszipVlr swapped = laz::LaszipVlr::for_format(1, 0);
   std::swap(swapped.items[0], swapped.items[1]);
   EXPECT_THROW(laz::PointWiseChunkDecoder{swapped}, std::invalid_argument);

@@ -1,5 +1,5 @@
-// LASzip point-wise chunks (pointwise_chunk.hpp). The RGB12 and BYTE items, a few
-// lines each on top of rgb_coder.hpp and the symbol model, are coded here.
+// LASzip point-wise chunks (pointwise_chunk.hpp). The RGB12 and BYTE items of version
+// 2, a few lines each on top of rgb_coder.hpp and the symbol model, are coded here.
 #include "tmls/io/laz/pointwise_chunk.hpp"
 
 #include <fmt/format.h>
@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "tmls/io/laz/gpstime11.hpp"
+#include "tmls/io/laz/items_v1.hpp"
 #include "tmls/io/laz/point10.hpp"
 #include "tmls/io/laz/rgb_coder.hpp"
 #include "tmls/io/laz/wavepacket13.hpp"
@@ -20,6 +21,8 @@ namespace {
 struct PointWiseLayout {
   std::size_t record_length = 0;
   bool gps_time = false, rgb = false, wave = false;
+  // Version 1 (LASzip 1.x, items_v1.hpp) rather than 2, per item.
+  bool point_v1 = false, gps_time_v1 = false, rgb_v1 = false, bytes_v1 = false;
   std::size_t gps_time_at = 0, rgb_at = 0, wave_at = 0, bytes_at = 0, byte_count = 0;
 };
 
@@ -30,27 +33,31 @@ PointWiseLayout layout_of(const LaszipVlr& vlr) {
     if (!ok) throw std::invalid_argument(fmt::format("{} of {} bytes {}", item_name(item.type), item.size, what));
   };
   for (const LaszipItem& item : vlr.items) {
-    // LASzip has only version 1 of WAVEPACKET13; of the others it writes version 2.
-    const unsigned expected = item.type == ItemType::kWavepacket13 ? 1 : 2;
-    if (item.version != expected) {
-      throw std::invalid_argument(fmt::format("{} version {} in a point-wise chunk ({}; TMLS reads version {})",
-                                              item_name(item.type), item.version,
-                                              item.version == 1 ? "LASzip 1.x" : "unknown", expected));
+    // LASzip has only version 1 of WAVEPACKET13; of the others, version 2 since
+    // LASzip 2 and version 1 before.
+    const bool wave = item.type == ItemType::kWavepacket13;
+    if (wave ? item.version != 1 : (item.version != 1 && item.version != 2)) {
+      throw std::invalid_argument(fmt::format("{} version {} in a point-wise chunk (TMLS reads version {})",
+                                              item_name(item.type), item.version, wave ? "1" : "1 or 2"));
     }
+    const bool v1 = item.version == 1;
     switch (item.type) {
       case ItemType::kPoint10:
         need(stage == 0 && item.size == kPoint10Size, item, "must be the first item, of 20 bytes");
+        out.point_v1 = v1;
         stage = 1;
         break;
       case ItemType::kGpsTime11:
         need(stage == 1 && item.size == kGpsTime11Size, item, "must follow POINT10, of 8 bytes");
         out.gps_time = true;
+        out.gps_time_v1 = v1;
         out.gps_time_at = out.record_length;
         stage = 2;
         break;
       case ItemType::kRgb12:
         need((stage == 1 || stage == 2) && item.size == 6, item, "must follow POINT10 or GPSTIME11, of 6 bytes");
         out.rgb = true;
+        out.rgb_v1 = v1;
         out.rgb_at = out.record_length;
         stage = 3;
         break;
@@ -65,6 +72,7 @@ PointWiseLayout layout_of(const LaszipVlr& vlr) {
         need(stage >= 1 && stage < 5 && item.size > 0, item, "must be the last item, not empty");
         out.bytes_at = out.record_length;
         out.byte_count = item.size;
+        out.bytes_v1 = v1;
         stage = 5;
         break;
       default:
@@ -108,6 +116,10 @@ struct PointWiseChunkEncoder::Impl {
   GpsTime11Encoder time;
   Wavepacket13Encoder wave;
   ItemModels<false> items;
+  Point10V1Encoder point_v1;
+  GpsTime11V1Encoder time_v1;
+  Rgb12V1Encoder rgb_v1;
+  BytesV1Encoder bytes_v1;
   ArithmeticEncoder enc;
   std::vector<std::uint8_t> first;
 };
@@ -123,23 +135,35 @@ void PointWiseChunkEncoder::add(const std::uint8_t* record) {
   if (count_ == 0) {
     m.first.assign(record, record + l.record_length);
     m.enc.reset();
-    m.point.init(record);
-    if (l.gps_time) m.time.init(record + l.gps_time_at);
+    if (l.point_v1) m.point_v1.init(record);
+    else m.point.init(record);
+    if (l.gps_time && l.gps_time_v1) m.time_v1.init(record + l.gps_time_at);
+    else if (l.gps_time) m.time.init(record + l.gps_time_at);
+    if (l.rgb_v1) m.rgb_v1.init(record + l.rgb_at);
     if (l.wave) m.wave.init(record + l.wave_at);
+    if (l.bytes_v1) m.bytes_v1.init(record + l.bytes_at, l.byte_count);
     m.items.start(l, record);
   } else {
-    m.point.encode(m.enc, record);
-    if (l.gps_time) m.time.encode(m.enc, record + l.gps_time_at);
-    if (l.rgb) {
+    if (l.point_v1) m.point_v1.encode(m.enc, record);
+    else m.point.encode(m.enc, record);
+    if (l.gps_time && l.gps_time_v1) m.time_v1.encode(m.enc, record + l.gps_time_at);
+    else if (l.gps_time) m.time.encode(m.enc, record + l.gps_time_at);
+    if (l.rgb && l.rgb_v1) {
+      m.rgb_v1.encode(m.enc, record + l.rgb_at);
+    } else if (l.rgb) {
       const Rgb rgb = unpack_rgb(record + l.rgb_at);
       encode_rgb(m.enc, *m.items.rgb, m.items.last_rgb, rgb);
       m.items.last_rgb = rgb;
     }
     if (l.wave) m.wave.encode(m.enc, record + l.wave_at);
     const std::uint8_t* bytes = record + l.bytes_at;
-    for (std::size_t k = 0; k < l.byte_count; ++k) {
-      m.enc.encode_symbol(m.items.bytes[k], static_cast<std::uint8_t>(bytes[k] - m.items.last_bytes[k]));
-      m.items.last_bytes[k] = bytes[k];
+    if (l.bytes_v1) {
+      m.bytes_v1.encode(m.enc, bytes);
+    } else {
+      for (std::size_t k = 0; k < l.byte_count; ++k) {
+        m.enc.encode_symbol(m.items.bytes[k], static_cast<std::uint8_t>(bytes[k] - m.items.last_bytes[k]));
+        m.items.last_bytes[k] = bytes[k];
+      }
     }
   }
   ++count_;
@@ -162,6 +186,10 @@ struct PointWiseChunkDecoder::Impl {
   GpsTime11Decoder time;
   Wavepacket13Decoder wave;
   ItemModels<true> items;
+  Point10V1Decoder point_v1;
+  GpsTime11V1Decoder time_v1;
+  Rgb12V1Decoder rgb_v1;
+  BytesV1Decoder bytes_v1;
   ArithmeticDecoder dec;
   std::span<const std::uint8_t> chunk;
   bool first = true;
@@ -192,22 +220,34 @@ void PointWiseChunkDecoder::next(std::uint8_t* record) {
   --m.remaining;
   if (m.first) {
     std::memcpy(record, m.chunk.data(), l.record_length);
-    m.point.init(record);
-    if (l.gps_time) m.time.init(record + l.gps_time_at);
+    if (l.point_v1) m.point_v1.init(record);
+    else m.point.init(record);
+    if (l.gps_time && l.gps_time_v1) m.time_v1.init(record + l.gps_time_at);
+    else if (l.gps_time) m.time.init(record + l.gps_time_at);
+    if (l.rgb_v1) m.rgb_v1.init(record + l.rgb_at);
     if (l.wave) m.wave.init(record + l.wave_at);
+    if (l.bytes_v1) m.bytes_v1.init(record + l.bytes_at, l.byte_count);
     m.items.start(l, record);
     m.dec.start(m.chunk.subspan(l.record_length));
     m.first = false;
     return;
   }
-  m.point.decode(m.dec, record);
-  if (l.gps_time) m.time.decode(m.dec, record + l.gps_time_at);
-  if (l.rgb) {
+  if (l.point_v1) m.point_v1.decode(m.dec, record);
+  else m.point.decode(m.dec, record);
+  if (l.gps_time && l.gps_time_v1) m.time_v1.decode(m.dec, record + l.gps_time_at);
+  else if (l.gps_time) m.time.decode(m.dec, record + l.gps_time_at);
+  if (l.rgb && l.rgb_v1) {
+    m.rgb_v1.decode(m.dec, record + l.rgb_at);
+  } else if (l.rgb) {
     m.items.last_rgb = decode_rgb(m.dec, *m.items.rgb, m.items.last_rgb);
     pack_rgb(m.items.last_rgb, record + l.rgb_at);
   }
   if (l.wave) m.wave.decode(m.dec, record + l.wave_at);
   std::uint8_t* bytes = record + l.bytes_at;
+  if (l.bytes_v1) {
+    m.bytes_v1.decode(m.dec, bytes);
+    return;
+  }
   for (std::size_t k = 0; k < l.byte_count; ++k) {
     m.items.last_bytes[k] = static_cast<std::uint8_t>(m.items.last_bytes[k] + m.dec.decode_symbol(m.items.bytes[k]));
     bytes[k] = m.items.last_bytes[k];

@@ -3,8 +3,9 @@
 // (docs/formats.md#laz):
 //   first record, raw | one arithmetic stream holding every other record
 // Each record is coded item after item, in the record's order: POINT10, then
-// GPSTIME11, RGB12, WAVEPACKET13 and BYTE (the extra bytes) as the format has them,
-// all version 2 but WAVEPACKET13, version 1 (LASzip has no other).
+// GPSTIME11, RGB12, WAVEPACKET13 and BYTE (the extra bytes) as the format has them:
+// version 2 as LASzip 2 and later write them, or version 1 as LASzip 1.x did
+// (items_v1.hpp); WAVEPACKET13 has version 1 only.
 // The point-wise chunked compressor (2) writes a chunk per chunk-size points and the
 // chunk table; the plain point-wise one (1) the whole point data as one chunk.
 #include <cstdint>
