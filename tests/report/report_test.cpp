@@ -3,7 +3,9 @@
 
 #include <cmath>
 #include <filesystem>
+#include <algorithm>
 #include <fstream>
+#include <regex>
 #include <sstream>
 
 #include "fixture.hpp"
@@ -66,8 +68,11 @@ TEST(ReportGnuplot, QuotesStringsAndWritesDatablocks) {
 TEST(ReportGnuplot, CleansSvgForInlining) {
   const std::string raw =
       "<?xml version=\"1.0\"?>\n<svg \n width=\"10\"\n xmlns=\"http://www.w3.org/2000/svg\"\n xmlns:xlink=\"http://www.w3.org/1999/xlink\"\n>"
-      "<defs><path id='gpPt1'/></defs><use xlink:href='#gpPt1'/><rect fill=\"url(#grad)\"/></svg>";
+      "<defs><path id='gpPt1'/></defs><use xlink:href='#gpPt1'/><rect fill=\"url(#grad)\"/>"
+      "<g fill=\"none\" stroke=\"currentColor\">\n</g>\n<g stroke='black'><path d='M1,2'/></g></svg>";
   const std::string svg = clean_svg_for_html(raw, "f3-");
+  EXPECT_EQ(svg.find("currentColor"), std::string::npos) << "an empty group is dropped";
+  EXPECT_NE(svg.find("<g stroke='black'><path d='M1,2'/></g></svg>"), std::string::npos) << "the others kept";
   EXPECT_EQ(svg.find("http"), std::string::npos);
   EXPECT_EQ(svg.rfind("<svg", 0), 0u);
   EXPECT_NE(svg.find("id='f3-gpPt1'"), std::string::npos);
@@ -405,4 +410,51 @@ TEST(ReportCloud, StreamedViewsEqualTheTilesAndAreStored) {
   EXPECT_THROW(read_cloud_views_json(stored), tmls::InputError);
   write_html_report(dir, ReportOptions{});
   EXPECT_EQ(slurp(dir / "report.html").find("Gathered while the point stage wrote"), std::string::npos);
+}
+
+// What `tmls process` does ahead of its report (the tables read and the plots of the
+// trajectory drawn while the point stage runs, the cloud's views handed over in
+// memory) gives the page the folder alone gives, to the byte but for its timings.
+TEST(ReportPage, WorkDoneAheadGivesThePageOfTheFolder) {
+  const fs::path dir = fresh_dir("ahead");
+  auto o = light();
+  o.length_m = 60.0;
+  fixture::write_fixture_output(dir, o);
+  const OutputFolder f = read_output_folder(dir);
+  ASSERT_FALSE(f.tiles.empty());
+  TrackLine track;
+  track.time_s = *f.trajectory.column("time_s");
+  track.chainage_m = *f.trajectory.column("chainage_m");
+  track.east_m = *f.trajectory.column("east_m");
+  track.north_m = *f.trajectory.column("north_m");
+  track.height_m = *f.trajectory.column("height_m");
+  track.heading_deg = *f.trajectory.column("heading_deg");
+  CloudViews views = build_cloud_views(f.tiles, plan_cloud_views(track, f.targets));
+  views.tiles_read = f.tiles.size();
+  ASSERT_TRUE(views.available);
+  write_cloud_views_json(dir / "diagnostics" / "cloud_views.json", views);
+
+  // The page's own timings are the only thing that may differ.
+  const std::regex timings("(<td class=\"l\">this report</td><td>|<td class=\"l\">total</td><td>|generated in )[0-9.]+");
+  auto without_timings = [&](const std::string& html) { return std::regex_replace(html, timings, "$1T"); };
+  const ReportStats alone = write_html_report(dir, ReportOptions{});
+  const std::string page_alone = without_timings(slurp(dir / "report.html"));
+  ReportStats with_ahead;
+  {
+    ReportAhead ahead(dir, ReportOptions{});
+    ahead.set_cloud_views(as_stored(views));
+    std::filesystem::remove(dir / "diagnostics" / "cloud_views.json");  // not read again
+    with_ahead = write_html_report(dir, ReportOptions{}, tmls::null_feedback(), &ahead);
+  }
+  const std::string page_ahead = without_timings(slurp(dir / "report.html"));
+  EXPECT_EQ(with_ahead.figures, alone.figures);
+  EXPECT_EQ(alone.figures_ahead, 0);
+  if (alone.figures > 0) {
+    EXPECT_EQ(with_ahead.figures_ahead, 5) << "plan, deviation, roll, smoothing, error states";
+  }
+  EXPECT_EQ(with_ahead.figures_missing, alone.figures_missing);
+  EXPECT_NE(page_ahead.find("Gathered while the point stage wrote"), std::string::npos);
+  ASSERT_EQ(page_ahead.size(), page_alone.size());
+  EXPECT_TRUE(page_ahead == page_alone) << "the pages differ from byte "
+                                        << std::mismatch(page_ahead.begin(), page_ahead.end(), page_alone.begin()).first - page_ahead.begin();
 }

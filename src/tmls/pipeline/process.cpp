@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <map>
+#include <optional>
 #include <nlohmann/json.hpp>
 #include <sys/resource.h>
 
@@ -263,7 +264,28 @@ ProcessSummary run_process(const ProcessOptions& options, Feedback& outer_feedba
     write_diagnostics(out / "diagnostics", nav_result);
     wr_clock.done(static_cast<double>(trajectory.size()));
 
-    // 6. The point cloud.
+    // 6. Evaluation against the reference trajectory (SPEC 2 `reference`).
+    Evaluation evaluation;
+    if (data.reference && !data.reference->empty()) {
+      StageClock ev_clock(stages, "evaluation");
+      evaluation = nav::evaluate_trajectory(trajectory, &nav_result.dead_reckoning, *data.reference, kEvaluationStepM);
+      write_deviations_csv(out / "diagnostics" / "deviations.csv", evaluation);
+      summary.has_reference = true;
+      summary.lateral_mean_abs_m = evaluation.after_stats.lateral.mean_abs;
+      summary.lateral_max_abs_m = evaluation.after_stats.lateral.max_abs;
+      summary.vertical_mean_abs_m = evaluation.after_stats.vertical.mean_abs;
+      summary.vertical_max_abs_m = evaluation.after_stats.vertical.max_abs;
+      ev_clock.done(static_cast<double>(evaluation.after.size()));
+    }
+
+    // The report's plots of the trajectory, drawn while the point stage runs
+    // (report/html_report.hpp, ReportAhead): every file they show is written.
+    report::ReportOptions report_options;
+    report_options.shown_out_dir = staged.final_path();
+    std::optional<report::ReportAhead> report_ahead;
+    if (options.write_html) report_ahead.emplace(out, report_options);
+
+    // 7. The point cloud.
     scan::CloudResult cloud;
     if (options.write_cloud && !config.files.scan.empty()) {
       StageClock cl_clock(stages, "point cloud");
@@ -288,6 +310,7 @@ ProcessSummary run_process(const ProcessOptions& options, Feedback& outer_feedba
         report::CloudViews gathered = views->finish();
         gathered.tiles_read = cloud.tiles.size();
         report::write_cloud_views_json(out / "diagnostics" / "cloud_views.json", gathered);
+        report_ahead->set_cloud_views(report::as_stored(std::move(gathered)));
       }
       cl_clock.done(static_cast<double>(cloud.points_in));
       summary.points_in = cloud.points_in;
@@ -299,29 +322,13 @@ ProcessSummary run_process(const ProcessOptions& options, Feedback& outer_feedba
       }
     }
 
-    // 7. Evaluation against the reference trajectory (SPEC 2 `reference`).
-    Evaluation evaluation;
-    if (data.reference && !data.reference->empty()) {
-      StageClock ev_clock(stages, "evaluation");
-      evaluation = nav::evaluate_trajectory(trajectory, &nav_result.dead_reckoning, *data.reference, kEvaluationStepM);
-      write_deviations_csv(out / "diagnostics" / "deviations.csv", evaluation);
-      summary.has_reference = true;
-      summary.lateral_mean_abs_m = evaluation.after_stats.lateral.mean_abs;
-      summary.lateral_max_abs_m = evaluation.after_stats.lateral.max_abs;
-      summary.vertical_mean_abs_m = evaluation.after_stats.vertical.mean_abs;
-      summary.vertical_max_abs_m = evaluation.after_stats.vertical.max_abs;
-      ev_clock.done(static_cast<double>(evaluation.after.size()));
-    }
-
     // 8. report.json, then report.html from the folder.
     ReportInputs inputs{config, data, nav_result, targets, extraction, cloud, evaluation, summary};
     write_report_json(out / "report.json", inputs, options);
     if (options.write_html) {
       const auto t0 = Clock::now();
       const double cpu0 = cpu_seconds_used();
-      report::ReportOptions report_options;
-      report_options.shown_out_dir = staged.final_path();
-      report::write_html_report(out, report_options, feedback);
+      report::write_html_report(out, report_options, feedback, report_ahead ? &*report_ahead : nullptr);
       summary.report_html = staged.final_path() / "report.html";
       stages.push_back(
           {"report", std::chrono::duration<double>(Clock::now() - t0).count(), 0.0, cpu_seconds_used() - cpu0});

@@ -479,6 +479,23 @@ void write_cloud_views_json(const std::filesystem::path& path, const CloudViews&
   write_file_atomically(path, j.dump() + "\n");
 }
 
+CloudViews as_stored(CloudViews views) {
+  auto round_values = [](Raster& r) {
+    for (float& v : r.value) {
+      if (!std::isnan(v)) v = static_cast<float>(std::lround(v));  // raster_json
+    }
+  };
+  // An empty overview or zoom is written as null and read back as no raster.
+  for (Raster* r : {&views.overview, &views.zoom}) {
+    if (r->empty()) *r = Raster{};
+    round_values(*r);
+  }
+  for (CrossSection& s : views.sections) round_values(s.image);
+  views.gathered_in_stream = true;
+  views.seconds = 0.0;
+  return views;
+}
+
 CloudViews read_cloud_views_json(const std::filesystem::path& path) {
   const std::string file = path.string();
   std::ifstream in(path, std::ios::binary);

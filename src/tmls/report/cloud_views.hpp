@@ -118,4 +118,9 @@ CloudViews build_cloud_views(const std::vector<std::filesystem::path>& tiles, co
 void write_cloud_views_json(const std::filesystem::path& path, const CloudViews& views);
 CloudViews read_cloud_views_json(const std::filesystem::path& path);
 
+// The views as read_cloud_views_json gives them back from that file (raster values
+// in whole intensity units, gathered_in_stream set), without reading it: what
+// `tmls process` hands its report, so that the page is the one the file gives.
+CloudViews as_stored(CloudViews views);
+
 }  // namespace tmls::report

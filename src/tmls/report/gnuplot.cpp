@@ -99,7 +99,27 @@ std::string clean_svg_for_html(std::string svg, const std::string& id_prefix) {
     replace_all(svg, "href=" + quote + "#", "href=" + quote + "#" + id_prefix);
   }
   replace_all(svg, "url(#", "url(#" + id_prefix);
-  return svg;
+  // Empty groups draw nothing; gnuplot's SVG terminal opens one whose stroke it
+  // carries over from the plot before in the same process: gone, a plot's SVG does
+  // not depend on which plots ran before it.
+  std::string out;
+  out.reserve(svg.size());
+  std::size_t from = 0;
+  for (std::size_t at = svg.find("<g "); at != std::string::npos; at = svg.find("<g ", at + 1)) {
+    const std::size_t open_end = svg.find('>', at);
+    if (open_end == std::string::npos) break;
+    std::size_t k = open_end + 1;
+    while (k < svg.size() && (svg[k] == '\n' || svg[k] == ' ' || svg[k] == '\t')) ++k;
+    if (svg.compare(k, 4, "</g>") != 0) continue;
+    k += 4;
+    if (k < svg.size() && svg[k] == '\n') ++k;
+    out.append(svg, from, at - from);
+    from = k;
+    at = k - 1;
+  }
+  if (from == 0) return svg;
+  out.append(svg, from, std::string::npos);
+  return out;
 }
 
 std::string substitute_svg_images(const std::string& svg, const std::vector<std::string>& pngs, std::string* error) {

@@ -8,6 +8,7 @@
 #include <future>
 #include <limits>
 #include <map>
+#include <optional>
 #include <stdexcept>
 
 #include "tmls/core/chainage.hpp"
@@ -191,9 +192,55 @@ Verdict make_verdict(const OutputFolder& f, const ReportOptions& o) {
   return v;
 }
 
+// The plots of sections 2 to 7, in the order of the page: the page numbers its plots
+// (f1-, f2-, ... before their SVG ids) in the order it adds them, and these come first.
+struct TrajectoryFigures {
+  FigureScript plan, deviation, roll, smoothing, error_states;
+  bool against_reference = false;
+  std::vector<const FigureScript*> in_page_order() const { return {&plan, &deviation, &roll, &smoothing, &error_states}; }
+};
+
+TrajectoryFigures trajectory_figures(const OutputFolder& f) {
+  TrajectoryFigures t;
+  t.plan = plan_view_figure(f);
+  t.deviation = deviation_figure(f, &t.against_reference);
+  t.roll = roll_figure(f);
+  t.smoothing = smoothing_figure(f);
+  t.error_states = error_states_figure(f);
+  return t;
+}
+
+Gnuplot::Job figure_job(const FigureScript& fig, int number) {
+  return {fig.body, fig.width, fig.height, fmt::format("f{}-", number), fig.files};
+}
+
+bool same_job(const Gnuplot::Job& a, const Gnuplot::Job& b) {
+  return a.width == b.width && a.height == b.height && a.id_prefix == b.id_prefix && a.body == b.body && a.files == b.files;
+}
+
+// The jobs drawn in one batch, each figure's own images put in (FigureScript::images).
+std::vector<Gnuplot::Result> draw(const Gnuplot& gp, const std::vector<Gnuplot::Job>& jobs,
+                                  const std::vector<std::vector<std::string>>& images) {
+  std::vector<Gnuplot::Result> results = gp.svg_batch(jobs);
+  for (std::size_t k = 0; k < results.size(); ++k) {
+    if (!results[k].svg.empty() && !images[k].empty()) {
+      results[k].svg = substitute_svg_images(results[k].svg, images[k], &results[k].error);
+    }
+  }
+  return results;
+}
+
+// What ReportAhead read and drew.
+struct DrawnAhead {
+  OutputFolder folder;                    // its tables are taken; the rest is read again
+  std::vector<Gnuplot::Job> jobs;
+  std::vector<Gnuplot::Result> results;
+};
+
 class Page {
  public:
-  Page(const Gnuplot& gp, ReportStats& stats) : gp_(gp), stats_(stats) {}
+  // `ahead`: plots drawn before; one is taken where its job is the one the page draws.
+  Page(const Gnuplot& gp, ReportStats& stats, const DrawnAhead* ahead) : gp_(gp), stats_(stats), ahead_(ahead) {}
   std::string html;
 
   // The plot is drawn by render(): a placeholder marks its place in the page.
@@ -206,9 +253,16 @@ class Page {
       html += "<div class=\"nodata\">No plot: gnuplot is not installed (Debian package gnuplot-nox); the tables are complete.</div>";
       ++stats_.figures_missing;
     } else {
-      jobs_.push_back({fig.body, fig.width, fig.height, fmt::format("f{}-", ++count_), fig.files});
-      images_.push_back(fig.images);
-      html += placeholder(jobs_.size() - 1);
+      Gnuplot::Job job = figure_job(fig, ++count_);
+      if (const Gnuplot::Result* drawn = drawn_ahead(job)) {
+        html += drawn->svg;
+        ++stats_.figures;
+        ++stats_.figures_ahead;
+      } else {
+        jobs_.push_back(std::move(job));
+        images_.push_back(fig.images);
+        html += placeholder(jobs_.size() - 1);
+      }
     }
     html += fmt::format("<figcaption>{}</figcaption></figure>\n", caption);
   }
@@ -216,12 +270,7 @@ class Page {
   // All plots added so far in one batch (Gnuplot::svg_batch), put in their places.
   void render() {
     if (jobs_.empty()) return;
-    std::vector<Gnuplot::Result> results = gp_.svg_batch(jobs_);
-    for (std::size_t k = 0; k < results.size(); ++k) {
-      if (!results[k].svg.empty() && !images_[k].empty()) {
-        results[k].svg = substitute_svg_images(results[k].svg, images_[k], &results[k].error);
-      }
-    }
+    const std::vector<Gnuplot::Result> results = draw(gp_, jobs_, images_);
     std::string out;
     out.reserve(html.size());
     std::size_t from = 0;
@@ -246,8 +295,17 @@ class Page {
   }
 
  private:
+  const Gnuplot::Result* drawn_ahead(const Gnuplot::Job& job) const {
+    if (!ahead_) return nullptr;
+    for (std::size_t k = 0; k < ahead_->jobs.size() && k < ahead_->results.size(); ++k) {
+      if (same_job(ahead_->jobs[k], job) && !ahead_->results[k].svg.empty()) return &ahead_->results[k];
+    }
+    return nullptr;
+  }
+
   const Gnuplot& gp_;
   ReportStats& stats_;
+  const DrawnAhead* ahead_;
   int count_ = 0;
   std::vector<Gnuplot::Job> jobs_;
   std::vector<std::vector<std::string>> images_;  // FigureScript::images of each job
@@ -564,7 +622,42 @@ bool ReportOptions::validate(std::string* error) const {
 
 void write_html_report(const fs::path& out_dir, Feedback& feedback) { write_html_report(out_dir, ReportOptions{}, feedback); }
 
-ReportStats write_html_report(const fs::path& out_dir, const ReportOptions& options, Feedback& feedback) {
+struct ReportAhead::State {
+  fs::path out_dir;
+  Gnuplot gp;
+  std::future<DrawnAhead> drawn;
+  std::optional<CloudViews> views;
+};
+
+ReportAhead::ReportAhead(fs::path out_dir, const ReportOptions& options) : state_(std::make_unique<State>(State{std::move(out_dir), Gnuplot(options.gnuplot), {}, {}})) {
+  state_->drawn = std::async(std::launch::async, [state = state_.get()] {
+    DrawnAhead d;
+    try {
+      d.folder = read_output_folder(state->out_dir);
+      if (!state->gp.available()) return d;
+      const TrajectoryFigures figures = trajectory_figures(d.folder);
+      std::vector<std::vector<std::string>> images;
+      int number = 0;
+      for (const FigureScript* fig : figures.in_page_order()) {
+        if (fig->body.empty()) continue;  // the page gives it no number either
+        d.jobs.push_back(figure_job(*fig, ++number));
+        images.push_back(fig->images);
+      }
+      d.results = draw(state->gp, d.jobs, images);
+    } catch (const std::exception&) {
+      d = DrawnAhead{};  // the report reads and draws it all itself
+    }
+    return d;
+  });
+}
+
+ReportAhead::~ReportAhead() {
+  if (state_ && state_->drawn.valid()) state_->drawn.wait();
+}
+
+void ReportAhead::set_cloud_views(CloudViews views) { state_->views = std::move(views); }
+
+ReportStats write_html_report(const fs::path& out_dir, const ReportOptions& options, Feedback& feedback, ReportAhead* ahead) {
   const auto start = std::chrono::steady_clock::now();
   std::string why;
   if (!options.validate(&why)) throw std::invalid_argument("ReportOptions: " + why);
@@ -574,11 +667,18 @@ ReportStats write_html_report(const fs::path& out_dir, const ReportOptions& opti
   // Three things at once, as they do not depend on each other: gnuplot's check that
   // it runs (a process start, in the background from its constructor), the views of
   // the cloud the point stage stored (one JSON file of rasters), and the CSV files.
-  const Gnuplot gp(options.gnuplot);
+  // With the work done ahead, the check has run, the views are in memory and the
+  // tables read.
+  std::optional<Gnuplot> own_gnuplot;
+  if (!ahead) own_gnuplot.emplace(options.gnuplot);
+  const Gnuplot& gp = ahead ? ahead->state_->gp : *own_gnuplot;
+  std::optional<DrawnAhead> drawn;
+  if (ahead && ahead->state_->drawn.valid()) drawn = ahead->state_->drawn.get();
+  const bool views_ahead = ahead && ahead->state_->views.has_value();
   const std::filesystem::path stored_views = out_dir / "diagnostics" / "cloud_views.json";
   std::future<StoredViews> stored_views_read;
-  if (options.read_cloud) stored_views_read = std::async(std::launch::async, read_stored_views, stored_views);
-  const OutputFolder f = read_output_folder(out_dir);
+  if (options.read_cloud && !views_ahead) stored_views_read = std::async(std::launch::async, read_stored_views, stored_views);
+  const OutputFolder f = read_output_folder(out_dir, 20000, drawn ? &drawn->folder : nullptr);
   for (const auto& p : f.problems) feedback.info("report: " + p);
 
   const Verdict verdict = make_verdict(f, options);
@@ -590,6 +690,11 @@ ReportStats write_html_report(const fs::path& out_dir, const ReportOptions& opti
   CloudViews cloud;
   StoredViews stored;
   if (stored_views_read.valid()) stored = stored_views_read.get();
+  if (views_ahead) {
+    stored.present = true;
+    stored.views = std::move(*ahead->state_->views);
+    ahead->state_->views.reset();
+  }
   if (options.read_cloud && !f.tiles.empty()) {
     bool have_stored = false;
     if (stored.present) {
@@ -621,7 +726,7 @@ ReportStats write_html_report(const fs::path& out_dir, const ReportOptions& opti
 
   if (!gp.available()) feedback.warn("report: gnuplot not found, report.html is written without plots (install gnuplot-nox)");
 
-  Page page(gp, stats);
+  Page page(gp, stats, drawn ? &*drawn : nullptr);
   std::string& h = page.html;
   const fs::path shown_dir = options.shown_out_dir.empty() ? out_dir : options.shown_out_dir;
   const std::string name = jstr(f.report, {"survey", "name"}).empty() ? shown_dir.filename().string() : jstr(f.report, {"survey", "name"});
@@ -642,16 +747,16 @@ ReportStats write_html_report(const fs::path& out_dir, const ReportOptions& opti
   h += "<h2>1. Summary</h2>\n";
   summary_section(h, f, verdict, checks);
 
+  const TrajectoryFigures figures = trajectory_figures(f);
   h += "<h2>2. Plan view</h2>\n";
-  page.figure(plan_view_figure(f),
+  page.figure(figures.plan,
               "Track centre after correction (solid) and by dead reckoning before correction (dashed), with the targets at their surveyed "
               "positions: control used (&#9650; blue), check (&#9679; green), rejected control (&times; red), not found (&#9675; grey).");
 
-  bool against_reference = false;
-  const FigureScript dev = deviation_figure(f, &against_reference);
+  const bool against_reference = figures.against_reference;
   h += against_reference ? "<h2>3. Trajectory deviation from the reference (as Fig. 21)</h2>\n"
                          : "<h2>3. Trajectory correction and target residuals (no reference trajectory)</h2>\n";
-  page.figure(dev, against_reference
+  page.figure(figures.deviation, against_reference
                        ? "Lateral (+ left) and vertical (+ up) deviation of the trajectory from the independent reference, before "
                          "correction (dead reckoning, grey) and after; the bottom panel repeats the corrected trajectory in mm."
                        : "Top: how far the estimator moved the dead-reckoning trajectory (lateral + left, vertical + up). Bottom: "
@@ -664,13 +769,13 @@ ReportStats write_html_report(const fs::path& out_dir, const ReportOptions& opti
   adjustment_section(h, f.report);
 
   h += "<h2>5. Roll: IMU against inclinometer (as Fig. 15)</h2>\n";
-  page.figure(roll_figure(f), "The inclinometer is accurate only while the trolley stands still (shaded spans); the IMU roll is "
+  page.figure(figures.roll, "The inclinometer is accurate only while the trolley stands still (shaded spans); the IMU roll is "
                               "corrected there and the difference spread over the run (Han 2022 eq. 32).");
   h += "<h2>6. Attitude before and after smoothing (as Fig. 16)</h2>\n";
-  page.figure(smoothing_figure(f), "A few seconds of motion at full rate: the recursive average removes the high-frequency "
+  page.figure(figures.smoothing, "A few seconds of motion at full rate: the recursive average removes the high-frequency "
                                    "jitter without shifting the attitude.");
   h += "<h2>7. Estimated error states</h2>\n";
-  page.figure(error_states_figure(f), "Smoothed error states (unit in each name) with their &plusmn;1&sigma; band. A band that "
+  page.figure(figures.error_states, "Smoothed error states (unit in each name) with their &plusmn;1&sigma; band. A band that "
                                       "narrows at each control target, and estimates that stay inside plausible sensor "
                                       "specifications, show a healthy adjustment.");
 

@@ -5,6 +5,7 @@
 // as described in docs/report.md.
 #include <cstdint>
 #include <filesystem>
+#include <memory>
 #include <string>
 
 #include "tmls/core/feedback.hpp"
@@ -32,15 +33,45 @@ struct ReportStats {
   std::uint64_t cloud_points = 0;
   int figures = 0;                   // plots drawn
   int figures_missing = 0;           // plots left out (no data or no gnuplot)
+  int figures_ahead = 0;             // of `figures`, those drawn ahead (ReportAhead)
   std::string verdict;               // "GOOD", "NOT GOOD" or "NOT PROVEN"
 };
+
+struct CloudViews;
+class ReportAhead;
 
 // Reads OUT/report.json, OUT/trajectory.csv, OUT/targets.csv, OUT/diagnostics/*.csv
 // and OUT/cloud/*.las, writes OUT/report.html atomically.
 void write_html_report(const std::filesystem::path& out_dir, Feedback& feedback = null_feedback());
 
-// The same with options; what was written.
+// The same with options; what was written. `ahead`: the work done for this report
+// while the point stage ran (below); the page is the same without it.
 ReportStats write_html_report(const std::filesystem::path& out_dir, const ReportOptions& options,
-                              Feedback& feedback = null_feedback());
+                              Feedback& feedback = null_feedback(), ReportAhead* ahead = nullptr);
+
+// What `tmls process` does for its report ahead of it, while the point stage runs
+// (docs/report.md#plots): once trajectory.csv, targets.csv and the diagnostics are
+// written, their tables are read and the plots of sections 2 to 7 drawn in the
+// background; the views of the cloud are handed over as the point stage gathered
+// them, instead of being read back from diagnostics/cloud_views.json. The report
+// takes a plot drawn ahead only where its script is the one it draws itself (the
+// plan view, for one, shows the surveyed targets from report.json, written later).
+class ReportAhead {
+ public:
+  // Starts at once, in the background; `options` as given to write_html_report.
+  ReportAhead(std::filesystem::path out_dir, const ReportOptions& options);
+  ~ReportAhead();  // waits for the background work
+  ReportAhead(const ReportAhead&) = delete;
+  ReportAhead& operator=(const ReportAhead&) = delete;
+  // The views the point stage gathered, in the form diagnostics/cloud_views.json
+  // holds them (cloud_views.hpp, as_stored).
+  void set_cloud_views(CloudViews views);
+
+  struct State;
+
+ private:
+  friend ReportStats write_html_report(const std::filesystem::path&, const ReportOptions&, Feedback&, ReportAhead*);
+  std::unique_ptr<State> state_;
+};
 
 }  // namespace tmls::report

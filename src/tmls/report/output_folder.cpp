@@ -143,7 +143,7 @@ double interpolate(const std::vector<double>& xs, const std::vector<double>& ys,
   return ys[i - 1] + f * (ys[i] - ys[i - 1]);
 }
 
-OutputFolder read_output_folder(const fs::path& dir, std::size_t max_rows) {
+OutputFolder read_output_folder(const fs::path& dir, std::size_t max_rows, const OutputFolder* tables_read_before) {
   OutputFolder out;
   out.dir = dir;
   auto problem = [&](const std::string& file, const std::string& what) {
@@ -171,7 +171,7 @@ OutputFolder read_output_folder(const fs::path& dir, std::size_t max_rows) {
   // Each table with the problem it had (empty: none), so that the long files can be
   // read on two threads and their problems still listed in this order.
   struct Load {
-    CsvTable* table;
+    CsvTable OutputFolder::*table;
     std::string rel;
     bool decimate, quiet_when_missing;
     std::string problem;
@@ -186,28 +186,34 @@ OutputFolder read_output_folder(const fs::path& dir, std::size_t max_rows) {
     try {
       std::size_t stride = 1;
       if (l.decimate && max_rows > 0) stride = std::max<std::size_t>(1, estimate_csv_rows(p) / max_rows);
-      *l.table = read_csv_table(p, stride);
+      out.*l.table = read_csv_table(p, stride);
     } catch (const std::exception& e) {
       l.problem = fmt::format("unreadable ({})", e.what());
-      *l.table = CsvTable{};
+      out.*l.table = CsvTable{};
     }
   };
   std::vector<Load> loads = {
-      {&out.trajectory, "trajectory.csv", true, false, {}},
-      {&out.dead_reckoning, "diagnostics/dead_reckoning.csv", true, false, {}},
-      {&out.error_states, "diagnostics/error_states.csv", true, false, {}},
-      {&out.roll, "diagnostics/roll.csv", true, false, {}},
-      {&out.attitude_smoothing, "diagnostics/attitude_smoothing.csv", false, false, {}},
+      {&OutputFolder::trajectory, "trajectory.csv", true, false, {}},
+      {&OutputFolder::dead_reckoning, "diagnostics/dead_reckoning.csv", true, false, {}},
+      {&OutputFolder::error_states, "diagnostics/error_states.csv", true, false, {}},
+      {&OutputFolder::roll, "diagnostics/roll.csv", true, false, {}},
+      {&OutputFolder::attitude_smoothing, "diagnostics/attitude_smoothing.csv", false, false, {}},
       // deviations.csv exists only when the survey names a reference: not a problem.
-      {&out.deviations, "diagnostics/deviations.csv", true, true, {}},
+      {&OutputFolder::deviations, "diagnostics/deviations.csv", true, true, {}},
   };
-  // trajectory.csv, the longest, on a thread of its own (the others are read meanwhile).
-  auto trajectory = std::async(std::launch::async, [&] { load(loads[0]); });
-  for (std::size_t k = 1; k < loads.size(); ++k) load(loads[k]);
-  trajectory.get();
-  for (const Load& l : loads) {
-    if (!l.problem.empty()) problem(l.rel, l.problem);
+  if (tables_read_before) {
+    for (const Load& l : loads) out.*l.table = tables_read_before->*l.table;
+    out.table_problems = tables_read_before->table_problems;
+  } else {
+    // trajectory.csv, the longest, on a thread of its own (the others are read meanwhile).
+    auto trajectory = std::async(std::launch::async, [&] { load(loads[0]); });
+    for (std::size_t k = 1; k < loads.size(); ++k) load(loads[k]);
+    trajectory.get();
+    for (const Load& l : loads) {
+      if (!l.problem.empty()) out.table_problems.push_back(fmt::format("{}: {}", l.rel, l.problem));
+    }
   }
+  out.problems.insert(out.problems.end(), out.table_problems.begin(), out.table_problems.end());
 
   const fs::path targets_path = dir / "targets.csv";
   if (!fs::exists(targets_path, ec)) {

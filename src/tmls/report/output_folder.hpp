@@ -58,11 +58,16 @@ struct OutputFolder {
   bool has_targets = false;
   std::vector<std::filesystem::path> tiles;  // cloud/*.las, by name
   std::vector<std::string> problems;         // one line per missing or unreadable file
+  std::vector<std::string> table_problems;   // those of the six tables above, in their order
 };
 
 // Never throws for a missing or malformed file (it goes to `problems`); `max_rows`
-// bounds the rows kept from each long CSV.
-OutputFolder read_output_folder(const std::filesystem::path& dir, std::size_t max_rows = 20000);
+// bounds the rows kept from each long CSV. `tables_read_before`: a reading of the same
+// folder whose six tables (trajectory.csv and the diagnostics, with their problems)
+// are taken instead of being read again, as `tmls process` does once they are
+// written (html_report.hpp, ReportAhead); the rest is read.
+OutputFolder read_output_folder(const std::filesystem::path& dir, std::size_t max_rows = 20000,
+                                const OutputFolder* tables_read_before = nullptr);
 
 // Linear interpolation of `y` at `x` over rising `xs` (clamped at the ends).
 double interpolate(const std::vector<double>& xs, const std::vector<double>& ys, double x);
