@@ -6,9 +6,11 @@
 #include <fmt/format.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <span>
 
 #include "tmls/io/las.hpp"
 #include "tmls/io/laz/layered_chunk.hpp"
@@ -58,7 +60,12 @@ void write_file(bool laz) {
   options.chainage_extra_bytes = true;
   options.laz = laz;
   LasWriter writer(file(laz), options);
-  for (std::size_t k = 0; k < kPoints / points().size(); ++k) writer.write(points());
+  // kPoints exactly: whole copies of the points, then the part left.
+  for (std::size_t written = 0; written < kPoints;) {
+    const std::size_t n = std::min(points().size(), kPoints - written);
+    writer.write(std::span(points()).first(n));
+    written += n;
+  }
   writer.close();
 }
 
