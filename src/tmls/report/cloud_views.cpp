@@ -202,6 +202,20 @@ struct CloudViewBuilder::State {
   std::vector<SectionWork> sections;
   std::vector<MarkWork> marks;
   CloudViews views;
+  // Which chainage cells lie near a section (kNearSection) or a mark (kNearMark): a
+  // point in any other cell skips their loops, which would find nothing for it.
+  double near_c0 = 0.0;
+  std::vector<std::uint8_t> near;
+  bool all_near = false;
+  std::uint8_t near_at(double c) const {
+    const double k = std::floor((c - near_c0) * (1.0 / kNearCell_m));
+    // Also false for NaN: such a point goes through the loops, as before.
+    if (k >= 0.0 && k < static_cast<double>(near.size())) return near[static_cast<std::size_t>(k)];
+    return std::isnan(k) ? kNearSection | kNearMark : 0;
+  }
+  static constexpr double kNearCell_m = 0.5;
+  static constexpr std::uint8_t kNearSection = 1, kNearMark = 2;
+  static constexpr double kSectionReach_m = 3.0, kMarkReach_m = 1.0;  // as in add()
 };
 
 CloudViewBuilder::CloudViewBuilder(CloudViewRequest request, std::uint64_t total, bool points_have_chainage)
@@ -256,6 +270,36 @@ CloudViewBuilder::CloudViewBuilder(CloudViewRequest request, std::uint64_t total
       st.sections.push_back(std::move(s));
     }
   }
+  // The cells of the near map: every cell that meets [c - reach, c + reach] of a
+  // section or a mark, and one more on either side against rounding.
+  {
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    bool finite = true;
+    for (const auto& sw : st.sections) {
+      finite = finite && std::isfinite(sw.chainage_m);
+      lo = std::min(lo, sw.chainage_m - State::kSectionReach_m);
+      hi = std::max(hi, sw.chainage_m + State::kSectionReach_m);
+    }
+    for (const auto& t : req.targets) {
+      finite = finite && std::isfinite(t.chainage_m);
+      lo = std::min(lo, t.chainage_m - State::kMarkReach_m);
+      hi = std::max(hi, t.chainage_m + State::kMarkReach_m);
+    }
+    if (!finite || (lo <= hi && hi - lo >= 1e6)) {
+      st.all_near = true;  // not a number, or a span too long for a map: every point through the loops
+    } else if (lo <= hi) {
+      st.near_c0 = lo - 2.0 * State::kNearCell_m;
+      const auto cells = static_cast<long long>(std::ceil((hi - st.near_c0) / State::kNearCell_m)) + 3;
+      st.near.assign(static_cast<std::size_t>(cells), 0);
+      auto flag = [&](double c, double reach, std::uint8_t bit) {
+        const auto k0 = static_cast<long long>(std::floor((c - reach - st.near_c0) / State::kNearCell_m)) - 1;
+        const auto k1 = static_cast<long long>(std::floor((c + reach - st.near_c0) / State::kNearCell_m)) + 1;
+        for (long long k = std::max(0LL, k0); k <= std::min(cells - 1, k1); ++k) st.near[static_cast<std::size_t>(k)] |= bit;
+      };
+      for (const auto& sw : st.sections) flag(sw.chainage_m, State::kSectionReach_m, State::kNearSection);
+      for (const auto& t : req.targets) flag(t.chainage_m, State::kMarkReach_m, State::kNearMark);
+    }
+  }
   for (const auto& t : req.targets) {
     MarkWork m;
     m.mark.id = t.id;
@@ -292,8 +336,11 @@ void CloudViewBuilder::add(std::span<const LasPoint> points) {
     const double angle = unrolled_angle_deg(p.scan_angle_deg);
     st.overview.add(c, angle, p.intensity);
     if (st.want_zoom) st.zoom.add(c, angle, p.intensity);
+    const std::uint8_t near = st.all_near ? State::kNearSection | State::kNearMark : st.near_at(c);
+    if (!near) continue;
     for (auto& s : st.sections) {
-      if (std::fabs(c - s.chainage_m) > 3.0) continue;
+      if (!(near & State::kNearSection)) break;  // none near this point
+      if (std::fabs(c - s.chainage_m) > State::kSectionReach_m) continue;
       const double de = p.x - s.east, dn = p.y - s.north;
       const double along = de * s.fwd_e + dn * s.fwd_n;
       if (std::fabs(along) > half_thickness) continue;
@@ -304,7 +351,8 @@ void CloudViewBuilder::add(std::span<const LasPoint> points) {
       s.intensity.push_back(static_cast<float>(p.intensity));
     }
     for (auto& m : st.marks) {
-      if (std::fabs(c - m.mark.chainage_m) > 1.0) continue;
+      if (!(near & State::kNearMark)) break;  // none near this point
+      if (std::fabs(c - m.mark.chainage_m) > State::kMarkReach_m) continue;
       const double d = std::sqrt((p.x - m.east) * (p.x - m.east) + (p.y - m.north) * (p.y - m.north) +
                                  (p.z - m.height) * (p.z - m.height));
       if (d < m.best) {
