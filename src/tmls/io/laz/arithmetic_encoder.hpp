@@ -35,7 +35,7 @@ class ArithmeticEncoder {
     // [base + d[s] l, base + d[s + 1] l) with l = length / 2^15, but the last symbol
     // takes the interval up to base + length (no rounding loss at the top).
     const std::uint32_t l = length_ >> SymbolModel::kLengthShift;
-    const std::uint32_t* d = m.distribution.data();
+    const std::uint32_t* d = m.distribution();
     const std::uint32_t x = d[s] * l;
     const std::uint32_t upper = s == m.symbols() - 1 ? length_ : d[s + 1] * l;
     add_to_base(x);

@@ -24,19 +24,24 @@ class SymbolModel {
   std::uint32_t symbols() const { return symbols_; }
   // Counts symbol `s` and rebuilds the distribution when the cycle ends.
   void count(std::uint32_t s) {
-    ++symbol_count_[s];
+    ++buffer_[counts_at_ + s];
     if (--symbols_until_update_ == 0) update();
   }
 
-  std::vector<std::uint32_t> distribution;   // cumulative, scaled to 2^15; [symbols] = 2^15
-  std::vector<std::uint32_t> table;          // decoder: distribution >> table_shift -> first symbol
+  // Cumulative, scaled to 2^15: symbols() + 1 entries, the last 2^15.
+  const std::uint32_t* distribution() const { return buffer_.data(); }
+  // Decoder: distribution >> table_shift -> first symbol (table_size + 2 entries).
+  const std::uint32_t* table() const { return buffer_.data() + symbols_ + 1; }
   std::uint32_t table_size = 0, table_shift = 0;
 
  private:
   void update();
 
   std::uint32_t symbols_;
-  std::vector<std::uint32_t> symbol_count_;
+  // One allocation for the distribution, the table and the counts (in this order): a
+  // model is built per chunk and context, often for a few symbols only.
+  std::vector<std::uint32_t> buffer_;
+  std::uint32_t counts_at_ = 0;
   std::uint32_t total_count_ = 0;
   std::uint32_t update_cycle_;
   std::uint32_t symbols_until_update_;
