@@ -7,25 +7,13 @@
 #include <optional>
 #include <vector>
 
+#include "tmls/io/byte_order.hpp"
 #include "tmls/io/laz/integer_compressor.hpp"
+#include "tmls/io/laz/point10.hpp"
 #include "tmls/io/laz/wrapping_integers.hpp"
 
 namespace tmls::laz {
 namespace {
-
-template <typename T>
-T load(const std::uint8_t* p) {
-  T v;
-  std::memcpy(&v, p, sizeof v);
-  return v;
-}
-template <typename T>
-void store(std::uint8_t* p, T v) {
-  std::memcpy(p, &v, sizeof v);
-}
-
-// POINT10 fields by byte offset (LAS 1.4 R15 table 7).
-enum : std::size_t { kX = 0, kY = 4, kZ = 8, kIntensity = 12, kReturnByte = 14, kClass = 15, kAngle = 16, kUser = 17, kSource = 18 };
 
 // The median of three, with the format's comparisons (equal values give equal results
 // whichever is taken).
@@ -65,15 +53,15 @@ struct Point10V1Models {
 
 // GPSTIME11 v1: multipliers 0 to 509 of the last difference; 510 the time sent whole;
 // 511 the time unchanged.
-constexpr std::int32_t kMultiMax = 512;
-constexpr std::int32_t kMultiLargest = kMultiMax - 3;  // 509
-constexpr std::uint32_t kWhole = kMultiMax - 2;
-constexpr std::uint32_t kUnchanged = kMultiMax - 1;
+constexpr std::int32_t kV1MultiMax = 512;
+constexpr std::int32_t kV1MultiLargest = kV1MultiMax - 3;  // 509
+constexpr std::uint32_t kV1Whole = kV1MultiMax - 2;
+constexpr std::uint32_t kV1Unchanged = kV1MultiMax - 1;
 
 template <typename Ic>
 struct GpsTime11V1Models {
   static constexpr bool kDecoder = std::is_same_v<Ic, IntegerDecompressor>;
-  SymbolModel multi{kMultiMax, kDecoder};
+  SymbolModel multi{kV1MultiMax, kDecoder};
   SymbolModel zero_diff{3, kDecoder};  // last difference 0: 0 unchanged, 1 a 32-bit difference, 2 whole
   Ic time{32, 6};
   std::int64_t last = 0;
@@ -122,25 +110,25 @@ void Point10V1Encoder::init(const std::uint8_t* item) {
 void Point10V1Encoder::encode(ArithmeticEncoder& enc, const std::uint8_t* item) {
   State& s = *state_;
   const std::uint8_t* last = s.last.data();
-  const std::int32_t dx = wrap_sub(load<std::int32_t>(item + kX), load<std::int32_t>(last + kX));
-  const std::int32_t dy = wrap_sub(load<std::int32_t>(item + kY), load<std::int32_t>(last + kY));
+  const std::int32_t dx = wrap_sub(bytes::get<std::int32_t>(item + kAtX), bytes::get<std::int32_t>(last + kAtX));
+  const std::int32_t dy = wrap_sub(bytes::get<std::int32_t>(item + kAtY), bytes::get<std::int32_t>(last + kAtY));
   s.dx.compress(enc, median3(s.last_dx), dx);
   std::uint32_t k = s.dx.k();
   s.dy.compress(enc, median3(s.last_dy), dy, k < 19 ? k : 19);
   k = (k + s.dy.k()) / 2;
-  s.z.compress(enc, load<std::int32_t>(last + kZ), load<std::int32_t>(item + kZ), k < 19 ? k : 19);
+  s.z.compress(enc, bytes::get<std::int32_t>(last + kAtZ), bytes::get<std::int32_t>(item + kAtZ), k < 19 ? k : 19);
 
-  const auto intensity = load<std::uint16_t>(item + kIntensity), last_intensity = load<std::uint16_t>(last + kIntensity);
-  const auto source = load<std::uint16_t>(item + kSource), last_source = load<std::uint16_t>(last + kSource);
-  const unsigned changed = (intensity != last_intensity ? 32u : 0u) | (item[kReturnByte] != last[kReturnByte] ? 16u : 0u) |
-                           (item[kClass] != last[kClass] ? 8u : 0u) | (item[kAngle] != last[kAngle] ? 4u : 0u) |
-                           (item[kUser] != last[kUser] ? 2u : 0u) | (source != last_source ? 1u : 0u);
+  const auto intensity = bytes::get<std::uint16_t>(item + kAtIntensity), last_intensity = bytes::get<std::uint16_t>(last + kAtIntensity);
+  const auto source = bytes::get<std::uint16_t>(item + kAtSource), last_source = bytes::get<std::uint16_t>(last + kAtSource);
+  const unsigned changed = (intensity != last_intensity ? 32u : 0u) | (item[kAtReturnByte] != last[kAtReturnByte] ? 16u : 0u) |
+                           (item[kAtClass] != last[kAtClass] ? 8u : 0u) | (item[kAtScanAngle] != last[kAtScanAngle] ? 4u : 0u) |
+                           (item[kAtUserData] != last[kAtUserData] ? 2u : 0u) | (source != last_source ? 1u : 0u);
   enc.encode_symbol(s.changed, changed);
   if (changed & 32) s.intensity.compress(enc, last_intensity, intensity);
-  if (changed & 16) enc.encode_symbol(s.model(s.return_byte, last[kReturnByte]), item[kReturnByte]);
-  if (changed & 8) enc.encode_symbol(s.model(s.classification, last[kClass]), item[kClass]);
-  if (changed & 4) s.scan_angle.compress(enc, last[kAngle], item[kAngle], k < 3 ? 1u : 0u);
-  if (changed & 2) enc.encode_symbol(s.model(s.user_data, last[kUser]), item[kUser]);
+  if (changed & 16) enc.encode_symbol(s.model(s.return_byte, last[kAtReturnByte]), item[kAtReturnByte]);
+  if (changed & 8) enc.encode_symbol(s.model(s.classification, last[kAtClass]), item[kAtClass]);
+  if (changed & 4) s.scan_angle.compress(enc, last[kAtScanAngle], item[kAtScanAngle], k < 3 ? 1u : 0u);
+  if (changed & 2) enc.encode_symbol(s.model(s.user_data, last[kAtUserData]), item[kAtUserData]);
   if (changed & 1) s.source.compress(enc, last_source, source);
   s.record(dx, dy);
   std::memcpy(s.last.data(), item, 20);
@@ -155,25 +143,25 @@ void Point10V1Decoder::decode(ArithmeticDecoder& dec, std::uint8_t* item) {
   State& s = *state_;
   std::uint8_t* last = s.last.data();
   const std::int32_t dx = s.dx.decompress(dec, median3(s.last_dx));
-  store<std::int32_t>(last + kX, wrap_add(load<std::int32_t>(last + kX), dx));
+  bytes::put<std::int32_t>(last + kAtX, wrap_add(bytes::get<std::int32_t>(last + kAtX), dx));
   std::uint32_t k = s.dx.k();
   const std::int32_t dy = s.dy.decompress(dec, median3(s.last_dy), k < 19 ? k : 19);
-  store<std::int32_t>(last + kY, wrap_add(load<std::int32_t>(last + kY), dy));
+  bytes::put<std::int32_t>(last + kAtY, wrap_add(bytes::get<std::int32_t>(last + kAtY), dy));
   k = (k + s.dy.k()) / 2;
-  store<std::int32_t>(last + kZ, s.z.decompress(dec, load<std::int32_t>(last + kZ), k < 19 ? k : 19));
+  bytes::put<std::int32_t>(last + kAtZ, s.z.decompress(dec, bytes::get<std::int32_t>(last + kAtZ), k < 19 ? k : 19));
 
   const std::uint32_t changed = dec.decode_symbol(s.changed);
   if (changed & 32) {
-    store<std::uint16_t>(last + kIntensity,
-                         static_cast<std::uint16_t>(s.intensity.decompress(dec, load<std::uint16_t>(last + kIntensity))));
+    bytes::put<std::uint16_t>(last + kAtIntensity,
+                         static_cast<std::uint16_t>(s.intensity.decompress(dec, bytes::get<std::uint16_t>(last + kAtIntensity))));
   }
-  if (changed & 16) last[kReturnByte] = static_cast<std::uint8_t>(dec.decode_symbol(s.model(s.return_byte, last[kReturnByte])));
-  if (changed & 8) last[kClass] = static_cast<std::uint8_t>(dec.decode_symbol(s.model(s.classification, last[kClass])));
-  if (changed & 4) last[kAngle] = static_cast<std::uint8_t>(s.scan_angle.decompress(dec, last[kAngle], k < 3 ? 1u : 0u));
-  if (changed & 2) last[kUser] = static_cast<std::uint8_t>(dec.decode_symbol(s.model(s.user_data, last[kUser])));
+  if (changed & 16) last[kAtReturnByte] = static_cast<std::uint8_t>(dec.decode_symbol(s.model(s.return_byte, last[kAtReturnByte])));
+  if (changed & 8) last[kAtClass] = static_cast<std::uint8_t>(dec.decode_symbol(s.model(s.classification, last[kAtClass])));
+  if (changed & 4) last[kAtScanAngle] = static_cast<std::uint8_t>(s.scan_angle.decompress(dec, last[kAtScanAngle], k < 3 ? 1u : 0u));
+  if (changed & 2) last[kAtUserData] = static_cast<std::uint8_t>(dec.decode_symbol(s.model(s.user_data, last[kAtUserData])));
   if (changed & 1) {
-    store<std::uint16_t>(last + kSource,
-                         static_cast<std::uint16_t>(s.source.decompress(dec, load<std::uint16_t>(last + kSource))));
+    bytes::put<std::uint16_t>(last + kAtSource,
+                         static_cast<std::uint16_t>(s.source.decompress(dec, bytes::get<std::uint16_t>(last + kAtSource))));
   }
   s.record(dx, dy);
   std::memcpy(item, last, 20);
@@ -191,12 +179,12 @@ GpsTime11V1Decoder::~GpsTime11V1Decoder() = default;
 
 void GpsTime11V1Encoder::init(const std::uint8_t* item) {
   state_ = std::make_unique<State>();
-  state_->last = load<std::int64_t>(item);
+  state_->last = bytes::get<std::int64_t>(item);
 }
 
 void GpsTime11V1Encoder::encode(ArithmeticEncoder& enc, const std::uint8_t* item) {
   State& s = *state_;
-  const auto t = load<std::int64_t>(item);
+  const auto t = bytes::get<std::int64_t>(item);
   const std::int64_t diff64 = wrap_sub64(t, s.last);
   const auto diff = static_cast<std::int32_t>(diff64);
   auto send_whole = [&](SymbolModel& model, std::uint32_t code) {
@@ -220,11 +208,11 @@ void GpsTime11V1Encoder::encode(ArithmeticEncoder& enc, const std::uint8_t* item
     return;
   }
   if (t == s.last) {
-    enc.encode_symbol(s.multi, kUnchanged);
+    enc.encode_symbol(s.multi, kV1Unchanged);
     return;
   }
   if (!fits_i32(diff64)) {
-    send_whole(s.multi, kWhole);
+    send_whole(s.multi, kV1Whole);
     s.last = t;
     return;
   }
@@ -233,7 +221,7 @@ void GpsTime11V1Encoder::encode(ArithmeticEncoder& enc, const std::uint8_t* item
   float ratio = static_cast<float>(diff) / static_cast<float>(s.last_diff) + 0.5f;
   ratio = ratio > 1e6f ? 1e6f : ratio < -1e6f ? -1e6f : ratio;
   std::int32_t multi = static_cast<std::int32_t>(ratio);
-  multi = multi >= kMultiLargest ? kMultiLargest : multi <= 0 ? 0 : multi;
+  multi = multi >= kV1MultiLargest ? kV1MultiLargest : multi <= 0 ? 0 : multi;
   enc.encode_symbol(s.multi, static_cast<std::uint32_t>(multi));
   if (multi == 1) {
     s.time.compress(enc, s.last_diff, diff, 1);
@@ -244,14 +232,14 @@ void GpsTime11V1Encoder::encode(ArithmeticEncoder& enc, const std::uint8_t* item
     s.count_extreme(diff);
   } else {
     s.time.compress(enc, wrap_mul(multi, s.last_diff), diff, multi < 10 ? 3 : multi < 50 ? 4 : 5);
-    if (multi == kMultiLargest) s.count_extreme(diff);
+    if (multi == kV1MultiLargest) s.count_extreme(diff);
   }
   s.last = t;
 }
 
 void GpsTime11V1Decoder::init(const std::uint8_t* item) {
   state_ = std::make_unique<State>();
-  state_->last = load<std::int64_t>(item);
+  state_->last = bytes::get<std::int64_t>(item);
 }
 
 void GpsTime11V1Decoder::decode(ArithmeticDecoder& dec, std::uint8_t* item) {
@@ -270,7 +258,7 @@ void GpsTime11V1Decoder::decode(ArithmeticDecoder& dec, std::uint8_t* item) {
     }
   } else {
     const auto multi = static_cast<std::int32_t>(dec.decode_symbol(s.multi));
-    if (multi <= kMultiLargest) {
+    if (multi <= kV1MultiLargest) {
       std::int32_t diff;
       if (multi == 1) {
         diff = s.time.decompress(dec, s.last_diff, 1);
@@ -281,14 +269,14 @@ void GpsTime11V1Decoder::decode(ArithmeticDecoder& dec, std::uint8_t* item) {
         s.count_extreme(diff);
       } else {
         diff = s.time.decompress(dec, wrap_mul(multi, s.last_diff), multi < 10 ? 3 : multi < 50 ? 4 : 5);
-        if (multi == kMultiLargest) s.count_extreme(diff);
+        if (multi == kV1MultiLargest) s.count_extreme(diff);
       }
       s.last = wrap_add64(s.last, diff);
-    } else if (multi == static_cast<std::int32_t>(kWhole)) {
+    } else if (multi == static_cast<std::int32_t>(kV1Whole)) {
       read_whole();
     }
   }
-  store<std::int64_t>(item, s.last);
+  bytes::put<std::int64_t>(item, s.last);
 }
 
 // ---------------------------------------------------------------------------------

@@ -13,12 +13,6 @@
 namespace tmls::laz {
 namespace {
 
-// Record bytes (LAS 1.4 R15 table 7): X, Y, Z (int32), intensity (uint16), the return
-// byte (return number 3 bits, number of returns 3, scan direction, edge of flight
-// line), classification, scan angle rank (int8), user data, point source ID (uint16).
-constexpr std::size_t kAtX = 0, kAtY = 4, kAtZ = 8, kAtIntensity = 12, kAtReturnByte = 14, kAtClass = 15, kAtScanAngle = 16,
-                      kAtUserData = 17, kAtSource = 18;
-
 // The return type of (number of returns n, return number r): the context of the X/Y
 // medians and the intensity. Combinations a valid file never has get contexts too.
 constexpr std::uint8_t kReturnMap[8][8] = {

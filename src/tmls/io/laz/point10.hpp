@@ -19,6 +19,13 @@ namespace tmls::laz {
 
 inline constexpr std::size_t kPoint10Size = 20;
 
+// POINT10 record bytes (LAS 1.4 R15 table 7): X, Y, Z (int32), intensity (uint16), the
+// return byte (return number 3 bits, number of returns 3, scan direction, edge of
+// flight line), classification, scan angle rank (int8), user data, point source ID
+// (uint16).
+inline constexpr std::size_t kAtX = 0, kAtY = 4, kAtZ = 8, kAtIntensity = 12, kAtReturnByte = 14, kAtClass = 15,
+                             kAtScanAngle = 16, kAtUserData = 17, kAtSource = 18;
+
 class Point10Encoder {
  public:
   Point10Encoder();
