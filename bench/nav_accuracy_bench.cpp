@@ -9,8 +9,8 @@
 // run the realistic trolley; scenarios/ideal-trolley.toml gives the ideal one).
 // --heading-step C,S adds an INS heading step of S degrees where the trolley passes
 // chainage C m (a re-alignment, [[imu.heading_step]]); repeatable.
-// --controls-every K keeps every K-th control target position (K = 3 on metro-2km:
-// pairs every 450 m instead of 150 m). Prints a Markdown table in millimetres; --where 1
+// --controls-every K keeps every K-th control target position and the last (K = 3 on
+// metro-2km: pairs every 450 m instead of 150 m). Prints a Markdown table in millimetres; --where 1
 // adds, under each row, the chainage of each axis's largest error, the chainages of
 // the controls used, the smoother's largest lateral and vertical sigma and the mean
 // |error| its sigmas predict (sqrt(2/pi) sigma over the nodes). --odometer-slip-min M sets [sensors] odometer_slip_min_m (0: the
@@ -69,19 +69,25 @@ Survey simulate(const std::string& scenario, std::uint64_t seed, const std::stri
   return s;
 }
 
-// Keeps the control observations of every k-th distinct control time.
+// Keeps the control observations of every k-th distinct control time, and those of
+// the last one: a survey's controls hold both of its ends (with K = 2 on metro-2km the
+// pairs are 300 m apart and the last 150 m; without the last pair the final 195 m
+// would be extrapolated).
 std::vector<TargetObservation> thin_controls(const Survey& s, int k) {
   std::map<std::string, TargetRole> role;
   for (const Target& t : s.data.targets) role[t.id] = t.role;
-  std::vector<TargetObservation> out;
+  std::vector<std::pair<int, const TargetObservation*>> controls;  // (group, observation)
   double last_time = -1e18;
   int group = -1;
   for (const TargetObservation& ob : s.data.target_observations) {
     if (role[ob.id] != TargetRole::Control) continue;
     if (ob.time_s - last_time > 5.0) ++group;  // a pair is seen within seconds
     last_time = ob.time_s;
-    if (group % k == 0) out.push_back(ob);
+    controls.emplace_back(group, &ob);
   }
+  std::vector<TargetObservation> out;
+  for (const auto& [g, ob] : controls)
+    if (g % k == 0 || g == group) out.push_back(*ob);
   return out;
 }
 
