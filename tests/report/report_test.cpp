@@ -412,9 +412,9 @@ TEST(ReportCloud, StreamedViewsEqualTheTilesAndAreStored) {
   EXPECT_EQ(slurp(dir / "report.html").find("Gathered while the point stage wrote"), std::string::npos);
 }
 
-// What `tmls process` does ahead of its report (the tables read and the plots of the
-// trajectory drawn while the point stage runs, the cloud's views handed over in
-// memory) gives the page the folder alone gives, to the byte but for its timings.
+// What `tmls process` does ahead of its report (the tables read while the point stage
+// runs, the cloud's views handed over in memory) gives the page the folder alone
+// gives, to the byte but for its timings.
 TEST(ReportPage, WorkDoneAheadGivesThePageOfTheFolder) {
   const fs::path dir = fresh_dir("ahead");
   auto o = light();
@@ -448,10 +448,6 @@ TEST(ReportPage, WorkDoneAheadGivesThePageOfTheFolder) {
   }
   const std::string page_ahead = without_timings(slurp(dir / "report.html"));
   EXPECT_EQ(with_ahead.figures, alone.figures);
-  EXPECT_EQ(alone.figures_ahead, 0);
-  if (alone.figures > 0) {
-    EXPECT_EQ(with_ahead.figures_ahead, 5) << "plan, deviation, roll, smoothing, error states";
-  }
   EXPECT_EQ(with_ahead.figures_missing, alone.figures_missing);
   EXPECT_NE(page_ahead.find("Gathered while the point stage wrote"), std::string::npos);
   ASSERT_EQ(page_ahead.size(), page_alone.size());

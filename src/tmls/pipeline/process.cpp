@@ -278,8 +278,8 @@ ProcessSummary run_process(const ProcessOptions& options, Feedback& outer_feedba
       ev_clock.done(static_cast<double>(evaluation.after.size()));
     }
 
-    // The report's plots of the trajectory, drawn while the point stage runs
-    // (report/html_report.hpp, ReportAhead): every file they show is written.
+    // The report reads the trajectory files while the point stage runs
+    // (report/html_report.hpp, ReportAhead): every one of them is written.
     report::ReportOptions report_options;
     report_options.shown_out_dir = staged.final_path();
     std::optional<report::ReportAhead> report_ahead;

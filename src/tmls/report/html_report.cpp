@@ -192,12 +192,10 @@ Verdict make_verdict(const OutputFolder& f, const ReportOptions& o) {
   return v;
 }
 
-// The plots of sections 2 to 7, in the order of the page: the page numbers its plots
-// (f1-, f2-, ... before their SVG ids) in the order it adds them, and these come first.
+// The plots of sections 2 to 7.
 struct TrajectoryFigures {
   FigureScript plan, deviation, roll, smoothing, error_states;
   bool against_reference = false;
-  std::vector<const FigureScript*> in_page_order() const { return {&plan, &deviation, &roll, &smoothing, &error_states}; }
 };
 
 TrajectoryFigures trajectory_figures(const OutputFolder& f) {
@@ -214,10 +212,6 @@ Gnuplot::Job figure_job(const FigureScript& fig, int number) {
   return {fig.body, fig.width, fig.height, fmt::format("f{}-", number), fig.files};
 }
 
-bool same_job(const Gnuplot::Job& a, const Gnuplot::Job& b) {
-  return a.width == b.width && a.height == b.height && a.id_prefix == b.id_prefix && a.body == b.body && a.files == b.files;
-}
-
 // The jobs drawn in one batch, each figure's own images put in (FigureScript::images).
 std::vector<Gnuplot::Result> draw(const Gnuplot& gp, const std::vector<Gnuplot::Job>& jobs,
                                   const std::vector<std::vector<std::string>>& images) {
@@ -230,17 +224,9 @@ std::vector<Gnuplot::Result> draw(const Gnuplot& gp, const std::vector<Gnuplot::
   return results;
 }
 
-// What ReportAhead read and drew.
-struct DrawnAhead {
-  OutputFolder folder;                    // its tables are taken; the rest is read again
-  std::vector<Gnuplot::Job> jobs;
-  std::vector<Gnuplot::Result> results;
-};
-
 class Page {
  public:
-  // `ahead`: plots drawn before; one is taken where its job is the one the page draws.
-  Page(const Gnuplot& gp, ReportStats& stats, const DrawnAhead* ahead) : gp_(gp), stats_(stats), ahead_(ahead) {}
+  Page(const Gnuplot& gp, ReportStats& stats) : gp_(gp), stats_(stats) {}
   std::string html;
 
   // The plot is drawn by render(): a placeholder marks its place in the page.
@@ -253,16 +239,9 @@ class Page {
       html += "<div class=\"nodata\">No plot: gnuplot is not installed (Debian package gnuplot-nox); the tables are complete.</div>";
       ++stats_.figures_missing;
     } else {
-      Gnuplot::Job job = figure_job(fig, ++count_);
-      if (const Gnuplot::Result* drawn = drawn_ahead(job)) {
-        html += drawn->svg;
-        ++stats_.figures;
-        ++stats_.figures_ahead;
-      } else {
-        jobs_.push_back(std::move(job));
-        images_.push_back(fig.images);
-        html += placeholder(jobs_.size() - 1);
-      }
+      jobs_.push_back(figure_job(fig, ++count_));
+      images_.push_back(fig.images);
+      html += placeholder(jobs_.size() - 1);
     }
     html += fmt::format("<figcaption>{}</figcaption></figure>\n", caption);
   }
@@ -295,17 +274,8 @@ class Page {
   }
 
  private:
-  const Gnuplot::Result* drawn_ahead(const Gnuplot::Job& job) const {
-    if (!ahead_) return nullptr;
-    for (std::size_t k = 0; k < ahead_->jobs.size() && k < ahead_->results.size(); ++k) {
-      if (same_job(ahead_->jobs[k], job) && !ahead_->results[k].svg.empty()) return &ahead_->results[k];
-    }
-    return nullptr;
-  }
-
   const Gnuplot& gp_;
   ReportStats& stats_;
-  const DrawnAhead* ahead_;
   int count_ = 0;
   std::vector<Gnuplot::Job> jobs_;
   std::vector<std::vector<std::string>> images_;  // FigureScript::images of each job
@@ -625,34 +595,19 @@ void write_html_report(const fs::path& out_dir, Feedback& feedback) { write_html
 struct ReportAhead::State {
   fs::path out_dir;
   Gnuplot gp;
-  std::future<DrawnAhead> drawn;
+  std::future<OutputFolder> tables;  // the folder as read once its tables were written
   std::optional<CloudViews> views;
 };
 
-ReportAhead::ReportAhead(fs::path out_dir, const ReportOptions& options) : state_(std::make_unique<State>(State{std::move(out_dir), Gnuplot(options.gnuplot), {}, {}})) {
-  state_->drawn = std::async(std::launch::async, [state = state_.get()] {
-    DrawnAhead d;
-    try {
-      d.folder = read_output_folder(state->out_dir);
-      if (!state->gp.available()) return d;
-      const TrajectoryFigures figures = trajectory_figures(d.folder);
-      std::vector<std::vector<std::string>> images;
-      int number = 0;
-      for (const FigureScript* fig : figures.in_page_order()) {
-        if (fig->body.empty()) continue;  // the page gives it no number either
-        d.jobs.push_back(figure_job(*fig, ++number));
-        images.push_back(fig->images);
-      }
-      d.results = draw(state->gp, d.jobs, images);
-    } catch (const std::exception&) {
-      d = DrawnAhead{};  // the report reads and draws it all itself
-    }
-    return d;
-  });
+ReportAhead::ReportAhead(fs::path out_dir, const ReportOptions& options)
+    : state_(std::make_unique<State>(State{std::move(out_dir), Gnuplot(options.gnuplot), {}, {}})) {
+  // Only the reading: drawing the plots here too, beside the point stage, took the
+  // processor from it and made the whole run slower on two cores (docs/report.md#plots).
+  state_->tables = std::async(std::launch::async, [dir = state_->out_dir] { return read_output_folder(dir); });
 }
 
 ReportAhead::~ReportAhead() {
-  if (state_ && state_->drawn.valid()) state_->drawn.wait();
+  if (state_ && state_->tables.valid()) state_->tables.wait();
 }
 
 void ReportAhead::set_cloud_views(CloudViews views) { state_->views = std::move(views); }
@@ -668,17 +623,17 @@ ReportStats write_html_report(const fs::path& out_dir, const ReportOptions& opti
   // it runs (a process start, in the background from its constructor), the views of
   // the cloud the point stage stored (one JSON file of rasters), and the CSV files.
   // With the work done ahead, the check has run, the views are in memory and the
-  // tables read.
+  // tables are read.
   std::optional<Gnuplot> own_gnuplot;
   if (!ahead) own_gnuplot.emplace(options.gnuplot);
   const Gnuplot& gp = ahead ? ahead->state_->gp : *own_gnuplot;
-  std::optional<DrawnAhead> drawn;
-  if (ahead && ahead->state_->drawn.valid()) drawn = ahead->state_->drawn.get();
+  std::optional<OutputFolder> read_ahead;
+  if (ahead && ahead->state_->tables.valid()) read_ahead = ahead->state_->tables.get();
   const bool views_ahead = ahead && ahead->state_->views.has_value();
   const std::filesystem::path stored_views = out_dir / "diagnostics" / "cloud_views.json";
   std::future<StoredViews> stored_views_read;
   if (options.read_cloud && !views_ahead) stored_views_read = std::async(std::launch::async, read_stored_views, stored_views);
-  const OutputFolder f = read_output_folder(out_dir, 20000, drawn ? &drawn->folder : nullptr);
+  const OutputFolder f = read_output_folder(out_dir, 20000, read_ahead ? &*read_ahead : nullptr);
   for (const auto& p : f.problems) feedback.info("report: " + p);
 
   const Verdict verdict = make_verdict(f, options);
@@ -726,7 +681,7 @@ ReportStats write_html_report(const fs::path& out_dir, const ReportOptions& opti
 
   if (!gp.available()) feedback.warn("report: gnuplot not found, report.html is written without plots (install gnuplot-nox)");
 
-  Page page(gp, stats, drawn ? &*drawn : nullptr);
+  Page page(gp, stats);
   std::string& h = page.html;
   const fs::path shown_dir = options.shown_out_dir.empty() ? out_dir : options.shown_out_dir;
   const std::string name = jstr(f.report, {"survey", "name"}).empty() ? shown_dir.filename().string() : jstr(f.report, {"survey", "name"});

@@ -33,7 +33,6 @@ struct ReportStats {
   std::uint64_t cloud_points = 0;
   int figures = 0;                   // plots drawn
   int figures_missing = 0;           // plots left out (no data or no gnuplot)
-  int figures_ahead = 0;             // of `figures`, those drawn ahead (ReportAhead)
   std::string verdict;               // "GOOD", "NOT GOOD" or "NOT PROVEN"
 };
 
@@ -51,11 +50,10 @@ ReportStats write_html_report(const std::filesystem::path& out_dir, const Report
 
 // What `tmls process` does for its report ahead of it, while the point stage runs
 // (docs/report.md#plots): once trajectory.csv, targets.csv and the diagnostics are
-// written, their tables are read and the plots of sections 2 to 7 drawn in the
-// background; the views of the cloud are handed over as the point stage gathered
-// them, instead of being read back from diagnostics/cloud_views.json. The report
-// takes a plot drawn ahead only where its script is the one it draws itself (the
-// plan view, for one, shows the surveyed targets from report.json, written later).
+// written, their tables are read in the background and gnuplot's check runs; the
+// views of the cloud are handed over as the point stage gathered them, instead of
+// being read back from diagnostics/cloud_views.json. The page is the one the folder
+// alone gives.
 class ReportAhead {
  public:
   // Starts at once, in the background; `options` as given to write_html_report.
