@@ -5,7 +5,7 @@
 # at most 25 % of the LAS ones; the report is written from the LAZ tiles and tmls
 # sections cuts them. The 60 m survey passes one control only, so both runs take
 # --unreferenced: the comparison is of the tile encoding, not of the georeferencing.
-# Usage: bash process_laz.sh TMLS_BINARY SOURCE_DIR BUILD_DIR
+# Usage: bash process_laz_Slow.sh TMLS_BINARY SOURCE_DIR BUILD_DIR
 set -euo pipefail
 tmls=$1
 source_dir=$2
