@@ -1,9 +1,9 @@
 // libFuzzer harness: the LAZ reader. The input is read twice:
 //  - as a file, through LasReader (header, LASzip VLR, chunk table, every point);
 //  - as one chunk, straight into the chunk decoders (point-wise of formats 0 to 5
-//    and layered of format 6, with 0 to 3 extra bytes, chosen by the first byte), so
-//    that mutations reach the item decoders without first having to keep a valid
-//    header and chunk table.
+//    with the items of version 2 or of version 1, and layered of format 6, with 0 to
+//    3 extra bytes, chosen by the first byte), so that mutations reach the item
+//    decoders without first having to keep a valid header and chunk table.
 // Damage must give InputError (file) or std::invalid_argument (chunk), nothing else.
 #include <cstddef>
 #include <cstdint>
@@ -25,8 +25,12 @@ void decode_as_chunk(const std::uint8_t* data, std::size_t size) {
   constexpr unsigned kFormats[] = {0, 1, 2, 3, 4, 5, 6};
   const unsigned format = kFormats[data[0] % 7];
   const auto extra = static_cast<std::uint16_t>(data[0] / 7 % 4);
+  const bool version1 = data[0] / 28 % 2 == 1;  // LASzip 1.x's items in the point-wise formats
   const std::uint64_t points = 1 + data[1] % 64 * 32;  // up to 2017
-  const tmls::laz::LaszipVlr vlr = tmls::laz::LaszipVlr::for_format(format, extra);
+  tmls::laz::LaszipVlr vlr = tmls::laz::LaszipVlr::for_format(format, extra);
+  if (version1 && vlr.compressor != tmls::laz::Compressor::kLayeredChunked) {
+    for (tmls::laz::LaszipItem& item : vlr.items) item.version = 1;
+  }
   const std::unique_ptr<tmls::laz::ChunkDecoder> decoder = tmls::laz::make_chunk_decoder(vlr);
   std::vector<std::uint8_t> record(vlr.record_length());
   try {

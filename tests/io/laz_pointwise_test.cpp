@@ -218,7 +218,9 @@ TEST(LazPointWiseChunk, Version1ItemsRoundTripRecordForRecord) {
       const auto chunk = encode_chunk(vlr, records, n);
       const auto back = decode_chunk(vlr, chunk, n);
       for (std::size_t i = 0; i < n; ++i) ASSERT_EQ(std::memcmp(&back[i * rl], &records[i * rl], rl), 0) << "record " << i;
-      if (all) EXPECT_LT(chunk.size(), records.size() / 2) << "a regular scan compresses";
+      if (all) {
+        EXPECT_LT(chunk.size(), records.size() / 2) << "a regular scan compresses";
+      }
     }
   }
 }
