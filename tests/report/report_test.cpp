@@ -169,12 +169,7 @@ TEST(ReportCloud, FindsTargetsSectionsAndRingJoints) {
   const OutputFolder f = read_output_folder(dir);
   ASSERT_EQ(f.tiles.size(), 2u);
   CloudViewRequest req;
-  req.track.time_s = *f.trajectory.column("time_s");
-  req.track.chainage_m = *f.trajectory.column("chainage_m");
-  req.track.east_m = *f.trajectory.column("east_m");
-  req.track.north_m = *f.trajectory.column("north_m");
-  req.track.height_m = *f.trajectory.column("height_m");
-  req.track.heading_deg = *f.trajectory.column("heading_deg");
+  req.track = track_line(f.trajectory);
   const auto& c1 = f.targets[2];
   ASSERT_EQ(c1.id, "C1");
   req.targets.push_back({c1.id, c1.role, c1.status, c1.east_m - c1.d_east_m, c1.north_m - c1.d_north_m,
@@ -342,13 +337,7 @@ TEST(ReportCloud, StreamedViewsEqualTheTilesAndAreStored) {
   fixture::write_fixture_output(dir, o);
   const OutputFolder f = read_output_folder(dir);
   ASSERT_FALSE(f.tiles.empty());
-  TrackLine track;
-  track.time_s = *f.trajectory.column("time_s");
-  track.chainage_m = *f.trajectory.column("chainage_m");
-  track.east_m = *f.trajectory.column("east_m");
-  track.north_m = *f.trajectory.column("north_m");
-  track.height_m = *f.trajectory.column("height_m");
-  track.heading_deg = *f.trajectory.column("heading_deg");
+  const TrackLine track = track_line(f.trajectory);
   const CloudViewRequest req = plan_cloud_views(track, f.targets);
   EXPECT_FALSE(req.section_chainages_m.empty());
   EXPECT_GT(req.zoom_to_m, req.zoom_from_m);
@@ -422,13 +411,7 @@ TEST(ReportPage, WorkDoneAheadGivesThePageOfTheFolder) {
   fixture::write_fixture_output(dir, o);
   const OutputFolder f = read_output_folder(dir);
   ASSERT_FALSE(f.tiles.empty());
-  TrackLine track;
-  track.time_s = *f.trajectory.column("time_s");
-  track.chainage_m = *f.trajectory.column("chainage_m");
-  track.east_m = *f.trajectory.column("east_m");
-  track.north_m = *f.trajectory.column("north_m");
-  track.height_m = *f.trajectory.column("height_m");
-  track.heading_deg = *f.trajectory.column("heading_deg");
+  const TrackLine track = track_line(f.trajectory);
   CloudViews views = build_cloud_views(f.tiles, plan_cloud_views(track, f.targets));
   views.tiles_read = f.tiles.size();
   ASSERT_TRUE(views.available);

@@ -555,6 +555,8 @@ StoredViews read_stored_views(const std::filesystem::path& path) {
   return out;
 }
 
+}  // namespace
+
 TrackLine track_line(const CsvTable& t) {
   TrackLine line;
   const auto* time = t.column("time_s");
@@ -572,8 +574,6 @@ TrackLine track_line(const CsvTable& t) {
   line.heading_deg = *hd;
   return line;
 }
-
-}  // namespace
 
 // Shared with the compare page (sections_figures.cpp).
 const char* report_css() { return kCss; }

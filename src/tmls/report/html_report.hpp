@@ -37,7 +37,13 @@ struct ReportStats {
 };
 
 struct CloudViews;
+struct CsvTable;
+struct TrackLine;
 class ReportAhead;
+
+// The track centre of trajectory.csv as the cloud views plan it (cloud_views.hpp);
+// empty where a column is missing.
+TrackLine track_line(const CsvTable& trajectory);
 
 // Reads OUT/report.json, OUT/trajectory.csv, OUT/targets.csv, OUT/diagnostics/*.csv
 // and OUT/cloud/*.las, writes OUT/report.html atomically.

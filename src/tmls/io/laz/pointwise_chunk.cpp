@@ -106,6 +106,20 @@ struct ItemModels {
   }
 };
 
+// Every item coder of a chunk starts from its first record, raw (the encoder's and the
+// decoder's Impl hold the same members).
+template <typename Impl>
+void init_items(Impl& m, const PointWiseLayout& l, const std::uint8_t* record) {
+  if (l.point_v1) m.point_v1.init(record);
+  else m.point.init(record);
+  if (l.gps_time && l.gps_time_v1) m.time_v1.init(record + l.gps_time_at);
+  else if (l.gps_time) m.time.init(record + l.gps_time_at);
+  if (l.rgb_v1) m.rgb_v1.init(record + l.rgb_at);
+  if (l.wave) m.wave.init(record + l.wave_at);
+  if (l.bytes_v1) m.bytes_v1.init(record + l.bytes_at, l.byte_count);
+  m.items.start(l, record);
+}
+
 }  // namespace
 
 // ---------------------------------------------------------------------------------
@@ -135,14 +149,7 @@ void PointWiseChunkEncoder::add(const std::uint8_t* record) {
   if (count_ == 0) {
     m.first.assign(record, record + l.record_length);
     m.enc.reset();
-    if (l.point_v1) m.point_v1.init(record);
-    else m.point.init(record);
-    if (l.gps_time && l.gps_time_v1) m.time_v1.init(record + l.gps_time_at);
-    else if (l.gps_time) m.time.init(record + l.gps_time_at);
-    if (l.rgb_v1) m.rgb_v1.init(record + l.rgb_at);
-    if (l.wave) m.wave.init(record + l.wave_at);
-    if (l.bytes_v1) m.bytes_v1.init(record + l.bytes_at, l.byte_count);
-    m.items.start(l, record);
+    init_items(m, l, record);
   } else {
     if (l.point_v1) m.point_v1.encode(m.enc, record);
     else m.point.encode(m.enc, record);
@@ -220,14 +227,7 @@ void PointWiseChunkDecoder::next(std::uint8_t* record) {
   --m.remaining;
   if (m.first) {
     std::memcpy(record, m.chunk.data(), l.record_length);
-    if (l.point_v1) m.point_v1.init(record);
-    else m.point.init(record);
-    if (l.gps_time && l.gps_time_v1) m.time_v1.init(record + l.gps_time_at);
-    else if (l.gps_time) m.time.init(record + l.gps_time_at);
-    if (l.rgb_v1) m.rgb_v1.init(record + l.rgb_at);
-    if (l.wave) m.wave.init(record + l.wave_at);
-    if (l.bytes_v1) m.bytes_v1.init(record + l.bytes_at, l.byte_count);
-    m.items.start(l, record);
+    init_items(m, l, record);
     m.dec.start(m.chunk.subspan(l.record_length));
     m.first = false;
     return;
