@@ -81,6 +81,9 @@ tmls_add_module(io       DEPS tmls_core PkgConfig::TOMLPP PkgConfig::PROJ TBB::t
 # The LAZ codec lives in its own folder of the io layer (src/tmls/io/laz).
 file(GLOB TMLS_LAZ_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/tmls/io/laz/*.cpp)
 target_sources(tmls_io PRIVATE ${TMLS_LAZ_SOURCES})
+# The COPC writer too (src/tmls/io/copc): the octree, its records and its scratch file.
+file(GLOB TMLS_COPC_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/tmls/io/copc/*.cpp)
+target_sources(tmls_io PRIVATE ${TMLS_COPC_SOURCES})
 tmls_add_module(sim      DEPS tmls_io TBB::tbb Threads::Threads)
 tmls_add_module(nav      DEPS tmls_io TEST_DEPS tmls_sim)
 tmls_add_module(scan     DEPS tmls_nav TBB::tbb Threads::Threads TEST_DEPS tmls_sim)

@@ -27,6 +27,7 @@ void add_evaluate_command(CLI::App& app, Context& ctx);
 void add_demo_command(CLI::App& app, Context& ctx);
 void add_sections_command(CLI::App& app, Context& ctx);
 void add_compare_command(CLI::App& app, Context& ctx);
+void add_copc_command(CLI::App& app, Context& ctx);
 
 // For subcommands that are not built yet: says so on stderr, exit code 1.
 

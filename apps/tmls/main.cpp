@@ -31,6 +31,7 @@ int main(int argc, char** argv) {
   add_demo_command(app, ctx);
   add_sections_command(app, ctx);
   add_compare_command(app, ctx);
+  add_copc_command(app, ctx);
 
   // The first word that is not an option names the command: an unknown one is named
   // as such (CLI11 would only say "arguments were not expected").
