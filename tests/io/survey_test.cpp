@@ -250,10 +250,10 @@ TEST(SurveyCsv, ImuDegreesToRadiansAndConvergence) {
   const ImuSeries imu = read_imu_csv(path, deg_to_rad(1.0));
   ASSERT_EQ(imu.size(), 2u);
   EXPECT_DOUBLE_EQ(imu.time_s[1], 0.01);
-  EXPECT_NEAR(imu.attitude_nav_imu[0].heading, deg_to_rad(359.5), 1e-12);  // 0.5 - 1 wraps
-  EXPECT_NEAR(imu.attitude_nav_imu[1].heading, deg_to_rad(358.5), 1e-12);
-  EXPECT_DOUBLE_EQ(imu.attitude_nav_imu[0].pitch, deg_to_rad(2.0));
-  EXPECT_DOUBLE_EQ(imu.attitude_nav_imu[1].roll, deg_to_rad(-1.0));
+  EXPECT_NEAR(imu.heading_rad(0), deg_to_rad(359.5), 1e-12);  // 0.5 - 1 wraps
+  EXPECT_NEAR(imu.heading_rad(1), deg_to_rad(358.5), 1e-12);
+  EXPECT_DOUBLE_EQ(imu.attitude_nav_imu(0).pitch, deg_to_rad(2.0));
+  EXPECT_DOUBLE_EQ(imu.attitude_nav_imu(1).roll, deg_to_rad(-1.0));
 }
 
 TEST(SurveyCsv, ImuErrors) {
@@ -401,7 +401,7 @@ TEST(SurveyData, ReadsSample40) {
   ASSERT_TRUE(d.reference.has_value());
   EXPECT_EQ(d.reference->size(), 4813u);
   EXPECT_TRUE(d.target_observations.empty());
-  EXPECT_NEAR(d.imu.attitude_nav_imu[0].heading, deg_to_rad(10.292274), 1e-12);
+  EXPECT_NEAR(d.imu.heading_rad(0), deg_to_rad(10.292274), 1e-12);
 }
 
 TEST(SurveyData, InclinometerOptionalAndConvergenceApplied) {
@@ -413,7 +413,7 @@ TEST(SurveyData, InclinometerOptionalAndConvergenceApplied) {
   const SurveyData d = read_survey_data(read_survey_config(dir.path()));
   EXPECT_FALSE(d.inclinometer.has_value());
   EXPECT_FALSE(d.reference.has_value());
-  EXPECT_NEAR(d.imu.attitude_nav_imu[0].heading, deg_to_rad(9.5), 1e-12);
+  EXPECT_NEAR(d.imu.heading_rad(0), deg_to_rad(9.5), 1e-12);
   fs::remove(dir / "odometer.csv");
   EXPECT_INPUT_ERROR(read_survey_data(read_survey_config(dir.path())), "odometer.csv", "not found");
 }

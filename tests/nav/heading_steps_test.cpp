@@ -26,6 +26,17 @@ struct Series {
   ImuSeries imu;
   OdometerSeries odometer;
 };
+// A copy of `imu` with each epoch passed through edit(j, attitude); false drops it.
+template <class Edit>
+ImuSeries edited(const ImuSeries& imu, Edit edit) {
+  ImuSeries out;
+  for (std::size_t j = 0; j < imu.size(); ++j) {
+    Attitude a = imu.attitude_nav_imu(j);
+    if (edit(j, a)) out.push_back(imu.time_s[j], a);
+  }
+  return out;
+}
+
 Series heading_series(double duration_s, double speed, double curvature, double noise_deg,
                       const std::vector<std::pair<double, double>>& steps, std::uint64_t seed = 1) {
   Series s;
@@ -38,8 +49,7 @@ Series heading_series(double duration_s, double speed, double curvature, double 
                deg_to_rad(noise_deg) * n(rng);
     for (const auto& [ts, size] : steps)
       if (t >= ts) h += size;
-    s.imu.time_s.push_back(t);
-    s.imu.attitude_nav_imu.push_back(Attitude{wrap_two_pi(h), 0.0, 0.0});
+    s.imu.push_back(t, Attitude{wrap_two_pi(h), 0.0, 0.0});
   }
   for (int k = 0; k * 0.01 <= duration_s; ++k) {
     s.odometer.time_s.push_back(k * 0.01);
@@ -88,13 +98,15 @@ TEST(HeadingSteps, NoiseTurnsSpikesAndGapsAreNoSteps) {
   EXPECT_GT(noisy[0].bound_rad, 6.0 * deg_to_rad(0.01));
   // A one-sample spike of 0.1 deg: two opposite jumps, no step.
   Series spike = heading_series(30.0, 1.0, 1.0 / 300.0, 0.001, {});
-  spike.imu.attitude_nav_imu[3000].heading = wrap_two_pi(spike.imu.attitude_nav_imu[3000].heading + deg_to_rad(0.1));
+  spike.imu = edited(spike.imu, [](std::size_t j, Attitude& a) {
+    if (j == 3000) a.heading = wrap_two_pi(a.heading + deg_to_rad(0.1));
+    return true;
+  });
   EXPECT_TRUE(find(spike).empty());
   // A gap of 0.6 s while turning on R 50 m at 2 m/s: 1.4 deg between two samples, but
   // no more than the trolley turns in that time (eq. 13.1).
   Series gap = heading_series(30.0, 2.0, 1.0 / 50.0, 0.001, {});
-  gap.imu.time_s.erase(gap.imu.time_s.begin() + 2000, gap.imu.time_s.begin() + 2120);
-  gap.imu.attitude_nav_imu.erase(gap.imu.attitude_nav_imu.begin() + 2000, gap.imu.attitude_nav_imu.begin() + 2120);
+  gap.imu = edited(gap.imu, [](std::size_t j, Attitude&) { return j < 2000 || j >= 2120; });
   EXPECT_TRUE(find(gap).empty());
   // ... and with a curvature bound of 0 the turn across the gap is beyond it: eq. 13.1
   // lets the candidate through, and eq. 13.2 (a common turn rate either side) still
@@ -135,10 +147,10 @@ SyntheticSurvey with_step(std::size_t at, double size) {
   o.attitude_noise_rad = deg_to_rad(0.001);
   o.arw_rad_sqrt_s = kArw;
   SyntheticSurvey s = make_synthetic_survey(o);
-  for (std::size_t j = at; j < s.data.imu.size(); ++j) {
-    Attitude& a = s.data.imu.attitude_nav_imu[j];
-    a.heading = wrap_two_pi(a.heading + size);
-  }
+  s.data.imu = edited(s.data.imu, [&](std::size_t j, Attitude& a) {
+    if (j >= at) a.heading = wrap_two_pi(a.heading + size);
+    return true;
+  });
   return s;
 }
 

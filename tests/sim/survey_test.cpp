@@ -186,9 +186,10 @@ TEST_F(SimSurvey, InjectedErrorsShowInTheSensorData) {
   std::vector<double> dh, dp, dr;
   for (std::size_t i = 0; i < data.imu.size() && data.imu.time_s[i] < 5.0; ++i) {
     const Attitude truth = attitude_from_R_nav(model.pose(data.imu.time_s[i]).R_nav_body * R_body_imu);
-    dh.push_back(wrap_pi(data.imu.attitude_nav_imu[i].heading - truth.heading));
-    dp.push_back(data.imu.attitude_nav_imu[i].pitch - truth.pitch);
-    dr.push_back(data.imu.attitude_nav_imu[i].roll - truth.roll);
+    const Attitude ins = data.imu.attitude_nav_imu(i);
+    dh.push_back(wrap_pi(ins.heading - truth.heading));
+    dp.push_back(ins.pitch - truth.pitch);
+    dr.push_back(ins.roll - truth.roll);
   }
   const double tol = deg_to_rad(0.002);  // noise and jitter average out; ARW over 5 s is ~0.0005 deg
   EXPECT_NEAR(mean(dh), e.imu_heading_alignment_rad, tol);

@@ -257,7 +257,7 @@ std::vector<double> heading_errors(const ScenarioConfig& c, const std::string& n
   if (times) times->clear();
   for (std::size_t i = 0; i < imu.size(); ++i) {
     const Attitude a = attitude_from_R_nav(truth.pose(imu.time_s[i]).R_nav_body * R_body_imu);
-    out.push_back(wrap_pi(imu.attitude_nav_imu[i].heading - a.heading));
+    out.push_back(wrap_pi(imu.heading_rad(i) - a.heading));
     if (times) times->push_back(imu.time_s[i]);
   }
   return out;

@@ -7,16 +7,9 @@
 #include <vector>
 
 #include "tmls/core/rotation.hpp"
+#include "tmls/io/imu_series.hpp"
 
 namespace tmls {
-
-// INS attitude of the i frame in n (SPEC 2 `imu`), grid heading
-// (grid_convergence already subtracted by the reader).
-struct ImuSeries {
-  std::vector<double> time_s;
-  std::vector<Attitude> attitude_nav_imu;
-  std::size_t size() const { return time_s.size(); }
-};
 
 // Cumulative signed distance (SPEC 2 `odometer`), as recorded (no scale applied).
 struct OdometerSeries {

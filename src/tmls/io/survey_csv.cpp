@@ -94,17 +94,17 @@ ImuSeries read_imu_csv(const fs::path& path, double grid_convergence_rad) {
   CsvReader csv(path, {"time_s", "heading_deg", "pitch_deg", "roll_deg"});
   ImuSeries imu;
   const std::size_t rows = row_estimate(path, 16);
-  imu.time_s.reserve(rows);
-  imu.attitude_nav_imu.reserve(rows);
+  imu.reserve(rows);
   RisingTimeCheck rising;
   while (csv.next()) {
-    imu.time_s.push_back(rising.check(csv, Time));
-    Attitude a;
-    // SPEC 1: grid heading = true heading - convergence.
-    a.heading = wrap_two_pi(heading_rad_checked(csv, Heading) - grid_convergence_rad);
-    a.pitch = pitch_rad_checked(csv, Pitch);
-    a.roll = roll_rad_checked(csv, Roll);
-    imu.attitude_nav_imu.push_back(a);
+    // The angles in degrees, range-checked as heading_rad_checked and the others do;
+    // the series turns them into radians when they are read (SPEC 1: grid heading =
+    // true heading - convergence).
+    const double t = rising.check(csv, Time);
+    const double heading_deg = csv.number_in(Heading, -360.0, 360.0, "deg");
+    const double pitch_deg = csv.number_in(Pitch, -90.0, 90.0, "deg");
+    const double roll_deg = csv.number_in(Roll, -180.0, 180.0, "deg");
+    imu.push_back_degrees(t, heading_deg, pitch_deg, roll_deg, grid_convergence_rad);
   }
   require_rows(csv, imu.size());
   check_span(path, imu.time_s);

@@ -58,7 +58,7 @@ bool DeadReckoningStream::next() {
   e.time_s = imu_.time_s[j];
   while (next_correction_ < corrections_.size() && corrections_[next_correction_].epoch <= j)
     heading_correction_rad_ += corrections_[next_correction_++].size_rad;
-  e.R_nav_body = R_nav_from_attitude(imu_.attitude_nav_imu[j]) * R_imu_body_;
+  e.R_nav_body = R_nav_from_attitude(imu_.attitude_nav_imu(j)) * R_imu_body_;
   if (heading_correction_rad_ != 0.0) e.R_nav_body = rot_z(heading_correction_rad_) * e.R_nav_body;
   e.attitude = attitude_from_R_nav(e.R_nav_body);
   {

@@ -62,7 +62,7 @@ double difference_scatter(const ImuSeries& imu) {
   std::vector<double> d;
   d.reserve((n - 1) / stride + 1);
   for (std::size_t j = 1; j < n; j += stride)
-    d.push_back(wrap_pi(imu.attitude_nav_imu[j].heading - imu.attitude_nav_imu[j - 1].heading));
+    d.push_back(wrap_pi(imu.heading_rad(j) - imu.heading_rad(j - 1)));
   auto median = [](std::vector<double>& v) {
     const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
     std::nth_element(v.begin(), mid, v.end());
@@ -88,15 +88,18 @@ std::vector<HeadingStep> find_heading_steps(const ImuSeries& imu, const Odometer
   const std::size_t n = imu.size();
   std::vector<HeadingStep> steps;
   if (n < 3) return steps;
-  auto heading = [&](std::size_t k) { return imu.attitude_nav_imu[k].heading; };
+  auto heading = [&](std::size_t k) { return imu.heading_rad(k); };
   OdometerAt distance(odometer, odometer_time_offset_s, grid_scale_factor);
   const double W = bounds.window_s;
   const double allowance = std::max(bounds.min_step_rad, bounds.noise_sigmas * difference_scatter(imu));
 
   // Eq. 13.1: the speed is only looked up where the jump alone exceeds the noise.
   std::vector<Event> events;
+  double heading_before = heading(0);
   for (std::size_t j = 1; j < n; ++j) {
-    const double jump = std::abs(wrap_pi(heading(j) - heading(j - 1)));
+    const double heading_here = heading(j);
+    const double jump = std::abs(wrap_pi(heading_here - heading_before));
+    heading_before = heading_here;
     if (!(jump > allowance)) continue;
     const double t = imu.time_s[j], dt = t - imu.time_s[j - 1];
     const double v = std::abs(distance(t + W) - distance(t - W)) / (2.0 * W);

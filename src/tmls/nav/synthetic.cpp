@@ -114,8 +114,7 @@ SyntheticSurvey make_synthetic_survey(const SyntheticOptions& o) {
 
   const Mat3 R_body_imu = R_parent_from_mounting(o.imu_mounting);
   const auto n_imu = static_cast<std::size_t>(std::floor(duration * o.imu_rate_hz)) + 1;
-  out.data.imu.time_s.reserve(n_imu);
-  out.data.imu.attitude_nav_imu.reserve(n_imu);
+  out.data.imu.reserve(n_imu);
   if (o.keep_truth) out.truth.reserve(n_imu);
   double arw_h = 0.0, arw_p = 0.0;
   const double dt = 1.0 / o.imu_rate_hz;
@@ -140,8 +139,7 @@ SyntheticSurvey make_synthetic_survey(const SyntheticOptions& o) {
     meas.roll += o.roll_error_rad + o.roll_drift_rad_s * u + o.attitude_noise_rad * gauss(rng);
     meas.heading = wrap_two_pi(meas.heading);
     // The INS reports C_i^n = C_b^n C_i^b (SPEC 1).
-    out.data.imu.time_s.push_back(t);
-    out.data.imu.attitude_nav_imu.push_back(attitude_from_R_nav(R_nav_from_attitude(meas) * R_body_imu));
+    out.data.imu.push_back(t, attitude_from_R_nav(R_nav_from_attitude(meas) * R_body_imu));
   }
   // The wheel touches its rail at l = (0, y, 0) in b: its distance grows by the track
   // centre's step plus (omega x l)_x dt (SPEC 2), the body rotation taken exactly

@@ -517,8 +517,8 @@ class SpecificForce {
     const std::size_t i = find_interval(imu_.time_s, t, hint_);
     hint_ = i;
     const std::size_t j = std::min(i + 1, imu_.size() - 1);
-    const double p0 = body_attitude(imu_.attitude_nav_imu[i], R_body_imu_).pitch;
-    const double p1 = body_attitude(imu_.attitude_nav_imu[j], R_body_imu_).pitch;
+    const double p0 = body_attitude(imu_.attitude_nav_imu(i), R_body_imu_).pitch;
+    const double p1 = body_attitude(imu_.attitude_nav_imu(j), R_body_imu_).pitch;
     const double span = imu_.time_s[j] - imu_.time_s[i];
     const double pitch_ins = span > 0.0 ? p0 + (p1 - p0) * (t - imu_.time_s[i]) / span : p0;
     // f_x = a + g sin p in b (the inclinometer's pitch is atan2(f_x, |f_yz|), |f| = g).
