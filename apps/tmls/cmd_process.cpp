@@ -14,6 +14,7 @@ struct ProcessArgs {
   std::string method = "default";
   std::string smoothing = "zero-phase";
   int window = 0;
+  double trajectory_rate_hz = 0.0;
   bool no_roll = false;
   bool no_cloud = false;
   bool no_html = false;
@@ -69,6 +70,11 @@ void add_process_command(CLI::App& app, Context& ctx) {
       ->capture_default_str();
   cmd->add_option("--smoothing-window", args->window, "Smoothing window in IMU samples (0 = from the IMU rate)")
       ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--trajectory-rate", args->trajectory_rate_hz,
+                  "Rate of trajectory.csv and the dead reckoning, Hz (0 = every IMU epoch); the cloud is "
+                  "georeferenced from it (docs/formats.md#trajectory-csv)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   cmd->add_flag("--no-roll-correction", args->no_roll, "Leave the roll as the INS gives it");
   cmd->add_option("--tile-length", args->tile_m, "Tile length along the chainage, m")->capture_default_str();
   cmd->add_flag("--unrolled", args->unrolled, "Also write the unrolled cloud (x = chainage)");
@@ -95,6 +101,7 @@ void add_process_command(CLI::App& app, Context& ctx) {
                          : args->smoothing == "none" ? nav::SolverOptions::Smoothing::None
                                                      : nav::SolverOptions::Smoothing::ZeroPhase;
     o.solver.smoothing_window = args->window;
+    o.solver.output_rate_hz = args->trajectory_rate_hz;
     o.solver.correct_roll = !args->no_roll;
     o.tile_length_m = args->tile_m;
     o.unrolled = args->unrolled;
