@@ -17,8 +17,10 @@ const double DecimalColumn::kPowersOfTen[kMaxDecimals + 1] = {1e0, 1e1, 1e2,  1e
                                                               1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15};
 
 void DecimalColumn::reserve(std::size_t n) {
+  // Address space only: a page is taken when a value is stored on it.
   blocks_.reserve(n / kBlock + 1);
   differences_.reserve(n);
+  plain_.reserve(n);
 }
 
 void DecimalColumn::push_back(double value) {
