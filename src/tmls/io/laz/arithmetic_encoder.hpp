@@ -44,6 +44,35 @@ class ArithmeticEncoder {
     m.count(s);
   }
 
+  // `n` times encode_symbol(m, s). The distribution stays the same between two
+  // updates of the model, so the interval's bounds come from the same two entries
+  // for each symbol of such a stretch; for symbol 0 (the lower bound is 0) only the
+  // length changes.
+  void encode_repeated(SymbolModel& m, std::uint32_t s, std::uint32_t n) {
+    const bool last = s == m.symbols() - 1;
+    while (n > 0) {
+      const std::uint32_t steps = n < m.symbols_until_update() ? n : m.symbols_until_update();
+      const std::uint32_t* d = m.distribution();
+      const std::uint32_t lower = d[s], upper = last ? 0u : d[s + 1];
+      if (lower == 0 && !last) {
+        for (std::uint32_t i = 0; i < steps; ++i) {
+          length_ = upper * (length_ >> SymbolModel::kLengthShift);
+          if (length_ < kMinLength) renormalize();
+        }
+      } else {
+        for (std::uint32_t i = 0; i < steps; ++i) {
+          const std::uint32_t l = length_ >> SymbolModel::kLengthShift;
+          const std::uint32_t x = lower * l;
+          add_to_base(x);
+          length_ = (last ? length_ : upper * l) - x;
+          if (length_ < kMinLength) renormalize();
+        }
+      }
+      m.count(s, steps);
+      n -= steps;
+    }
+  }
+
   // Raw bits without a model: `bits` in [1, 32], value < 2^bits.
   void write_bits(std::uint32_t bits, std::uint32_t value) {
     if (bits > 19) {

@@ -27,6 +27,14 @@ class SymbolModel {
     ++buffer_[counts_at_ + s];
     if (--symbols_until_update_ == 0) update();
   }
+  // Symbols that may still be counted before the distribution is rebuilt (>= 1).
+  std::uint32_t symbols_until_update() const { return symbols_until_update_; }
+  // Counts `n` times symbol `s`, n <= symbols_until_update(): the same as n count(s).
+  void count(std::uint32_t s, std::uint32_t n) {
+    buffer_[counts_at_ + s] += n;
+    symbols_until_update_ -= n;
+    if (symbols_until_update_ == 0) update();
+  }
 
   // Cumulative, scaled to 2^15: symbols() + 1 entries, the last 2^15.
   const std::uint32_t* distribution() const { return buffer_.data(); }

@@ -2,6 +2,7 @@
 #include "tmls/io/laz/byte14.hpp"
 
 #include <algorithm>
+#include <cstring>
 
 namespace tmls::laz {
 namespace {
@@ -35,7 +36,8 @@ unsigned select_context(unsigned context, unsigned version, bool decoder, std::s
 
 }  // namespace
 
-Byte14Encoder::Byte14Encoder(std::size_t count) : count_(count), enc_(count), changed_(count, 0), deferred_(count) {}
+Byte14Encoder::Byte14Encoder(std::size_t count)
+    : count_(count), enc_(count), changed_(count, 0), deferred_(count), zeros_(count, 0) {}
 
 void Byte14Encoder::init(const std::uint8_t* bytes, unsigned context) {
   for (auto& e : enc_) e.reset();
@@ -45,26 +47,57 @@ void Byte14Encoder::init(const std::uint8_t* bytes, unsigned context) {
   models_[context] = fresh_models(count_, false);
   last_[context].assign(bytes, bytes + count_);
   last_context_ = context;
+  same_ = 0;
+  std::fill(zeros_.begin(), zeros_.end(), 0u);
 }
 
+// The points whose bytes were all the same become zeros of every byte.
+void Byte14Encoder::count_same() {
+  if (same_ == 0) return;
+  for (auto& z : zeros_) z += same_;
+  same_ = 0;
+}
+
+// Byte k's zero differences: coded if its layer is, else kept with the deferred ones.
+void Byte14Encoder::flush_zeros(std::size_t k) {
+  const std::uint32_t n = zeros_[k];
+  if (n == 0) return;
+  zeros_[k] = 0;
+  SymbolModel& model = models_[last_context_][k];
+  if (changed_[k] != 0) {
+    enc_[k].encode_repeated(model, 0, n);
+  } else {
+    deferred_[k].add(model, 0, n);
+  }
+}
 
 void Byte14Encoder::encode(const std::uint8_t* bytes, unsigned context) {
+  if (context == last_context_ && std::memcmp(bytes, last_[context].data(), count_) == 0) {
+    ++same_;
+    return;
+  }
+  count_same();
+  if (context != last_context_) {
+    // The zeros so far belong to the models of the context used last.
+    for (std::size_t k = 0; k < count_; ++k) flush_zeros(k);
+  }
   const unsigned from = select_context(context, 3, false, count_, last_context_, models_, last_);
   // Locals, not the members: a store through a byte pointer could alias them.
   std::uint8_t* const last = last_[from].data();
   SymbolModel* const models = models_[context].data();
   ArithmeticEncoder* const enc = enc_.data();
   std::uint8_t* const changed = changed_.data();
-  DeferredSymbols* const deferred = deferred_.data();
+  std::uint32_t* const zeros = zeros_.data();
   for (std::size_t k = 0, n = count_; k < n; ++k) {
     const auto diff = static_cast<std::uint8_t>(bytes[k] - last[k]);
+    if (diff == 0) {
+      ++zeros[k];
+      continue;
+    }
+    flush_zeros(k);
     if (changed[k] == 0) {
-      if (diff == 0) {
-        deferred[k].add(models[k], 0);
-        continue;
-      }
       changed[k] = 1;
-      deferred[k].flush(enc[k]);
+      deferred_[k].flush(enc[k]);
     }
     enc[k].encode_symbol(models[k], diff);
     last[k] = bytes[k];
@@ -72,7 +105,11 @@ void Byte14Encoder::encode(const std::uint8_t* bytes, unsigned context) {
 }
 
 void Byte14Encoder::done() {
-  for (auto& e : enc_) e.done();
+  count_same();
+  for (std::size_t k = 0; k < count_; ++k) {
+    if (changed_[k] != 0) flush_zeros(k);
+    enc_[k].done();
+  }
 }
 std::uint32_t Byte14Encoder::layer_size(std::size_t k) const {
   return changed_[k] ? static_cast<std::uint32_t>(enc_[k].bytes().size()) : 0;

@@ -3,6 +3,10 @@
 // one layer per byte, each byte coded as its difference (mod 256) from the same byte
 // of the last point, with a model per byte and scanner-channel context
 // (docs/formats.md#laz). A layer whose byte never changed in the chunk is left out.
+// Extra bytes are mostly the same from one point to the next (a chainage changes once
+// a profile), so the encoder keeps the zero differences of each layer as a count and
+// codes them as one run (ArithmeticEncoder::encode_repeated) when the byte changes,
+// the channel changes or the chunk ends: the same bytes as coding each at its point.
 #include <array>
 #include <cstdint>
 #include <span>
@@ -32,6 +36,12 @@ class Byte14Encoder {
   std::array<std::vector<SymbolModel>, 4> models_;   // empty = context unused
   std::array<std::vector<std::uint8_t>, 4> last_;
   unsigned last_context_ = 0;
+  // Zero differences not coded yet, with the models of last_context_: `same_` points
+  // whose bytes all equal the last ones, then zeros_[k] more of byte k.
+  std::uint32_t same_ = 0;
+  std::vector<std::uint32_t> zeros_;
+  void count_same();
+  void flush_zeros(std::size_t k);
 };
 
 class Byte14Decoder {

@@ -18,19 +18,17 @@ class DeferredSymbols {
  public:
   // The common case, the same symbol with the same model as the last one, is a count
   // (inline); a new run goes to the list.
-  void add(SymbolModel& model, std::uint32_t symbol) {
+  void add(SymbolModel& model, std::uint32_t symbol, std::uint32_t count = 1) {
     if (&model == run_.model && symbol == run_.symbol) {
-      ++run_.count;
+      run_.count += count;
     } else {
-      start_run(model, symbol);
+      start_run(model, symbol, count);
     }
   }
   // Codes the kept symbols into `enc` and forgets them.
   void flush(ArithmeticEncoder& enc) {
     if (run_.count > 0) runs_.push_back(run_);
-    for (const Run& r : runs_) {
-      for (std::uint32_t i = 0; i < r.count; ++i) enc.encode_symbol(*r.model, r.symbol);
-    }
+    for (const Run& r : runs_) enc.encode_repeated(*r.model, r.symbol, r.count);
     clear();
   }
   void clear() {
@@ -44,9 +42,9 @@ class DeferredSymbols {
     std::uint32_t symbol = 0;
     std::uint32_t count = 0;
   };
-  void start_run(SymbolModel& model, std::uint32_t symbol) {
+  void start_run(SymbolModel& model, std::uint32_t symbol, std::uint32_t count) {
     if (run_.count > 0) runs_.push_back(run_);
-    run_ = Run{&model, symbol, 1};
+    run_ = Run{&model, symbol, count};
   }
   Run run_;                // the current run
   std::vector<Run> runs_;  // the runs before it

@@ -24,45 +24,71 @@ void put_u32(std::vector<std::uint8_t>& out, std::uint32_t v) {
 
 // ---------------------------------------------------------------------------------
 
+// The records are kept until finish(): a chunk whose points all have one scanner
+// channel (a single scanner's) is coded layer by layer
+// (Point14Encoder::encode_single_channel), others point by point.
 struct LayeredChunkEncoder::Impl {
-  std::size_t extra;
+  std::size_t record_length;
   Point14Encoder point;
   Byte14Encoder bytes;
-  std::vector<std::uint8_t> first;
-  explicit Impl(std::size_t e) : extra(e), bytes(e) {}
+  std::vector<std::uint8_t> records;
+  bool one_channel = true;
+  explicit Impl(std::size_t extra) : record_length(kPoint14Size + extra), bytes(extra) {}
 };
+
+namespace {
+unsigned scanner_channel(const std::uint8_t* record) { return (record[15] >> 4) & 3u; }
+}  // namespace
 
 LayeredChunkEncoder::LayeredChunkEncoder(std::size_t extra_bytes) : impl_(std::make_unique<Impl>(extra_bytes)) {}
 LayeredChunkEncoder::~LayeredChunkEncoder() = default;
 
 void LayeredChunkEncoder::add(const std::uint8_t* record) {
   Impl& m = *impl_;
-  unsigned context = 0;
   if (count_ == 0) {
-    m.first.assign(record, record + kPoint14Size + m.extra);
-    m.point.init(record, context);
-    if (m.extra > 0) m.bytes.init(record + kPoint14Size, context);
-  } else {
-    m.point.encode(record, context);
-    if (m.extra > 0) m.bytes.encode(record + kPoint14Size, context);
+    m.records.clear();
+    m.one_channel = true;
+  } else if (scanner_channel(record) != scanner_channel(m.records.data())) {
+    m.one_channel = false;
   }
+  m.records.insert(m.records.end(), record, record + m.record_length);
   ++count_;
 }
 
 void LayeredChunkEncoder::finish(std::vector<std::uint8_t>& out) {
   if (count_ == 0) return;
   Impl& m = *impl_;
-  out.insert(out.end(), m.first.begin(), m.first.end());
+  const std::size_t extra = m.record_length - kPoint14Size;
+  const std::uint8_t* const records = m.records.data();
+  // The context the items pass on: the first point's channel, then 0 for each point
+  // unless its channel changed there (LASzip's, which the format's bytes depend on).
+  unsigned first_context = 0;
+  m.point.init(records, first_context);
+  if (extra > 0) m.bytes.init(records + kPoint14Size, first_context);
+  if (m.one_channel) {
+    m.point.encode_single_channel(records, m.record_length, count_);
+    if (extra > 0) {
+      for (std::size_t i = 1; i < count_; ++i) m.bytes.encode(records + i * m.record_length + kPoint14Size, 0);
+    }
+  } else {
+    for (std::size_t i = 1; i < count_; ++i) {
+      const std::uint8_t* record = records + i * m.record_length;
+      unsigned context = 0;
+      m.point.encode(record, context);
+      if (extra > 0) m.bytes.encode(record + kPoint14Size, context);
+    }
+  }
+  out.insert(out.end(), records, records + m.record_length);
   put_u32(out, count_);
   m.point.done();
-  if (m.extra > 0) m.bytes.done();
+  if (extra > 0) m.bytes.done();
   for (std::uint32_t s : m.point.layer_sizes()) put_u32(out, s);
-  for (std::size_t k = 0; k < m.extra; ++k) put_u32(out, m.bytes.layer_size(k));
+  for (std::size_t k = 0; k < extra; ++k) put_u32(out, m.bytes.layer_size(k));
   for (std::size_t k = 0; k < kPoint14Layers; ++k) {
     const auto layer = m.point.layer(k);
     out.insert(out.end(), layer.begin(), layer.end());
   }
-  for (std::size_t k = 0; k < m.extra; ++k) {
+  for (std::size_t k = 0; k < extra; ++k) {
     const auto layer = m.bytes.layer(k);
     out.insert(out.end(), layer.begin(), layer.end());
   }

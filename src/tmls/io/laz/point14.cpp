@@ -256,6 +256,149 @@ void Point14Encoder::encode(const std::uint8_t* record, unsigned& context) {
   }
 }
 
+void Point14Encoder::encode_single_channel(const std::uint8_t* records, std::size_t stride, std::size_t n) {
+  if (n < 2) return;
+  Context& c = *contexts_[current_];
+  points_.resize(n);
+  z_context_.resize(n);
+  Point14* const pts = points_.data();
+  pts[0] = last_[current_];
+  for (std::size_t i = 1; i < n; ++i) {
+    pts[i] = Point14::unpack(records + i * stride);
+    pts[i].gps_time_changed = pts[i].gps_time_bits != pts[i - 1].gps_time_bits;
+  }
+  // Whether a field changes anywhere in the chunk: a layer whose field never does is
+  // left out, and its symbols need not be coded.
+  bool class_changes = false, flags_changes = false, intensity_changes = false, angle_changes = false,
+       user_changes = false, source_changes = false, time_changes = false;
+  auto flags_of = [](const Point14& p) {
+    return static_cast<unsigned>(p.classification_flags | (p.scan_direction << 4) | (p.edge_of_flight_line << 5));
+  };
+  for (std::size_t i = 1; i < n; ++i) {
+    const Point14& p = pts[i];
+    const Point14& last = pts[i - 1];
+    class_changes |= p.classification != last.classification;
+    flags_changes |= flags_of(p) != flags_of(last);
+    intensity_changes |= p.intensity != last.intensity;
+    angle_changes |= p.scan_angle != last.scan_angle;
+    user_changes |= p.user_data != last.user_data;
+    source_changes |= p.point_source_id != last.point_source_id;
+    time_changes |= p.gps_time_changed;
+  }
+  auto cpr_of = [](const Point14& p) {
+    return (p.return_number == 1 ? 2u : 0u) + (p.return_number >= p.number_of_returns ? 1u : 0u);
+  };
+
+  // Layer 0: what changed since the last point, returns, X and Y.
+  {
+    ArithmeticEncoder& xy = enc_[kXY];
+    for (std::size_t i = 1; i < n; ++i) {
+      const Point14& p = pts[i];
+      const Point14& last = pts[i - 1];
+      const unsigned last_n = last.number_of_returns, last_r = last.return_number;
+      const unsigned rn = p.number_of_returns, r = p.return_number;
+      const bool time_changed = p.gps_time_changed;
+      unsigned changed = (last.point_source_id != p.point_source_id ? 1u << 5 : 0) | (time_changed ? 1u << 4 : 0) |
+                         (last.scan_angle != p.scan_angle ? 1u << 3 : 0) | (rn != last_n ? 1u << 2 : 0);
+      if (r != last_r) changed |= r == ((last_r + 1) & 15) ? 1 : r == ((last_r + 15) & 15) ? 2 : 3;
+      xy.encode_symbol(c.changed_values[last_point_return(last)], changed);
+      if (changed & (1u << 2)) xy.encode_symbol(lazy(c.number_of_returns[last_n], 16, false), rn);
+      if ((changed & 3) == 3) {
+        if (time_changed) {
+          xy.encode_symbol(lazy(c.return_number[last_r], 16, false), r);
+        } else {
+          const int diff = static_cast<int>(r) - static_cast<int>(last_r);
+          xy.encode_symbol(c.return_number_gps_same, static_cast<std::uint32_t>(diff > 1 ? diff - 2 : diff + 14));
+        }
+      }
+      const unsigned idx = (static_cast<unsigned>(kReturnMap6[rn][r]) << 1) | (time_changed ? 1u : 0u);
+      const std::uint32_t single = rn == 1 ? 1u : 0u;
+      const std::int32_t dx = static_cast<std::int32_t>(static_cast<std::uint32_t>(p.x) - static_cast<std::uint32_t>(last.x));
+      c.dx.compress(xy, c.median_dx[idx].get(), dx, single);
+      c.median_dx[idx].add(dx);
+      const std::uint32_t kx = c.dx.k();
+      const std::int32_t dy = static_cast<std::int32_t>(static_cast<std::uint32_t>(p.y) - static_cast<std::uint32_t>(last.y));
+      c.dy.compress(xy, c.median_dy[idx].get(), dy, single + (kx < 20 ? kx & ~1u : 20u));
+      c.median_dy[idx].add(dy);
+      const std::uint32_t kxy = (c.dx.k() + c.dy.k()) / 2;
+      z_context_[i] = static_cast<std::uint8_t>(single + (kxy < 18 ? kxy & ~1u : 18u));
+    }
+  }
+  // Layer 1: Z against the last Z of the same return level.
+  {
+    ArithmeticEncoder& e = enc_[kZ];
+    for (std::size_t i = 1; i < n; ++i) {
+      const Point14& p = pts[i];
+      const unsigned l = return_level(p.number_of_returns, p.return_number);
+      c.z.compress(e, c.last_z[l], p.z, z_context_[i]);
+      c.last_z[l] = p.z;
+    }
+  }
+  // Layers 2 and 3: classification and flags, each given its last value.
+  if (class_changes) {
+    changed_[kClass] = true;
+    ArithmeticEncoder& e = enc_[kClass];
+    for (std::size_t i = 1; i < n; ++i) {
+      const Point14& last = pts[i - 1];
+      const unsigned k = ((last.classification & 0x1Fu) << 1) + (cpr_of(pts[i]) == 3 ? 1u : 0u);
+      e.encode_symbol(lazy(c.classification[k], 256, false), pts[i].classification);
+    }
+  }
+  if (flags_changes) {
+    changed_[kFlags] = true;
+    ArithmeticEncoder& e = enc_[kFlags];
+    for (std::size_t i = 1; i < n; ++i) {
+      e.encode_symbol(lazy(c.flags[flags_of(pts[i - 1])], 64, false), flags_of(pts[i]));
+    }
+  }
+  // Layer 4: intensity against the last of the same return type.
+  if (intensity_changes) {
+    changed_[kIntensity] = true;
+    ArithmeticEncoder& e = enc_[kIntensity];
+    for (std::size_t i = 1; i < n; ++i) {
+      const Point14& p = pts[i];
+      const unsigned cpr = cpr_of(p);
+      const unsigned ii = (cpr << 1) | (p.gps_time_changed ? 1u : 0u);
+      c.intensity.compress(e, c.last_intensity[ii], p.intensity, cpr);
+      c.last_intensity[ii] = p.intensity;
+    }
+  }
+  // Layers 5 to 7.
+  if (angle_changes) {
+    changed_[kScanAngle] = true;
+    ArithmeticEncoder& e = enc_[kScanAngle];
+    for (std::size_t i = 1; i < n; ++i) {
+      const Point14& p = pts[i];
+      const Point14& last = pts[i - 1];
+      if (p.scan_angle != last.scan_angle) c.scan_angle.compress(e, last.scan_angle, p.scan_angle, p.gps_time_changed ? 1u : 0u);
+    }
+  }
+  if (user_changes) {
+    changed_[kUserData] = true;
+    ArithmeticEncoder& e = enc_[kUserData];
+    for (std::size_t i = 1; i < n; ++i) {
+      e.encode_symbol(lazy(c.user_data[pts[i - 1].user_data / 4], 256, false), pts[i].user_data);
+    }
+  }
+  if (source_changes) {
+    changed_[kSource] = true;
+    ArithmeticEncoder& e = enc_[kSource];
+    for (std::size_t i = 1; i < n; ++i) {
+      const Point14& p = pts[i];
+      const Point14& last = pts[i - 1];
+      if (p.point_source_id != last.point_source_id) c.source.compress(e, last.point_source_id, p.point_source_id, 0);
+    }
+  }
+  // Layer 8.
+  if (time_changes) {
+    changed_[kTime] = true;
+    for (std::size_t i = 1; i < n; ++i) {
+      if (pts[i].gps_time_changed) encode_gps_time(c, pts[i].gps_time_bits);
+    }
+  }
+  last_[current_] = pts[n - 1];
+}
+
 void Point14Encoder::encode_gps_time(Context& c, std::uint64_t time_bits) {
   TimeSequences& s = c.seq;
   ArithmeticEncoder& e = enc_[kTime];

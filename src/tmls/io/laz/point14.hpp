@@ -13,6 +13,7 @@
 #include <memory>
 #include <optional>
 #include <span>
+#include <vector>
 
 #include "tmls/io/laz/arithmetic_decoder.hpp"
 #include "tmls/io/laz/arithmetic_encoder.hpp"
@@ -49,6 +50,12 @@ class Point14Encoder {
   // The first point of a chunk is stored raw by the caller; this sets the context.
   void init(const std::uint8_t* record, unsigned& context);
   void encode(const std::uint8_t* record, unsigned& context);
+  // The points of a chunk whose records all have the scanner channel of the first,
+  // `n` records `stride` bytes apart, the first given to init() already: each layer in
+  // a pass of its own over the points (its models and coder stay in cache, and a layer
+  // whose field never changes is not coded at all). The same bytes as encode() on each
+  // point; the context stays the first point's channel.
+  void encode_single_channel(const std::uint8_t* records, std::size_t stride, std::size_t n);
   // Closes the layers; sizes (0 for a layer whose field never changed) and bytes.
   void done();
   std::array<std::uint32_t, kPoint14Layers> layer_sizes() const;
@@ -65,6 +72,9 @@ class Point14Encoder {
   std::array<std::unique_ptr<Context>, 4> contexts_;
   std::array<Point14, 4> last_{};
   unsigned current_ = 0;
+  // encode_single_channel's points and each point's context for Z (reused buffers).
+  std::vector<Point14> points_;
+  std::vector<std::uint8_t> z_context_;
 };
 
 class Point14Decoder {
