@@ -21,6 +21,27 @@
 namespace tmls::laz {
 namespace {
 
+// A run of one symbol coded at once gives the bytes of coding it symbol by symbol,
+// across the model's updates and rescaling, for the first, a middle and the last symbol.
+TEST(LazArithmeticCoder, RepeatedSymbolGivesTheBytesOfEachInTurn) {
+  for (const std::uint32_t symbol : {0u, 7u, 255u}) {
+    ArithmeticEncoder one_by_one, at_once;
+    SymbolModel m1(256), m2(256);
+    std::mt19937 rng(symbol);
+    for (int round = 0; round < 40; ++round) {
+      const std::uint32_t other = rng() % 256, run = rng() % 3000;
+      one_by_one.encode_symbol(m1, other);
+      at_once.encode_symbol(m2, other);
+      for (std::uint32_t i = 0; i < run; ++i) one_by_one.encode_symbol(m1, symbol);
+      at_once.encode_repeated(m2, symbol, run);
+    }
+    one_by_one.done();
+    at_once.done();
+    const auto a = one_by_one.bytes(), b = at_once.bytes();
+    EXPECT_TRUE(std::equal(a.begin(), a.end(), b.begin(), b.end())) << "symbol " << symbol;
+  }
+}
+
 TEST(LazArithmeticCoder, SymbolsBitsAndRawValuesRoundTrip) {
   std::mt19937 rng(7);
   SymbolModel small_e(5), big_e(300);
@@ -225,6 +246,34 @@ TEST(LazLayeredChunk, Format6WithExtraBytesRoundTrips) {
     }
     if (!awkward) {
       EXPECT_LT(chunk.size(), records.size() / 4) << "a regular scan compresses under 25 %";
+    }
+  }
+}
+
+// A chunk of one scanner channel is coded layer by layer; the bytes must be those of
+// coding it point by point (the order the format defines), field changes, returns,
+// repeated times and time jumps included.
+TEST(LazPoint14, LayerByLayerGivesThePointByPointBytes) {
+  for (const bool awkward : {false, true}) {
+    const std::size_t n = 5000;
+    auto records = synthetic_records(n, 11, awkward);
+    for (std::size_t i = 0; i < n; ++i) records[i * 38 + 15] = static_cast<std::uint8_t>((records[i * 38 + 15] & 0xCF) | (2u << 4));
+    Point14Encoder by_point, by_layer;
+    unsigned context = 0;
+    by_point.init(records.data(), context);
+    ASSERT_EQ(context, 2u);
+    for (std::size_t i = 1; i < n; ++i) {
+      unsigned c = 0;
+      by_point.encode(&records[i * 38], c);
+    }
+    by_layer.init(records.data(), context);
+    by_layer.encode_single_channel(records.data(), 38, n);
+    by_point.done();
+    by_layer.done();
+    ASSERT_EQ(by_layer.layer_sizes(), by_point.layer_sizes()) << (awkward ? "awkward" : "regular");
+    for (std::size_t k = 0; k < kPoint14Layers; ++k) {
+      const auto a = by_layer.layer(k), b = by_point.layer(k);
+      EXPECT_TRUE(std::equal(a.begin(), a.end(), b.begin(), b.end())) << "layer " << k << (awkward ? " (awkward)" : "");
     }
   }
 }
