@@ -7,6 +7,7 @@
 // model). IntegerDecompressor undoes it with the same models. A model is built the
 // first time it is used: a fresh model is what the format starts every chunk with,
 // and most contexts and values of k never occur in a chunk.
+#include <bit>
 #include <cstdint>
 #include <optional>
 #include <vector>
@@ -70,8 +71,9 @@ class IntegerDecompressor : public IntegerCoderModels {
   else if (c > corr_max_) c = static_cast<std::int32_t>(static_cast<std::uint32_t>(c) - corr_range_);
 
   // k: bits needed for c in (-2^k, 2^k]: |c| for c <= 0, c - 1 for c > 0.
+  // No branches on c's sign or size: both are coin tosses for a noisy coordinate.
   std::uint32_t c1 = c <= 0 ? 0u - static_cast<std::uint32_t>(c) : static_cast<std::uint32_t>(c) - 1u;
-  k_ = c1 == 0 ? 0 : 32 - static_cast<std::uint32_t>(__builtin_clz(c1));
+  k_ = static_cast<std::uint32_t>(std::bit_width(c1));
   enc.encode_symbol(k_model(context), k_);
   if (k_ == 0) {
     enc.encode_bit(corrector_0_, static_cast<std::uint32_t>(c));
@@ -79,8 +81,8 @@ class IntegerDecompressor : public IntegerCoderModels {
   }
   if (k_ >= 32) return;  // c is corr_min: k alone says it
   // Map c into [0, 2^k): the positive half above, the negative half below.
-  std::uint32_t u = c >= 0 ? static_cast<std::uint32_t>(c) - 1u
-                           : static_cast<std::uint32_t>(c) + ((1u << k_) - 1u);
+  // (c - 1 for c > 0, c + 2^k - 1 for c < 0.)
+  const std::uint32_t u = static_cast<std::uint32_t>(c) - 1u + ((1u << k_) & (0u - (static_cast<std::uint32_t>(c) >> 31)));
   if (k_ <= bits_high_) {
     enc.encode_symbol(corrector(k_), u);
   } else {

@@ -24,21 +24,19 @@ void put_u32(std::vector<std::uint8_t>& out, std::uint32_t v) {
 
 // ---------------------------------------------------------------------------------
 
-// The records are kept until finish(): a chunk whose points all have one scanner
-// channel (a single scanner's) is coded layer by layer
+// The points are kept until finish(), unpacked, with their extra bytes: a chunk whose
+// points all have one scanner channel (a single scanner's) is coded layer by layer
 // (Point14Encoder::encode_single_channel), others point by point.
 struct LayeredChunkEncoder::Impl {
-  std::size_t record_length;
+  std::size_t extra;
   Point14Encoder point;
   Byte14Encoder bytes;
-  std::vector<std::uint8_t> records;
+  std::vector<std::uint8_t> first;  // the first record, stored raw
+  std::vector<Point14> points;
+  std::vector<std::uint8_t> extra_bytes;  // `extra` a point
   bool one_channel = true;
-  explicit Impl(std::size_t extra) : record_length(kPoint14Size + extra), bytes(extra) {}
+  explicit Impl(std::size_t e) : extra(e), bytes(e) {}
 };
-
-namespace {
-unsigned scanner_channel(const std::uint8_t* record) { return (record[15] >> 4) & 3u; }
-}  // namespace
 
 LayeredChunkEncoder::LayeredChunkEncoder(std::size_t extra_bytes) : impl_(std::make_unique<Impl>(extra_bytes)) {}
 LayeredChunkEncoder::~LayeredChunkEncoder() = default;
@@ -46,39 +44,40 @@ LayeredChunkEncoder::~LayeredChunkEncoder() = default;
 void LayeredChunkEncoder::add(const std::uint8_t* record) {
   Impl& m = *impl_;
   if (count_ == 0) {
-    m.records.clear();
+    m.first.assign(record, record + kPoint14Size + m.extra);
+    m.points.clear();
+    m.extra_bytes.clear();
     m.one_channel = true;
-  } else if (scanner_channel(record) != scanner_channel(m.records.data())) {
-    m.one_channel = false;
   }
-  m.records.insert(m.records.end(), record, record + m.record_length);
+  m.points.push_back(Point14::unpack(record));
+  if (m.points.back().scanner_channel != m.points.front().scanner_channel) m.one_channel = false;
+  m.extra_bytes.insert(m.extra_bytes.end(), record + kPoint14Size, record + kPoint14Size + m.extra);
   ++count_;
 }
 
 void LayeredChunkEncoder::finish(std::vector<std::uint8_t>& out) {
   if (count_ == 0) return;
   Impl& m = *impl_;
-  const std::size_t extra = m.record_length - kPoint14Size;
-  const std::uint8_t* const records = m.records.data();
+  const std::size_t extra = m.extra;
+  const std::uint8_t* const bytes = m.extra_bytes.data();
   // The context the items pass on: the first point's channel, then 0 for each point
   // unless its channel changed there (LASzip's, which the format's bytes depend on).
   unsigned first_context = 0;
-  m.point.init(records, first_context);
-  if (extra > 0) m.bytes.init(records + kPoint14Size, first_context);
+  m.point.init(m.points[0], first_context);
+  if (extra > 0) m.bytes.init(bytes, first_context);
   if (m.one_channel) {
-    m.point.encode_single_channel(records, m.record_length, count_);
+    m.point.encode_single_channel(m.points);
     if (extra > 0) {
-      for (std::size_t i = 1; i < count_; ++i) m.bytes.encode(records + i * m.record_length + kPoint14Size, 0);
+      for (std::size_t i = 1; i < count_; ++i) m.bytes.encode(bytes + i * extra, 0);
     }
   } else {
     for (std::size_t i = 1; i < count_; ++i) {
-      const std::uint8_t* record = records + i * m.record_length;
       unsigned context = 0;
-      m.point.encode(record, context);
-      if (extra > 0) m.bytes.encode(record + kPoint14Size, context);
+      m.point.encode(m.points[i], context);
+      if (extra > 0) m.bytes.encode(bytes + i * extra, context);
     }
   }
-  out.insert(out.end(), records, records + m.record_length);
+  out.insert(out.end(), m.first.begin(), m.first.end());
   put_u32(out, count_);
   m.point.done();
   if (extra > 0) m.bytes.done();

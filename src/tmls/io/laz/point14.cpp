@@ -130,12 +130,11 @@ struct Point14Encoder::Context : ContextT<IntegerCompressor> {};
 Point14Encoder::Point14Encoder() = default;
 Point14Encoder::~Point14Encoder() = default;
 
-void Point14Encoder::init(const std::uint8_t* record, unsigned& context) {
+void Point14Encoder::init(const Point14& p, unsigned& context) {
   for (auto& e : enc_) e.reset();
   changed_.fill(false);
   for (auto& d : deferred_) d.clear();
   for (auto& c : contexts_) c.reset();
-  const Point14 p = Point14::unpack(record);
   current_ = p.scanner_channel;
   context = current_;
   contexts_[current_] = std::make_unique<Context>();
@@ -157,8 +156,7 @@ void Point14Encoder::init(const std::uint8_t* record, unsigned& context) {
   enc_[layer].encode_symbol(model, symbol);
 }
 
-void Point14Encoder::encode(const std::uint8_t* record, unsigned& context) {
-  const Point14 p = Point14::unpack(record);
+void Point14Encoder::encode(const Point14& p, unsigned& context) {
   Point14* last = &last_[current_];
   const unsigned lpr = last_point_return(*last);
   const unsigned channel = p.scanner_channel;
@@ -256,17 +254,14 @@ void Point14Encoder::encode(const std::uint8_t* record, unsigned& context) {
   }
 }
 
-void Point14Encoder::encode_single_channel(const std::uint8_t* records, std::size_t stride, std::size_t n) {
+void Point14Encoder::encode_single_channel(std::span<const Point14> points) {
+  const std::size_t n = points.size();
   if (n < 2) return;
   Context& c = *contexts_[current_];
-  points_.resize(n);
   z_context_.resize(n);
-  Point14* const pts = points_.data();
-  pts[0] = last_[current_];
-  for (std::size_t i = 1; i < n; ++i) {
-    pts[i] = Point14::unpack(records + i * stride);
-    pts[i].gps_time_changed = pts[i].gps_time_bits != pts[i - 1].gps_time_bits;
-  }
+  const Point14* const pts = points.data();
+  // The time changed at point i (the first point's time counts as unchanged).
+  auto time_changed_at = [pts](std::size_t i) { return i > 0 && pts[i].gps_time_bits != pts[i - 1].gps_time_bits; };
   // Whether a field changes anywhere in the chunk: a layer whose field never does is
   // left out, and its symbols need not be coded.
   bool class_changes = false, flags_changes = false, intensity_changes = false, angle_changes = false,
@@ -283,7 +278,7 @@ void Point14Encoder::encode_single_channel(const std::uint8_t* records, std::siz
     angle_changes |= p.scan_angle != last.scan_angle;
     user_changes |= p.user_data != last.user_data;
     source_changes |= p.point_source_id != last.point_source_id;
-    time_changes |= p.gps_time_changed;
+    time_changes |= p.gps_time_bits != last.gps_time_bits;
   }
   auto cpr_of = [](const Point14& p) {
     return (p.return_number == 1 ? 2u : 0u) + (p.return_number >= p.number_of_returns ? 1u : 0u);
@@ -292,16 +287,20 @@ void Point14Encoder::encode_single_channel(const std::uint8_t* records, std::siz
   // Layer 0: what changed since the last point, returns, X and Y.
   {
     ArithmeticEncoder& xy = enc_[kXY];
+    bool last_time_changed = false;
     for (std::size_t i = 1; i < n; ++i) {
       const Point14& p = pts[i];
       const Point14& last = pts[i - 1];
       const unsigned last_n = last.number_of_returns, last_r = last.return_number;
       const unsigned rn = p.number_of_returns, r = p.return_number;
-      const bool time_changed = p.gps_time_changed;
+      const bool time_changed = p.gps_time_bits != last.gps_time_bits;
+      // The last point's return type: first (1), last (2), time changed (4).
+      const unsigned lpr = (last_r == 1 ? 1u : 0u) + (last_r >= last_n ? 2u : 0u) + (last_time_changed ? 4u : 0u);
+      last_time_changed = time_changed;
       unsigned changed = (last.point_source_id != p.point_source_id ? 1u << 5 : 0) | (time_changed ? 1u << 4 : 0) |
                          (last.scan_angle != p.scan_angle ? 1u << 3 : 0) | (rn != last_n ? 1u << 2 : 0);
       if (r != last_r) changed |= r == ((last_r + 1) & 15) ? 1 : r == ((last_r + 15) & 15) ? 2 : 3;
-      xy.encode_symbol(c.changed_values[last_point_return(last)], changed);
+      xy.encode_symbol(c.changed_values[lpr], changed);
       if (changed & (1u << 2)) xy.encode_symbol(lazy(c.number_of_returns[last_n], 16, false), rn);
       if ((changed & 3) == 3) {
         if (time_changed) {
@@ -358,7 +357,7 @@ void Point14Encoder::encode_single_channel(const std::uint8_t* records, std::siz
     for (std::size_t i = 1; i < n; ++i) {
       const Point14& p = pts[i];
       const unsigned cpr = cpr_of(p);
-      const unsigned ii = (cpr << 1) | (p.gps_time_changed ? 1u : 0u);
+      const unsigned ii = (cpr << 1) | (time_changed_at(i) ? 1u : 0u);
       c.intensity.compress(e, c.last_intensity[ii], p.intensity, cpr);
       c.last_intensity[ii] = p.intensity;
     }
@@ -370,7 +369,7 @@ void Point14Encoder::encode_single_channel(const std::uint8_t* records, std::siz
     for (std::size_t i = 1; i < n; ++i) {
       const Point14& p = pts[i];
       const Point14& last = pts[i - 1];
-      if (p.scan_angle != last.scan_angle) c.scan_angle.compress(e, last.scan_angle, p.scan_angle, p.gps_time_changed ? 1u : 0u);
+      if (p.scan_angle != last.scan_angle) c.scan_angle.compress(e, last.scan_angle, p.scan_angle, time_changed_at(i) ? 1u : 0u);
     }
   }
   if (user_changes) {
@@ -393,10 +392,11 @@ void Point14Encoder::encode_single_channel(const std::uint8_t* records, std::siz
   if (time_changes) {
     changed_[kTime] = true;
     for (std::size_t i = 1; i < n; ++i) {
-      if (pts[i].gps_time_changed) encode_gps_time(c, pts[i].gps_time_bits);
+      if (time_changed_at(i)) encode_gps_time(c, pts[i].gps_time_bits);
     }
   }
   last_[current_] = pts[n - 1];
+  last_[current_].gps_time_changed = time_changed_at(n - 1);
 }
 
 void Point14Encoder::encode_gps_time(Context& c, std::uint64_t time_bits) {

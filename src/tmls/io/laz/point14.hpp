@@ -48,14 +48,16 @@ class Point14Encoder {
   Point14Encoder();
   ~Point14Encoder();
   // The first point of a chunk is stored raw by the caller; this sets the context.
-  void init(const std::uint8_t* record, unsigned& context);
-  void encode(const std::uint8_t* record, unsigned& context);
-  // The points of a chunk whose records all have the scanner channel of the first,
-  // `n` records `stride` bytes apart, the first given to init() already: each layer in
-  // a pass of its own over the points (its models and coder stay in cache, and a layer
-  // whose field never changes is not coded at all). The same bytes as encode() on each
-  // point; the context stays the first point's channel.
-  void encode_single_channel(const std::uint8_t* records, std::size_t stride, std::size_t n);
+  void init(const std::uint8_t* record, unsigned& context) { init(Point14::unpack(record), context); }
+  void init(const Point14& p, unsigned& context);
+  void encode(const std::uint8_t* record, unsigned& context) { encode(Point14::unpack(record), context); }
+  void encode(const Point14& p, unsigned& context);
+  // The points of a chunk that all have the scanner channel of the first, which was
+  // given to init() already: each layer in a pass of its own over the points (its
+  // models and coder stay in cache, and a layer whose field never changes is not coded
+  // at all). The same bytes as encode() on each point; the context stays the first
+  // point's channel.
+  void encode_single_channel(std::span<const Point14> points);
   // Closes the layers; sizes (0 for a layer whose field never changed) and bytes.
   void done();
   std::array<std::uint32_t, kPoint14Layers> layer_sizes() const;
@@ -72,8 +74,7 @@ class Point14Encoder {
   std::array<std::unique_ptr<Context>, 4> contexts_;
   std::array<Point14, 4> last_{};
   unsigned current_ = 0;
-  // encode_single_channel's points and each point's context for Z (reused buffers).
-  std::vector<Point14> points_;
+  // encode_single_channel: each point's context for Z (a reused buffer).
   std::vector<std::uint8_t> z_context_;
 };
 

@@ -19,9 +19,10 @@ class StreamingMedian5 {
   // the smallest; after dropping the smallest, the smallest goes next again if v was
   // above the median, else the largest.
   void add(std::int32_t v) {
-    const std::int32_t* u = high_ ? v_ : v_ + 1;
+    const std::int32_t* u = v_ + (high_ ? 0 : 1);
     const std::int32_t u0 = u[0], u1 = u[1], u2 = u[2], u3 = u[3];
-    const bool below = high_ ? v < v_[2] : !(v_[2] < v);
+    // high_: v < median; else v <= median (bit operations, no branch).
+    const bool below = (v < v_[2]) | (!high_ & (v == v_[2]));
     v_[0] = std::min(v, u0);
     v_[1] = std::max(u0, std::min(v, u1));
     v_[2] = std::max(u1, std::min(v, u2));
