@@ -1,5 +1,7 @@
 #include <fmt/format.h>
 
+#include <cmath>
+
 #include "commands.hpp"
 #include "tmls/core/error.hpp"
 #include "tmls/pipeline/process.hpp"
@@ -7,6 +9,9 @@
 namespace tmls::cli {
 
 namespace {
+
+// Lowest --trajectory-rate other than 0 (every IMU epoch).
+constexpr double kMinTrajectoryRate_Hz = 10.0;
 
 struct ProcessArgs {
   std::string survey;
@@ -71,9 +76,20 @@ void add_process_command(CLI::App& app, Context& ctx) {
   cmd->add_option("--smoothing-window", args->window, "Smoothing window in IMU samples (0 = from the IMU rate)")
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--trajectory-rate", args->trajectory_rate_hz,
-                  "Rate of trajectory.csv and the dead reckoning, Hz (0 = every IMU epoch); the cloud is "
-                  "georeferenced from it (docs/formats.md#trajectory-csv)")
-      ->check(CLI::NonNegativeNumber)
+                  "Rate of trajectory.csv and the dead reckoning, Hz: 0 = every IMU epoch, else at least "
+                  "10; the cloud is georeferenced from it (docs/formats.md#trajectory-csv)")
+      ->check(CLI::Validator(
+          [](std::string& text) -> std::string {
+            // The cloud's poses are interpolated linearly between the trajectory's rows;
+            // 10 Hz keeps a row every 0.1 to 0.15 m at a trolley's walking speed.
+            double v = 0.0;
+            const bool ok = CLI::detail::lexical_cast(text, v) && std::isfinite(v) &&
+                            (v == 0.0 || v >= kMinTrajectoryRate_Hz);
+            return ok ? std::string()
+                      : text + " is not a rate of 10 Hz or more (0 = every IMU epoch): the cloud is georeferenced "
+                               "from the trajectory's rows";
+          },
+          "0|>=10"))
       ->capture_default_str();
   cmd->add_flag("--no-roll-correction", args->no_roll, "Leave the roll as the INS gives it");
   cmd->add_option("--tile-length", args->tile_m, "Tile length along the chainage, m")->capture_default_str();

@@ -25,4 +25,12 @@ if grep -Fvxq -f "$work/full.rows" "$work/10hz.rows"; then
   echo "--trajectory-rate 10: rows that are not those of the full rate:"; grep -Fvx -f "$work/full.rows" "$work/10hz.rows" | head -3; exit 1
 fi
 [ "$(tail -1 "$work/10hz.rows")" = "$(tail -1 "$work/full.rows")" ] || { echo "the last IMU epoch is missing"; exit 1; }
+# Below 10 Hz the rows are too far apart to georeference the cloud from: refused.
+set +e
+"$tmls" --quiet process "$survey" --out "$work/2hz" --no-cloud --no-html --trajectory-rate 2 2>"$work/2hz.err"
+rc=$?
+set -e
+[ "$rc" -eq 2 ] || { echo "--trajectory-rate 2: exit $rc, expected 2"; exit 1; }
+grep -q "10 Hz or more" "$work/2hz.err" || { echo "--trajectory-rate 2: no clear message:"; cat "$work/2hz.err"; exit 1; }
+[ ! -e "$work/2hz" ] || { echo "--trajectory-rate 2: an output folder was left"; exit 1; }
 echo "trajectory rate ok"
