@@ -5,13 +5,9 @@
 set -euo pipefail
 source_dir=$2
 build_dir=$3
-# fail() and $cache; node and the npm readers checked
+# fail(), $cache, scratch_folder, export_files; node and the npm readers checked
 source "$source_dir/tests/cli/lib/npm_readers.sh"
-tests="$build_dir/bin/tmls_io_tests"
-[ -x "$tests" ] || fail "$tests is not built"
-work=$(mktemp -d "$build_dir/io_copc.XXXXXX")
-trap 'rm -rf "$work"' EXIT
-TMLS_LAS_EXPORT_DIR="$work" "$tests" --gtest_filter=LasIndependentReader.Export >"$work/gtest.log" 2>&1 ||
-  { cat "$work/gtest.log" >&2; fail "the export test failed"; }
+scratch_folder io_copc
+export_files TMLS_LAS_EXPORT_DIR "$work" LasIndependentReader.Export
 [ -f "$work/cloud.las" ] || fail "no cloud.las written"
 node "$source_dir/tests/io/copc_readback.mjs" "$cache" "$work"

@@ -8,14 +8,10 @@ set -euo pipefail
 tmls=$1
 source_dir=$2
 build_dir=$3
-# fail() and $cache; node and the npm readers checked
+# fail(), $cache, scratch_folder, export_files; node and the npm readers checked
 source "$source_dir/tests/cli/lib/npm_readers.sh"
-tests="$build_dir/bin/tmls_io_tests"
-[ -x "$tests" ] || fail "$tests is not built"
-work=$(mktemp -d "$build_dir/io_copc_survey.XXXXXX")
-trap 'rm -rf "$work"' EXIT
-TMLS_COPC_EXPORT_DIR="$work/run" "$tests" --gtest_filter=CopcIndependentReader.ExportTiles >"$work/gtest.log" 2>&1 ||
-  { cat "$work/gtest.log" >&2; fail "the export test failed"; }
+scratch_folder io_copc_survey
+export_files TMLS_COPC_EXPORT_DIR "$work/run" CopcIndependentReader.ExportTiles
 
 "$tmls" --quiet copc "$work/run" || fail "tmls copc failed"
 [ -f "$work/run/cloud.copc.laz" ] || fail "no cloud.copc.laz written"

@@ -9,14 +9,10 @@
 set -euo pipefail
 source_dir=$2
 build_dir=$3
-# fail() and $cache; node and the npm readers checked
+# fail(), $cache, scratch_folder, export_files; node and the npm readers checked
 source "$source_dir/tests/cli/lib/npm_readers.sh"
-tests="$build_dir/bin/tmls_io_tests"
-[ -x "$tests" ] || fail "$tests is not built"
-work=$(mktemp -d "$build_dir/io_lazperf.XXXXXX")
-trap 'rm -rf "$work"' EXIT
-TMLS_LAZ_EXPORT_DIR="$work" "$tests" --gtest_filter='LazIndependentReader.Export*' >"$work/gtest.log" 2>&1 ||
-  { cat "$work/gtest.log" >&2; fail "the export tests failed"; }
+scratch_folder io_lazperf
+export_files TMLS_LAZ_EXPORT_DIR "$work" 'LazIndependentReader.Export*'
 pairs=()
 for name in cloud varied format1 format3 format3-small-chunks; do
   [ -f "$work/$name.laz" ] || fail "no $name.laz written"

@@ -10,10 +10,9 @@ set -euo pipefail
 tmls=$1
 source_dir=$2
 build_dir=$3
-# fail() and $cache; node and the npm readers checked
+# fail(), $cache, scratch_folder, export_files; node and the npm readers checked
 source "$source_dir/tests/cli/lib/npm_readers.sh"
-work=$(mktemp -d "$build_dir/process_laz.XXXXXX")
-trap 'rm -rf "$work"' EXIT
+scratch_folder process_laz
 
 "$tmls" --quiet simulate --scenario paper-260m --length 60 --points-per-profile 1500 --out "$work/sim" >/dev/null 2>"$work/sim.err" ||
   { cat "$work/sim.err" >&2; fail "simulate failed"; }

@@ -127,6 +127,33 @@ void Point14::pack(std::uint8_t* r) const {
 
 struct Point14Encoder::Context : ContextT<IntegerCompressor> {};
 
+namespace {
+
+// Bits 0 and 1 of layer 0's change symbol: the return number went up by one (1), down
+// by one (2) or elsewhere (3), modulo 16.
+unsigned return_number_change(unsigned r, unsigned last_r) {
+  if (r == last_r) return 0;
+  return r == ((last_r + 1) & 15) ? 1 : r == ((last_r + 15) & 15) ? 2 : 3;
+}
+
+// Layer 0's return fields after its change symbol: the number of returns when it
+// changed (bit 2), the return number when it moved other than by one (bits 0 and 1),
+// coded against the last point's when the GPS time is the same.
+template <typename Context>
+void encode_returns(ArithmeticEncoder& xy, Context& c, unsigned changed, unsigned n, unsigned r,
+                    unsigned last_n, unsigned last_r, bool time_changed) {
+  if (changed & (1u << 2)) xy.encode_symbol(lazy(c.number_of_returns[last_n], 16, false), n);
+  if ((changed & 3) != 3) return;
+  if (time_changed) {
+    xy.encode_symbol(lazy(c.return_number[last_r], 16, false), r);
+  } else {
+    const int diff = static_cast<int>(r) - static_cast<int>(last_r);
+    xy.encode_symbol(c.return_number_gps_same, static_cast<std::uint32_t>(diff > 1 ? diff - 2 : diff + 14));
+  }
+}
+
+}  // namespace
+
 Point14Encoder::Point14Encoder() = default;
 Point14Encoder::~Point14Encoder() = default;
 
@@ -172,7 +199,7 @@ void Point14Encoder::encode(const Point14& p, unsigned& context) {
   // Layer 0: what changed since the last point of this channel.
   unsigned changed = (channel_changed ? 1u << 6 : 0) | (source_changed ? 1u << 5 : 0) | (time_changed ? 1u << 4 : 0) |
                      (angle_changed ? 1u << 3 : 0) | (n != last_n ? 1u << 2 : 0);
-  if (r != last_r) changed |= r == ((last_r + 1) & 15) ? 1 : r == ((last_r + 15) & 15) ? 2 : 3;
+  changed |= return_number_change(r, last_r);
   ArithmeticEncoder& xy = enc_[kXY];
   xy.encode_symbol(contexts_[current_]->changed_values[lpr], changed);
 
@@ -190,15 +217,7 @@ void Point14Encoder::encode(const Point14& p, unsigned& context) {
   }
   Context& c = *contexts_[current_];
 
-  if (changed & (1u << 2)) xy.encode_symbol(lazy(c.number_of_returns[last_n], 16, false), n);
-  if ((changed & 3) == 3) {
-    if (time_changed) {
-      xy.encode_symbol(lazy(c.return_number[last_r], 16, false), r);
-    } else {
-      const int diff = static_cast<int>(r) - static_cast<int>(last_r);
-      xy.encode_symbol(c.return_number_gps_same, static_cast<std::uint32_t>(diff > 1 ? diff - 2 : diff + 14));
-    }
-  }
+  encode_returns(xy, c, changed, n, r, last_n, last_r, time_changed);
 
   const unsigned m = kReturnMap6[n][r];
   const unsigned l = return_level(n, r);
@@ -299,17 +318,9 @@ void Point14Encoder::encode_single_channel(std::span<const Point14> points) {
       last_time_changed = time_changed;
       unsigned changed = (last.point_source_id != p.point_source_id ? 1u << 5 : 0) | (time_changed ? 1u << 4 : 0) |
                          (last.scan_angle != p.scan_angle ? 1u << 3 : 0) | (rn != last_n ? 1u << 2 : 0);
-      if (r != last_r) changed |= r == ((last_r + 1) & 15) ? 1 : r == ((last_r + 15) & 15) ? 2 : 3;
+      changed |= return_number_change(r, last_r);
       xy.encode_symbol(c.changed_values[lpr], changed);
-      if (changed & (1u << 2)) xy.encode_symbol(lazy(c.number_of_returns[last_n], 16, false), rn);
-      if ((changed & 3) == 3) {
-        if (time_changed) {
-          xy.encode_symbol(lazy(c.return_number[last_r], 16, false), r);
-        } else {
-          const int diff = static_cast<int>(r) - static_cast<int>(last_r);
-          xy.encode_symbol(c.return_number_gps_same, static_cast<std::uint32_t>(diff > 1 ? diff - 2 : diff + 14));
-        }
-      }
+      encode_returns(xy, c, changed, rn, r, last_n, last_r, time_changed);
       const unsigned idx = (static_cast<unsigned>(kReturnMap6[rn][r]) << 1) | (time_changed ? 1u : 0u);
       const std::uint32_t single = rn == 1 ? 1u : 0u;
       const std::int32_t dx = static_cast<std::int32_t>(static_cast<std::uint32_t>(p.x) - static_cast<std::uint32_t>(last.x));
