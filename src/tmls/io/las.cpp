@@ -131,7 +131,9 @@ LasWriter::LasWriter(const std::filesystem::path& path, LasWriterOptions options
   m.offset_to_points = static_cast<std::uint32_t>(head.size());
   m.file.write(head.data(), head.size());
   if (m.options.laz) m.laz_points = std::make_unique<laz::LazPointWriter>(m.file, laszip);
-  m.buffer.resize((std::size_t{1} << 16) * m.record_length);
+  // 16 K records (~600 KB): written in few calls, and small enough to stay in the
+  // cache from the encoding to the write(2) copy.
+  m.buffer.resize((std::size_t{1} << 14) * m.record_length);
 }
 
 LasWriter::~LasWriter() = default;

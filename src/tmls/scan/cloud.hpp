@@ -40,9 +40,12 @@ struct CloudOptions {
   double min_range_m = 0.0;            // "min_range": closer than this to the scanner (trolley, operator)
   bool drop_outside_trajectory = false;  // "outside_trajectory": time outside the trajectory span
   // Streaming: points per chunk and chunks in flight bound the memory
-  // (about chunk_points x chunks_in_flight x 70 bytes, x2 with unrolled).
-  std::size_t chunk_points = std::size_t{1} << 18;
-  int chunks_in_flight = 4;
+  // (about chunk_points x chunks_in_flight x 70 bytes, x2 with unrolled). A chunk
+  // small enough to stay in the cache between the stages (16 K points, ~1 MB) is
+  // read, placed and written without going out to memory in between
+  // (docs/pointcloud.md "Performance design").
+  std::size_t chunk_points = std::size_t{1} << 14;
+  int chunks_in_flight = 8;
   // Tile writers open at once (~2.5 MB each); a closed tile that is entered again
   // (backing up, out and back) is copied into a new writer (CloudResult::tiles_reopened).
   int max_open_tiles = 8;
