@@ -266,10 +266,8 @@ TEST(LazPoint14, LayerByLayerGivesThePointByPointBytes) {
       unsigned c = 0;
       by_point.encode(&records[i * 38], c);
     }
-    std::vector<Point14> points(n);
-    for (std::size_t i = 0; i < n; ++i) points[i] = Point14::unpack(&records[i * 38]);
-    by_layer.init(points[0], context);
-    by_layer.encode_single_channel(points);
+    by_layer.init(records.data(), context);
+    by_layer.encode_single_channel(records.data(), n, 38);
     by_point.done();
     by_layer.done();
     ASSERT_EQ(by_layer.layer_sizes(), by_point.layer_sizes()) << (awkward ? "awkward" : "regular");

@@ -348,7 +348,7 @@ class Builder {
     if (run.count == 0) return;
     const std::uint64_t n = run.count;
     spill_->read(run, [&](const std::uint8_t* r, std::size_t m) {
-      for (std::size_t i = 0; i < m; ++i) encoder_->add(r + i * record_length_);
+      encoder_->add_records(r, m);
     });
     spill_->release(run);
     finish_chunk(key, n);
@@ -356,7 +356,7 @@ class Builder {
 
   void emit(const VoxelKey& key, const std::uint8_t* records, std::size_t n) {
     if (n == 0) return;
-    for (std::size_t i = 0; i < n; ++i) encoder_->add(records + i * record_length_);
+    encoder_->add_records(records, n);
     finish_chunk(key, n);
   }
 

@@ -13,6 +13,8 @@ class ChunkEncoder {
   virtual ~ChunkEncoder() = default;
   // One record of the VLR's record length.
   virtual void add(const std::uint8_t* record) = 0;
+  // `n` records back to back: the same as add() on each, in one call.
+  virtual void add_records(const std::uint8_t* records, std::size_t n) = 0;
   // Records added since the last finish().
   virtual std::uint32_t count() const = 0;
   // Appends the chunk to `out` and starts the next one (nothing when empty).

@@ -24,60 +24,56 @@ void put_u32(std::vector<std::uint8_t>& out, std::uint32_t v) {
 
 // ---------------------------------------------------------------------------------
 
-// The points are kept until finish(), unpacked, with their extra bytes: a chunk whose
-// points all have one scanner channel (a single scanner's) is coded layer by layer
+// The records are kept as they come until finish(): a chunk whose points all have one
+// scanner channel (a single scanner's) is coded layer by layer from them
 // (Point14Encoder::encode_single_channel), others point by point.
 struct LayeredChunkEncoder::Impl {
   std::size_t extra;
+  std::size_t record_length;
   Point14Encoder point;
   Byte14Encoder bytes;
-  std::vector<std::uint8_t> first;  // the first record, stored raw
-  std::vector<Point14> points;
-  std::vector<std::uint8_t> extra_bytes;  // `extra` a point
-  bool one_channel = true;
-  explicit Impl(std::size_t e) : extra(e), bytes(e) {}
+  std::vector<std::uint8_t> records;  // count_ records, back to back
+  explicit Impl(std::size_t e) : extra(e), record_length(kPoint14Size + e), bytes(e) {}
 };
 
 LayeredChunkEncoder::LayeredChunkEncoder(std::size_t extra_bytes) : impl_(std::make_unique<Impl>(extra_bytes)) {}
 LayeredChunkEncoder::~LayeredChunkEncoder() = default;
 
-void LayeredChunkEncoder::add(const std::uint8_t* record) {
+void LayeredChunkEncoder::add(const std::uint8_t* record) { add_records(record, 1); }
+
+void LayeredChunkEncoder::add_records(const std::uint8_t* records, std::size_t n) {
   Impl& m = *impl_;
-  if (count_ == 0) {
-    m.first.assign(record, record + kPoint14Size + m.extra);
-    m.points.clear();
-    m.extra_bytes.clear();
-    m.one_channel = true;
-  }
-  m.points.push_back(Point14::unpack(record));
-  if (m.points.back().scanner_channel != m.points.front().scanner_channel) m.one_channel = false;
-  m.extra_bytes.insert(m.extra_bytes.end(), record + kPoint14Size, record + kPoint14Size + m.extra);
-  ++count_;
+  if (count_ == 0) m.records.clear();
+  m.records.insert(m.records.end(), records, records + n * m.record_length);
+  count_ += static_cast<std::uint32_t>(n);
 }
 
 void LayeredChunkEncoder::finish(std::vector<std::uint8_t>& out) {
   if (count_ == 0) return;
   Impl& m = *impl_;
-  const std::size_t extra = m.extra;
-  const std::uint8_t* const bytes = m.extra_bytes.data();
+  const std::size_t extra = m.extra, rl = m.record_length;
+  const std::uint8_t* const records = m.records.data();
+  // The scanner channel is bits 4 and 5 of byte 15.
+  bool one_channel = true;
+  for (std::size_t i = 1; i < count_; ++i) one_channel &= ((records[i * rl + 15] ^ records[15]) & 0x30u) == 0;
   // The context the items pass on: the first point's channel, then 0 for each point
   // unless its channel changed there (LASzip's, which the format's bytes depend on).
   unsigned first_context = 0;
-  m.point.init(m.points[0], first_context);
-  if (extra > 0) m.bytes.init(bytes, first_context);
-  if (m.one_channel) {
-    m.point.encode_single_channel(m.points);
+  m.point.init(Point14::unpack(records), first_context);
+  if (extra > 0) m.bytes.init(records + kPoint14Size, first_context);
+  if (one_channel) {
+    m.point.encode_single_channel(records, count_, rl);
     if (extra > 0) {
-      for (std::size_t i = 1; i < count_; ++i) m.bytes.encode(bytes + i * extra, 0);
+      for (std::size_t i = 1; i < count_; ++i) m.bytes.encode(records + i * rl + kPoint14Size, 0);
     }
   } else {
     for (std::size_t i = 1; i < count_; ++i) {
       unsigned context = 0;
-      m.point.encode(m.points[i], context);
-      if (extra > 0) m.bytes.encode(bytes + i * extra, context);
+      m.point.encode(Point14::unpack(records + i * rl), context);
+      if (extra > 0) m.bytes.encode(records + i * rl + kPoint14Size, context);
     }
   }
-  out.insert(out.end(), m.first.begin(), m.first.end());
+  out.insert(out.end(), records, records + rl);
   put_u32(out, count_);
   m.point.done();
   if (extra > 0) m.bytes.done();

@@ -22,6 +22,7 @@ class LayeredChunkEncoder : public ChunkEncoder {
   explicit LayeredChunkEncoder(std::size_t extra_bytes);
   ~LayeredChunkEncoder() override;
   void add(const std::uint8_t* record) override;
+  void add_records(const std::uint8_t* records, std::size_t n) override;
   std::uint32_t count() const override { return count_; }
   // Appends the chunk to `out` and starts the next one (nothing when empty).
   void finish(std::vector<std::uint8_t>& out) override;

@@ -1,6 +1,7 @@
 // LASzip point data writer (laz_point_writer.hpp).
 #include "tmls/io/laz/laz_point_writer.hpp"
 
+#include <algorithm>
 #include <stdexcept>
 
 namespace tmls::laz {
@@ -19,8 +20,12 @@ LazPointWriter::LazPointWriter(AtomicFile& file, const LaszipVlr& vlr)
 }
 
 void LazPointWriter::write(const std::uint8_t* records, std::size_t n) {
-  for (std::size_t i = 0; i < n; ++i, records += record_length_) {
-    encoder_->add(records);
+  while (n > 0) {
+    // Up to the end of the chunk, in one call.
+    const std::size_t m = std::min<std::size_t>(n, chunk_size_ - encoder_->count());
+    encoder_->add_records(records, m);
+    records += m * record_length_;
+    n -= m;
     if (encoder_->count() == chunk_size_) flush_chunk();
   }
 }

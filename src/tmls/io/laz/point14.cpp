@@ -273,61 +273,94 @@ void Point14Encoder::encode(const Point14& p, unsigned& context) {
   }
 }
 
-void Point14Encoder::encode_single_channel(std::span<const Point14> points) {
-  const std::size_t n = points.size();
+namespace {
+
+// A record of point format 6 read in place (R15 table 13, the bytes Point14::unpack
+// reads): the layer passes read only the fields they code.
+class Point14Record {
+ public:
+  explicit Point14Record(const std::uint8_t* r) : r_(r) {}
+  std::int32_t x() const { return load<std::int32_t>(0); }
+  std::int32_t y() const { return load<std::int32_t>(4); }
+  std::int32_t z() const { return load<std::int32_t>(8); }
+  std::uint16_t intensity() const { return load<std::uint16_t>(12); }
+  unsigned return_number() const { return r_[14] & 0x0Fu; }
+  unsigned number_of_returns() const { return static_cast<unsigned>(r_[14] >> 4); }
+  // Classification flags (bits 0 to 3), scan direction (4), edge of flight line (5).
+  unsigned flags() const { return (r_[15] & 0x0Fu) | ((static_cast<unsigned>(r_[15]) >> 2) & 0x30u); }
+  unsigned classification() const { return r_[16]; }
+  unsigned user_data() const { return r_[17]; }
+  std::int16_t scan_angle() const { return load<std::int16_t>(18); }
+  std::uint16_t point_source_id() const { return load<std::uint16_t>(20); }
+  std::uint64_t gps_time_bits() const { return load<std::uint64_t>(22); }
+  // Bytes 12 to 19: intensity (bits 0 to 15), returns (16 to 23), flags and channel
+  // (24 to 31), classification (32 to 39), user data (40 to 47), scan angle (48 to 63).
+  std::uint64_t middle() const { return load<std::uint64_t>(12); }
+  // The return type: first (2), last (1).
+  unsigned cpr() const {
+    return (return_number() == 1 ? 2u : 0u) + (return_number() >= number_of_returns() ? 1u : 0u);
+  }
+
+ private:
+  template <typename T>
+  T load(std::size_t at) const {
+    T v;
+    std::memcpy(&v, r_ + at, sizeof v);
+    return v;
+  }
+  const std::uint8_t* r_;
+};
+
+}  // namespace
+
+void Point14Encoder::encode_single_channel(const std::uint8_t* records, std::size_t n, std::size_t stride) {
   if (n < 2) return;
   Context& c = *contexts_[current_];
   z_context_.resize(n);
-  const Point14* const pts = points.data();
+  auto at = [records, stride](std::size_t i) { return Point14Record(records + i * stride); };
   // The time changed at point i (the first point's time counts as unchanged).
-  auto time_changed_at = [pts](std::size_t i) { return i > 0 && pts[i].gps_time_bits != pts[i - 1].gps_time_bits; };
+  auto time_changed_at = [&](std::size_t i) { return i > 0 && at(i).gps_time_bits() != at(i - 1).gps_time_bits(); };
   // Whether a field changes anywhere in the chunk: a layer whose field never does is
-  // left out, and its symbols need not be coded.
-  bool class_changes = false, flags_changes = false, intensity_changes = false, angle_changes = false,
-       user_changes = false, source_changes = false, time_changes = false;
-  auto flags_of = [](const Point14& p) {
-    return static_cast<unsigned>(p.classification_flags | (p.scan_direction << 4) | (p.edge_of_flight_line << 5));
-  };
+  // left out, and its symbols need not be coded. The bits that differ between
+  // neighbours, gathered over the chunk.
+  std::uint64_t middle_changes = 0, time_changes = 0;
+  unsigned source_changes = 0;
   for (std::size_t i = 1; i < n; ++i) {
-    const Point14& p = pts[i];
-    const Point14& last = pts[i - 1];
-    class_changes |= p.classification != last.classification;
-    flags_changes |= flags_of(p) != flags_of(last);
-    intensity_changes |= p.intensity != last.intensity;
-    angle_changes |= p.scan_angle != last.scan_angle;
-    user_changes |= p.user_data != last.user_data;
-    source_changes |= p.point_source_id != last.point_source_id;
-    time_changes |= p.gps_time_bits != last.gps_time_bits;
+    const Point14Record p = at(i), last = at(i - 1);
+    middle_changes |= p.middle() ^ last.middle();
+    source_changes |= static_cast<unsigned>(p.point_source_id() ^ last.point_source_id());
+    time_changes |= p.gps_time_bits() ^ last.gps_time_bits();
   }
-  auto cpr_of = [](const Point14& p) {
-    return (p.return_number == 1 ? 2u : 0u) + (p.return_number >= p.number_of_returns ? 1u : 0u);
-  };
+  const bool intensity_changes = (middle_changes & 0xFFFFu) != 0;
+  const bool flags_changes = ((middle_changes >> 24) & 0xCFu) != 0;  // not the channel's bits 4 and 5
+  const bool class_changes = ((middle_changes >> 32) & 0xFFu) != 0;
+  const bool user_changes = ((middle_changes >> 40) & 0xFFu) != 0;
+  const bool angle_changes = (middle_changes >> 48) != 0;
 
   // Layer 0: what changed since the last point, returns, X and Y.
   {
     ArithmeticEncoder& xy = enc_[kXY];
     bool last_time_changed = false;
     for (std::size_t i = 1; i < n; ++i) {
-      const Point14& p = pts[i];
-      const Point14& last = pts[i - 1];
-      const unsigned last_n = last.number_of_returns, last_r = last.return_number;
-      const unsigned rn = p.number_of_returns, r = p.return_number;
-      const bool time_changed = p.gps_time_bits != last.gps_time_bits;
+      const Point14Record p = at(i), last = at(i - 1);
+      const unsigned last_n = last.number_of_returns(), last_r = last.return_number();
+      const unsigned rn = p.number_of_returns(), r = p.return_number();
+      const bool time_changed = p.gps_time_bits() != last.gps_time_bits();
       // The last point's return type: first (1), last (2), time changed (4).
       const unsigned lpr = (last_r == 1 ? 1u : 0u) + (last_r >= last_n ? 2u : 0u) + (last_time_changed ? 4u : 0u);
       last_time_changed = time_changed;
-      unsigned changed = (last.point_source_id != p.point_source_id ? 1u << 5 : 0) | (time_changed ? 1u << 4 : 0) |
-                         (last.scan_angle != p.scan_angle ? 1u << 3 : 0) | (rn != last_n ? 1u << 2 : 0);
+      unsigned changed = (last.point_source_id() != p.point_source_id() ? 1u << 5 : 0) | (time_changed ? 1u << 4 : 0) |
+                         (last.scan_angle() != p.scan_angle() ? 1u << 3 : 0) | (rn != last_n ? 1u << 2 : 0);
       changed |= return_number_change(r, last_r);
       xy.encode_symbol(c.changed_values[lpr], changed);
       encode_returns(xy, c, changed, rn, r, last_n, last_r, time_changed);
       const unsigned idx = (static_cast<unsigned>(kReturnMap6[rn][r]) << 1) | (time_changed ? 1u : 0u);
       const std::uint32_t single = rn == 1 ? 1u : 0u;
-      const std::int32_t dx = static_cast<std::int32_t>(static_cast<std::uint32_t>(p.x) - static_cast<std::uint32_t>(last.x));
+      const std::int32_t dx = wrap_sub(p.x(), last.x());
       c.dx.compress(xy, c.median_dx[idx].get(), dx, single);
       c.median_dx[idx].add(dx);
       const std::uint32_t kx = c.dx.k();
-      const std::int32_t dy = static_cast<std::int32_t>(static_cast<std::uint32_t>(p.y) - static_cast<std::uint32_t>(last.y));
+      const std::int32_t dy = wrap_sub(p.y(), last.y());
       c.dy.compress(xy, c.median_dy[idx].get(), dy, single + (kx < 20 ? kx & ~1u : 20u));
       c.median_dy[idx].add(dy);
       const std::uint32_t kxy = (c.dx.k() + c.dy.k()) / 2;
@@ -338,10 +371,10 @@ void Point14Encoder::encode_single_channel(std::span<const Point14> points) {
   {
     ArithmeticEncoder& e = enc_[kZ];
     for (std::size_t i = 1; i < n; ++i) {
-      const Point14& p = pts[i];
-      const unsigned l = return_level(p.number_of_returns, p.return_number);
-      c.z.compress(e, c.last_z[l], p.z, z_context_[i]);
-      c.last_z[l] = p.z;
+      const Point14Record p = at(i);
+      const unsigned l = return_level(p.number_of_returns(), p.return_number());
+      c.z.compress(e, c.last_z[l], p.z(), z_context_[i]);
+      c.last_z[l] = p.z();
     }
   }
   // Layers 2 and 3: classification and flags, each given its last value.
@@ -349,28 +382,25 @@ void Point14Encoder::encode_single_channel(std::span<const Point14> points) {
     changed_[kClass] = true;
     ArithmeticEncoder& e = enc_[kClass];
     for (std::size_t i = 1; i < n; ++i) {
-      const Point14& last = pts[i - 1];
-      const unsigned k = ((last.classification & 0x1Fu) << 1) + (cpr_of(pts[i]) == 3 ? 1u : 0u);
-      e.encode_symbol(lazy(c.classification[k], 256, false), pts[i].classification);
+      const unsigned k = ((at(i - 1).classification() & 0x1Fu) << 1) + (at(i).cpr() == 3 ? 1u : 0u);
+      e.encode_symbol(lazy(c.classification[k], 256, false), at(i).classification());
     }
   }
   if (flags_changes) {
     changed_[kFlags] = true;
     ArithmeticEncoder& e = enc_[kFlags];
-    for (std::size_t i = 1; i < n; ++i) {
-      e.encode_symbol(lazy(c.flags[flags_of(pts[i - 1])], 64, false), flags_of(pts[i]));
-    }
+    for (std::size_t i = 1; i < n; ++i) e.encode_symbol(lazy(c.flags[at(i - 1).flags()], 64, false), at(i).flags());
   }
   // Layer 4: intensity against the last of the same return type.
   if (intensity_changes) {
     changed_[kIntensity] = true;
     ArithmeticEncoder& e = enc_[kIntensity];
     for (std::size_t i = 1; i < n; ++i) {
-      const Point14& p = pts[i];
-      const unsigned cpr = cpr_of(p);
+      const Point14Record p = at(i);
+      const unsigned cpr = p.cpr();
       const unsigned ii = (cpr << 1) | (time_changed_at(i) ? 1u : 0u);
-      c.intensity.compress(e, c.last_intensity[ii], p.intensity, cpr);
-      c.last_intensity[ii] = p.intensity;
+      c.intensity.compress(e, c.last_intensity[ii], p.intensity(), cpr);
+      c.last_intensity[ii] = p.intensity();
     }
   }
   // Layers 5 to 7.
@@ -378,35 +408,35 @@ void Point14Encoder::encode_single_channel(std::span<const Point14> points) {
     changed_[kScanAngle] = true;
     ArithmeticEncoder& e = enc_[kScanAngle];
     for (std::size_t i = 1; i < n; ++i) {
-      const Point14& p = pts[i];
-      const Point14& last = pts[i - 1];
-      if (p.scan_angle != last.scan_angle) c.scan_angle.compress(e, last.scan_angle, p.scan_angle, time_changed_at(i) ? 1u : 0u);
+      const Point14Record p = at(i), last = at(i - 1);
+      if (p.scan_angle() != last.scan_angle()) {
+        c.scan_angle.compress(e, last.scan_angle(), p.scan_angle(), time_changed_at(i) ? 1u : 0u);
+      }
     }
   }
   if (user_changes) {
     changed_[kUserData] = true;
     ArithmeticEncoder& e = enc_[kUserData];
     for (std::size_t i = 1; i < n; ++i) {
-      e.encode_symbol(lazy(c.user_data[pts[i - 1].user_data / 4], 256, false), pts[i].user_data);
+      e.encode_symbol(lazy(c.user_data[at(i - 1).user_data() / 4], 256, false), at(i).user_data());
     }
   }
-  if (source_changes) {
+  if (source_changes != 0) {
     changed_[kSource] = true;
     ArithmeticEncoder& e = enc_[kSource];
     for (std::size_t i = 1; i < n; ++i) {
-      const Point14& p = pts[i];
-      const Point14& last = pts[i - 1];
-      if (p.point_source_id != last.point_source_id) c.source.compress(e, last.point_source_id, p.point_source_id, 0);
+      const Point14Record p = at(i), last = at(i - 1);
+      if (p.point_source_id() != last.point_source_id()) c.source.compress(e, last.point_source_id(), p.point_source_id(), 0);
     }
   }
   // Layer 8.
-  if (time_changes) {
+  if (time_changes != 0) {
     changed_[kTime] = true;
     for (std::size_t i = 1; i < n; ++i) {
-      if (time_changed_at(i)) encode_gps_time(c, pts[i].gps_time_bits);
+      if (time_changed_at(i)) encode_gps_time(c, at(i).gps_time_bits());
     }
   }
-  last_[current_] = pts[n - 1];
+  last_[current_] = Point14::unpack(records + (n - 1) * stride);
   last_[current_].gps_time_changed = time_changed_at(n - 1);
 }
 

@@ -52,12 +52,12 @@ class Point14Encoder {
   void init(const Point14& p, unsigned& context);
   void encode(const std::uint8_t* record, unsigned& context) { encode(Point14::unpack(record), context); }
   void encode(const Point14& p, unsigned& context);
-  // The points of a chunk that all have the scanner channel of the first, which was
-  // given to init() already: each layer in a pass of its own over the points (its
-  // models and coder stay in cache, and a layer whose field never changes is not coded
-  // at all). The same bytes as encode() on each point; the context stays the first
-  // point's channel.
-  void encode_single_channel(std::span<const Point14> points);
+  // The `n` records of a chunk, `stride` bytes apart, that all have the scanner channel
+  // of the first, which was given to init() already: each layer in a pass of its own
+  // over the records, which it reads in place (its models and coder stay in cache, and
+  // a layer whose field never changes is not coded at all). The same bytes as encode()
+  // on each point after the first; the context stays the first point's channel.
+  void encode_single_channel(const std::uint8_t* records, std::size_t n, std::size_t stride);
   // Closes the layers; sizes (0 for a layer whose field never changed) and bytes.
   void done();
   std::array<std::uint32_t, kPoint14Layers> layer_sizes() const;

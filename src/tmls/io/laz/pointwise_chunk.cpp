@@ -176,6 +176,11 @@ void PointWiseChunkEncoder::add(const std::uint8_t* record) {
   ++count_;
 }
 
+void PointWiseChunkEncoder::add_records(const std::uint8_t* records, std::size_t n) {
+  const std::size_t rl = impl_->layout.record_length;
+  for (std::size_t i = 0; i < n; ++i) add(records + i * rl);
+}
+
 void PointWiseChunkEncoder::finish(std::vector<std::uint8_t>& out) {
   if (count_ == 0) return;
   Impl& m = *impl_;

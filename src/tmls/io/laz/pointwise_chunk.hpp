@@ -25,6 +25,7 @@ class PointWiseChunkEncoder : public ChunkEncoder {
   explicit PointWiseChunkEncoder(const LaszipVlr& vlr);
   ~PointWiseChunkEncoder() override;
   void add(const std::uint8_t* record) override;
+  void add_records(const std::uint8_t* records, std::size_t n) override;
   std::uint32_t count() const override { return count_; }
   void finish(std::vector<std::uint8_t>& out) override;
 
