@@ -10,6 +10,7 @@
 
 #include "tmls/io/laz/arithmetic_decoder.hpp"
 #include "tmls/io/laz/arithmetic_encoder.hpp"
+#include "tmls/io/laz/byte14.hpp"
 #include "tmls/io/laz/chunk_table.hpp"
 #include "tmls/io/laz/integer_compressor.hpp"
 #include "tmls/io/laz/laszip_vlr.hpp"
@@ -39,6 +40,35 @@ TEST(LazArithmeticCoder, RepeatedSymbolGivesTheBytesOfEachInTurn) {
     at_once.done();
     const auto a = one_by_one.bytes(), b = at_once.bytes();
     EXPECT_TRUE(std::equal(a.begin(), a.end(), b.begin(), b.end())) << "symbol " << symbol;
+  }
+}
+
+// Runs of zeros of up to six layers stepped together give each layer the bytes of its
+// runs coded alone: runs of unequal lengths (one ends while others go on, some empty),
+// across the models' updates, with another symbol between rounds.
+TEST(LazArithmeticCoder, ZeroRunsTogetherGiveTheBytesOfEachAlone) {
+  constexpr std::size_t kLayers = 6;
+  std::mt19937 rng(11);
+  for (std::size_t layers = 1; layers <= kLayers; ++layers) {
+    std::array<ArithmeticEncoder, kLayers> alone, together;
+    std::vector<SymbolModel> m_alone(kLayers, SymbolModel(256)), m_together(kLayers, SymbolModel(256));
+    for (int round = 0; round < 12; ++round) {
+      std::vector<ArithmeticEncoder::ZeroRun> runs;
+      for (std::size_t k = 0; k < layers; ++k) {
+        const std::uint32_t other = 1 + rng() % 255, run = rng() % 4 == 0 ? 0 : rng() % 5000;
+        alone[k].encode_symbol(m_alone[k], other);
+        together[k].encode_symbol(m_together[k], other);
+        alone[k].encode_repeated(m_alone[k], 0, run);
+        if (run > 0) runs.push_back({&together[k], &m_together[k], run});
+      }
+      ArithmeticEncoder::encode_zero_runs(runs.data(), runs.size());
+    }
+    for (std::size_t k = 0; k < layers; ++k) {
+      alone[k].done();
+      together[k].done();
+      const auto a = alone[k].bytes(), b = together[k].bytes();
+      EXPECT_TRUE(std::equal(a.begin(), a.end(), b.begin(), b.end())) << layers << " layers, layer " << k;
+    }
   }
 }
 
@@ -274,6 +304,37 @@ TEST(LazPoint14, LayerByLayerGivesThePointByPointBytes) {
     for (std::size_t k = 0; k < kPoint14Layers; ++k) {
       const auto a = by_layer.layer(k), b = by_point.layer(k);
       EXPECT_TRUE(std::equal(a.begin(), a.end(), b.begin(), b.end())) << "layer " << k << (awkward ? " (awkward)" : "");
+    }
+  }
+}
+
+// The extra bytes of a one-channel chunk given at once give the bytes of giving them
+// point by point: runs of equal bytes, changes of one byte or several, and a first
+// point of channel 2 (its models give way to those of context 0).
+TEST(LazByte14, PointsAtOnceGiveThePointByPointBytes) {
+  for (const std::size_t count : {std::size_t{8}, std::size_t{3}}) {
+    const std::size_t n = 6000, stride = 40;
+    std::vector<std::uint8_t> bytes(n * stride);
+    std::mt19937 rng(static_cast<unsigned>(count));
+    double chainage = 1234.5;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (i % 700 == 0) chainage += 0.005;
+      std::memcpy(&bytes[i * stride], &chainage, count);
+      if (rng() % 300 == 0) bytes[i * stride + rng() % count] ^= static_cast<std::uint8_t>(1 + rng() % 255);
+    }
+    for (const unsigned first_context : {0u, 2u}) {
+      Byte14Encoder by_point(count), at_once(count);
+      by_point.init(bytes.data(), first_context);
+      at_once.init(bytes.data(), first_context);
+      for (std::size_t i = 1; i < n; ++i) by_point.encode(&bytes[i * stride], 0);
+      at_once.encode_points(&bytes[stride], n - 1, stride);
+      by_point.done();
+      at_once.done();
+      for (std::size_t k = 0; k < count; ++k) {
+        ASSERT_EQ(by_point.layer_size(k), at_once.layer_size(k)) << count << " bytes, layer " << k;
+        const auto a = by_point.layer(k), b = at_once.layer(k);
+        EXPECT_TRUE(std::equal(a.begin(), a.end(), b.begin(), b.end())) << count << " bytes, layer " << k;
+      }
     }
   }
 }

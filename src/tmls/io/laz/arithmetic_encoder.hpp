@@ -73,6 +73,18 @@ class ArithmeticEncoder {
     }
   }
 
+  // Runs of symbol 0, each with its own model and encoder (all different):
+  // encode_repeated(*model, 0, n) into each `encoder`, the same bytes. The runs are
+  // stepped together, up to four at a time: a symbol's length depends on the last
+  // one's through a shift and a multiply, so one run alone keeps the processor
+  // waiting on that chain, and independent runs fill the wait.
+  struct ZeroRun {
+    ArithmeticEncoder* encoder;
+    SymbolModel* model;
+    std::uint32_t n;
+  };
+  static void encode_zero_runs(ZeroRun* runs, std::size_t count);
+
   // Raw bits without a model: `bits` in [1, 32], value < 2^bits.
   void write_bits(std::uint32_t bits, std::uint32_t value) {
     if (bits > 19) {

@@ -58,28 +58,69 @@ void Byte14Encoder::count_same() {
   same_ = 0;
 }
 
-// Byte k's zero differences: coded if its layer is, else kept with the deferred ones.
+// Byte k's zero differences: queued for coding if its layer is, else kept with the
+// deferred ones.
 void Byte14Encoder::flush_zeros(std::size_t k) {
   const std::uint32_t n = zeros_[k];
   if (n == 0) return;
   zeros_[k] = 0;
   SymbolModel& model = models_[last_context_][k];
   if (changed_[k] != 0) {
-    enc_[k].encode_repeated(model, 0, n);
+    runs_.push_back({&enc_[k], &model, n});
   } else {
     deferred_[k].add(model, 0, n);
   }
 }
 
+// The queued runs, each layer's in its own encoder, stepped together.
+void Byte14Encoder::code_runs() {
+  if (runs_.empty()) return;
+  ArithmeticEncoder::encode_zero_runs(runs_.data(), runs_.size());
+  runs_.clear();
+}
+
+namespace {
+
+bool same_bytes(const std::uint8_t* a, const std::uint8_t* b, std::size_t n) {
+  if (n == 8) {  // a double, as the chainage
+    std::uint64_t u, v;
+    std::memcpy(&u, a, 8);
+    std::memcpy(&v, b, 8);
+    return u == v;
+  }
+  return std::memcmp(a, b, n) == 0;
+}
+
+}  // namespace
+
 void Byte14Encoder::encode(const std::uint8_t* bytes, unsigned context) {
-  if (context == last_context_ && std::memcmp(bytes, last_[context].data(), count_) == 0) {
+  if (context == last_context_ && same_bytes(bytes, last_[context].data(), count_)) {
     ++same_;
     return;
   }
+  encode_changed(bytes, context);
+}
+
+void Byte14Encoder::encode_points(const std::uint8_t* bytes, std::size_t n, std::size_t stride) {
+  if (n == 0) return;
+  encode(bytes, 0);
+  // The context is now 0, and the last bytes are the last point's.
+  for (std::size_t i = 1; i < n; ++i) {
+    const std::uint8_t* const b = bytes + i * stride;
+    if (same_bytes(b, b - stride, count_)) {
+      ++same_;
+    } else {
+      encode_changed(b, 0);
+    }
+  }
+}
+
+void Byte14Encoder::encode_changed(const std::uint8_t* bytes, unsigned context) {
   count_same();
   if (context != last_context_) {
     // The zeros so far belong to the models of the context used last.
     for (std::size_t k = 0; k < count_; ++k) flush_zeros(k);
+    code_runs();
   }
   const unsigned from = select_context(context, 3, false, count_, last_context_, models_, last_);
   // Locals, not the members: a store through a byte pointer could alias them.
@@ -88,13 +129,18 @@ void Byte14Encoder::encode(const std::uint8_t* bytes, unsigned context) {
   ArithmeticEncoder* const enc = enc_.data();
   std::uint8_t* const changed = changed_.data();
   std::uint32_t* const zeros = zeros_.data();
+  // Each changed byte's zeros before it, coded together; then its difference.
+  for (std::size_t k = 0, n = count_; k < n; ++k) {
+    if (bytes[k] == last[k]) {
+      ++zeros[k];
+    } else {
+      flush_zeros(k);
+    }
+  }
+  code_runs();
   for (std::size_t k = 0, n = count_; k < n; ++k) {
     const auto diff = static_cast<std::uint8_t>(bytes[k] - last[k]);
-    if (diff == 0) {
-      ++zeros[k];
-      continue;
-    }
-    flush_zeros(k);
+    if (diff == 0) continue;
     if (changed[k] == 0) {
       changed[k] = 1;
       deferred_[k].flush(enc[k]);
@@ -108,8 +154,9 @@ void Byte14Encoder::done() {
   count_same();
   for (std::size_t k = 0; k < count_; ++k) {
     if (changed_[k] != 0) flush_zeros(k);
-    enc_[k].done();
   }
+  code_runs();
+  for (auto& e : enc_) e.done();
 }
 std::uint32_t Byte14Encoder::layer_size(std::size_t k) const {
   return changed_[k] ? static_cast<std::uint32_t>(enc_[k].bytes().size()) : 0;

@@ -23,6 +23,10 @@ class Byte14Encoder {
   explicit Byte14Encoder(std::size_t count);
   void init(const std::uint8_t* bytes, unsigned context);
   void encode(const std::uint8_t* bytes, unsigned context);
+  // The bytes of `n` points, `stride` bytes apart, each with context 0 (as the layered
+  // chunk passes them for a chunk of one scanner channel): the same as encode() on
+  // each; a point whose bytes equal the last point's costs one compare.
+  void encode_points(const std::uint8_t* bytes, std::size_t n, std::size_t stride);
   void done();
   std::uint32_t layer_size(std::size_t k) const;
   std::span<const std::uint8_t> layer(std::size_t k) const;
@@ -40,8 +44,13 @@ class Byte14Encoder {
   // whose bytes all equal the last ones, then zeros_[k] more of byte k.
   std::uint32_t same_ = 0;
   std::vector<std::uint32_t> zeros_;
+  // Zero runs of the layers, queued by flush_zeros() and coded together (in their
+  // own encoders) by code_runs().
+  std::vector<ArithmeticEncoder::ZeroRun> runs_;
   void count_same();
   void flush_zeros(std::size_t k);
+  void code_runs();
+  void encode_changed(const std::uint8_t* bytes, unsigned context);
 };
 
 class Byte14Decoder {

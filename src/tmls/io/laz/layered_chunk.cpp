@@ -63,9 +63,7 @@ void LayeredChunkEncoder::finish(std::vector<std::uint8_t>& out) {
   if (extra > 0) m.bytes.init(records + kPoint14Size, first_context);
   if (one_channel) {
     m.point.encode_single_channel(records, count_, rl);
-    if (extra > 0) {
-      for (std::size_t i = 1; i < count_; ++i) m.bytes.encode(records + i * rl + kPoint14Size, 0);
-    }
+    if (extra > 0) m.bytes.encode_points(records + rl + kPoint14Size, count_ - 1, rl);
   } else {
     for (std::size_t i = 1; i < count_; ++i) {
       unsigned context = 0;
