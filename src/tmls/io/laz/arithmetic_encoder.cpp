@@ -20,56 +20,72 @@ void ArithmeticEncoder::done() {
   for (int k = another_byte ? 3 : 2; k > 0; --k) buffer_[size_++] = 0;
 }
 
+// W runs (2 to 4) stepped together. The lanes' lengths and bounds are scalars (not
+// arrays) so that they stay in registers; a lane whose run has ended steps a length
+// that stays put (2^15 (l >> 15) with the low 15 bits of l clear), so that every step
+// is the same for all lanes.
+template <std::size_t W>
+void ArithmeticEncoder::encode_zero_lanes(ZeroRun* r) {
+  constexpr std::uint32_t kIdleLength = 0xFFFF8000u, kIdleUpper = 1u << SymbolModel::kLengthShift;
+  std::uint32_t left[4] = {0, 0, 0, 0};
+  for (std::size_t j = 0; j < W; ++j) left[j] = r[j].n;
+  auto start = [&](std::size_t j) { return j < W && left[j] > 0 ? r[j].encoder->length_ : kIdleLength; };
+  std::uint32_t l0 = start(0), l1 = start(1), l2 = start(2), l3 = start(3);
+  // A lane's renormalisation goes through its encoder (rare: the length drops below
+  // 2^24 every few hundred zeros).
+  auto renormalized = [r](std::size_t j, std::uint32_t l) {
+    ArithmeticEncoder& e = *r[j].encoder;
+    e.length_ = l;
+    e.renormalize();
+    return e.length_;
+  };
+  for (;;) {
+    // Steps within which no model changes its distribution and no run ends.
+    std::uint32_t steps = 0xFFFFFFFFu;
+    for (std::size_t j = 0; j < W; ++j) {
+      if (left[j] == 0) continue;
+      const std::uint32_t until = r[j].model->symbols_until_update();
+      const std::uint32_t s = left[j] < until ? left[j] : until;
+      steps = s < steps ? s : steps;
+    }
+    if (steps == 0xFFFFFFFFu) break;
+    auto upper = [&](std::size_t j) { return j < W && left[j] > 0 ? r[j].model->distribution()[1] : kIdleUpper; };
+    const std::uint32_t u0 = upper(0), u1 = upper(1), u2 = upper(2), u3 = upper(3);
+    for (std::uint32_t i = 0; i < steps; ++i) {
+      l0 = u0 * (l0 >> SymbolModel::kLengthShift);
+      if (l0 < kMinLength) [[unlikely]] l0 = renormalized(0, l0);
+      l1 = u1 * (l1 >> SymbolModel::kLengthShift);
+      if (l1 < kMinLength) [[unlikely]] l1 = renormalized(1, l1);
+      if constexpr (W > 2) {
+        l2 = u2 * (l2 >> SymbolModel::kLengthShift);
+        if (l2 < kMinLength) [[unlikely]] l2 = renormalized(2, l2);
+      }
+      if constexpr (W > 3) {
+        l3 = u3 * (l3 >> SymbolModel::kLengthShift);
+        if (l3 < kMinLength) [[unlikely]] l3 = renormalized(3, l3);
+      }
+    }
+    std::uint32_t* const lengths[4] = {&l0, &l1, &l2, &l3};
+    for (std::size_t j = 0; j < W; ++j) {
+      if (left[j] == 0) continue;
+      r[j].model->count(0, steps);
+      left[j] -= steps;
+      if (left[j] == 0) {
+        r[j].encoder->length_ = *lengths[j];
+        *lengths[j] = kIdleLength;
+      }
+    }
+  }
+}
+
 void ArithmeticEncoder::encode_zero_runs(ZeroRun* runs, std::size_t count) {
-  constexpr std::size_t kLanes = 4;
-  for (std::size_t first = 0; first < count; first += kLanes) {
+  for (std::size_t first = 0; first < count; first += 4) {
     ZeroRun* const r = runs + first;
-    const std::size_t w = count - first < kLanes ? count - first : kLanes;
-    if (w == 1) {
-      r[0].encoder->encode_repeated(*r[0].model, 0, r[0].n);
-      continue;
-    }
-    // Per lane: the length, the upper bound of symbol 0 (d[1]) and the symbols left.
-    // A lane with nothing left steps a length that stays put (2^15 (l >> 15) with the
-    // low 15 bits of l clear), so that every step is the same for all lanes.
-    constexpr std::uint32_t kIdleLength = 0xFFFF8000u, kIdleUpper = 1u << SymbolModel::kLengthShift;
-    std::uint32_t length[kLanes], upper[kLanes], left[kLanes];
-    for (std::size_t j = 0; j < kLanes; ++j) {
-      left[j] = j < w ? r[j].n : 0;
-      length[j] = left[j] > 0 ? r[j].encoder->length_ : kIdleLength;
-    }
-    for (;;) {
-      // Steps within which no model changes its distribution and no run ends.
-      std::uint32_t steps = 0xFFFFFFFFu;
-      for (std::size_t j = 0; j < w; ++j) {
-        if (left[j] == 0) continue;
-        const std::uint32_t until = r[j].model->symbols_until_update();
-        const std::uint32_t s = left[j] < until ? left[j] : until;
-        steps = s < steps ? s : steps;
-      }
-      if (steps == 0xFFFFFFFFu) break;
-      for (std::size_t j = 0; j < kLanes; ++j) upper[j] = left[j] > 0 ? r[j].model->distribution()[1] : kIdleUpper;
-      for (std::uint32_t i = 0; i < steps; ++i) {
-#pragma GCC unroll 4
-        for (std::size_t j = 0; j < kLanes; ++j) {
-          length[j] = upper[j] * (length[j] >> SymbolModel::kLengthShift);
-          if (length[j] < kMinLength) [[unlikely]] {
-            ArithmeticEncoder& e = *r[j].encoder;
-            e.length_ = length[j];
-            e.renormalize();
-            length[j] = e.length_;
-          }
-        }
-      }
-      for (std::size_t j = 0; j < w; ++j) {
-        if (left[j] == 0) continue;
-        r[j].model->count(0, steps);
-        left[j] -= steps;
-        if (left[j] == 0) {
-          r[j].encoder->length_ = length[j];
-          length[j] = kIdleLength;
-        }
-      }
+    switch (count - first) {
+      case 1: r[0].encoder->encode_repeated(*r[0].model, 0, r[0].n); break;
+      case 2: encode_zero_lanes<2>(r); break;
+      case 3: encode_zero_lanes<3>(r); break;
+      default: encode_zero_lanes<4>(r); break;
     }
   }
 }

@@ -117,6 +117,8 @@ class ArithmeticEncoder {
   }
 
  private:
+  template <std::size_t W>
+  static void encode_zero_lanes(ZeroRun* runs);
   void add_to_base(std::uint32_t x) {
     const std::uint32_t before = base_;
     base_ += x;
