@@ -46,6 +46,15 @@ Model& lazy(std::optional<Model>& m, std::uint32_t symbols, bool decoder) {
   return *m;
 }
 
+// A time difference as a multiple of the last one (not 0), in single precision and
+// rounded half away from zero as the format's code does; beyond +-10^6 only the sign
+// matters to the coder.
+std::int32_t time_multiple(std::int32_t diff, std::int32_t last_diff) {
+  float multi_f = static_cast<float>(diff) / static_cast<float>(last_diff);
+  multi_f = multi_f > 1e6f ? 1e6f : multi_f < -1e6f ? -1e6f : multi_f;
+  return static_cast<std::int32_t>(multi_f >= 0.0f ? multi_f + 0.5f : multi_f - 0.5f);
+}
+
 struct TimeSequences {
   unsigned last = 0, next = 0;
   std::array<std::int64_t, 4> times{};
@@ -140,8 +149,8 @@ unsigned return_number_change(unsigned r, unsigned last_r) {
 // changed (bit 2), the return number when it moved other than by one (bits 0 and 1),
 // coded against the last point's when the GPS time is the same.
 template <typename Context>
-void encode_returns(ArithmeticEncoder& xy, Context& c, unsigned changed, unsigned n, unsigned r,
-                    unsigned last_n, unsigned last_r, bool time_changed) {
+[[gnu::noinline]] void encode_returns_changed(ArithmeticEncoder& xy, Context& c, unsigned changed, unsigned n, unsigned r,
+                                             unsigned last_n, unsigned last_r, bool time_changed) {
   if (changed & (1u << 2)) xy.encode_symbol(lazy(c.number_of_returns[last_n], 16, false), n);
   if ((changed & 3) != 3) return;
   if (time_changed) {
@@ -150,6 +159,15 @@ void encode_returns(ArithmeticEncoder& xy, Context& c, unsigned changed, unsigne
     const int diff = static_cast<int>(r) - static_cast<int>(last_r);
     xy.encode_symbol(c.return_number_gps_same, static_cast<std::uint32_t>(diff > 1 ? diff - 2 : diff + 14));
   }
+}
+
+// Nothing to code unless the number of returns changed or the return number moved
+// other than by one: the common case is a test, not a call.
+template <typename Context>
+[[gnu::always_inline]] inline void encode_returns(ArithmeticEncoder& xy, Context& c, unsigned changed, unsigned n, unsigned r,
+                                                  unsigned last_n, unsigned last_r, bool time_changed) {
+  if ((changed & (1u << 2)) == 0 && (changed & 3u) != 3u) return;
+  encode_returns_changed(xy, c, changed, n, r, last_n, last_r, time_changed);
 }
 
 }  // namespace
@@ -432,8 +450,26 @@ void Point14Encoder::encode_single_channel(const std::uint8_t* records, std::siz
   // Layer 8.
   if (time_changes != 0) {
     changed_[kTime] = true;
+    ArithmeticEncoder& e = enc_[kTime];
+    TimeSequences& s = c.seq;
     for (std::size_t i = 1; i < n; ++i) {
-      if (time_changed_at(i)) encode_gps_time(c, at(i).gps_time_bits());
+      const std::uint64_t t = at(i).gps_time_bits();
+      if (t == at(i - 1).gps_time_bits()) continue;
+      // A scanner's usual step, inline: the difference is that of the sequence's last
+      // step, give or take (multiple 1); encode_gps_time() does the same and the rest.
+      const std::int64_t diff64 = wrap_sub64(static_cast<std::int64_t>(t), s.times[s.last]);
+      const std::int32_t last_diff = s.diffs[s.last];
+      if (last_diff != 0 && fits_i32(diff64)) {
+        const auto diff = static_cast<std::int32_t>(diff64);
+        if (time_multiple(diff, last_diff) == 1) {
+          e.encode_symbol(c.time_multi, 1);
+          c.time.compress(e, last_diff, diff, 1);
+          s.extreme[s.last] = 0;
+          s.times[s.last] = static_cast<std::int64_t>(t);
+          continue;
+        }
+      }
+      encode_gps_time(c, t);
     }
   }
   last_[current_] = Point14::unpack(records + (n - 1) * stride);
@@ -479,10 +515,7 @@ void Point14Encoder::encode_gps_time(Context& c, std::uint64_t time_bits) {
     }
   } else if (fits_i32(diff64)) {
     const std::int32_t last_diff = s.diffs[s.last];
-    float multi_f = static_cast<float>(diff) / static_cast<float>(last_diff);
-    // Quantise to the nearest integer; beyond +-2^20 only the sign matters below.
-    multi_f = multi_f > 1e6f ? 1e6f : multi_f < -1e6f ? -1e6f : multi_f;
-    const std::int32_t multi = static_cast<std::int32_t>(multi_f >= 0.0f ? multi_f + 0.5f : multi_f - 0.5f);
+    const std::int32_t multi = time_multiple(diff, last_diff);
     auto extreme = [&]() {
       if (++s.extreme[s.last] > 3) {
         s.diffs[s.last] = diff;
