@@ -110,6 +110,42 @@ TEST(Georeference, StreamingKernelMatchesReferenceEquation) {
   EXPECT_EQ(outside, expected_outside);
 }
 
+TEST(Georeference, BlockKernelGivesTheBitsOfThePoseExpression) {
+  // transform() works element by element; to_nav() and pose_at() keep the Mat3/Vec3
+  // expression of eq. 33. The same operations in the same order: the same doubles,
+  // in n and in the level frame, backing up (a cursor moved back) included.
+  const Trajectory t = wiggly_trajectory();
+  const Calibration c = test_calibration();
+  const Georeferencer geo(t, c, 500.0, -1);
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> angle(-kPi, kPi), range(0.5, 9.0), time(99.99, 110.02);
+  std::vector<LasPoint> pts(4000);
+  for (std::size_t k = 0; k < pts.size(); ++k) {
+    const double a = angle(rng), r = range(rng);
+    pts[k].gps_time = k < 3000 ? 99.99 + 0.0034 * static_cast<double>(k) : time(rng);  // in order, then anywhere
+    pts[k].x = 0.002 * static_cast<double>(k % 5) - 0.004;
+    pts[k].y = -r * std::sin(a);
+    pts[k].z = -r * std::cos(a);
+  }
+  const std::vector<LasPoint> scanner = pts;
+  std::vector<Vec3> unrolled(pts.size());
+  Georeferencer::Cursor block_cursor, point_cursor;
+  geo.transform(pts, block_cursor, unrolled);
+  int differing = 0;
+  for (std::size_t k = 0; k < pts.size(); ++k) {
+    const Vec3 p_s(scanner[k].x, scanner[k].y, scanner[k].z);
+    double chainage = 0.0;
+    const Vec3 p_n = geo.to_nav(scanner[k].gps_time, p_s, point_cursor, &chainage);
+    const ScannerPose pose = geo.pose_at(scanner[k].gps_time);
+    const Vec3 p_level = pose.origin_level + pose.R_level_scanner * p_s;
+    const Vec3 u(pose.chainage_m + geo.chainage_direction() * p_level.x(), p_level.y(), p_level.z());
+    const bool same = pts[k].x == p_n.x() && pts[k].y == p_n.y() && pts[k].z == p_n.z() &&
+                      pts[k].chainage_m == chainage && unrolled[k] == u;
+    differing += same ? 0 : 1;
+  }
+  EXPECT_EQ(differing, 0);
+}
+
 TEST(Georeference, UnrolledFrameKeepsTheCrossSectionLevel) {
   // Rolled trolley (cant), a point straight above the track centre in the level frame
   // must come out at y = 0, z = height, x = chainage.

@@ -87,6 +87,20 @@ inline double locate(const Trajectory& tr, double t, Georeferencer::Cursor& c,
   return std::clamp((t - c.t0) * c.inv_dt, 0.0, 1.0);
 }
 
+// out = (o_a + w (o_b - o_a)) + (R_a + w (R_b - R_a)) (x, y, z): the operations of the
+// Mat3/Vec3 expression in to_nav(), in Eigen's order, so the same doubles
+// (georeference_test pins it): each element of R on its own; rows 0 and 1 of the
+// product as Eigen's packets sum them, (r0 x + r1 y) + r2 z; row 2, outside the packet,
+// as its unrolled sum, r0 x + (r1 y + r2 z).
+inline void interpolated_map(const Mat3& R_a, const Mat3& R_b, const Vec3& o_a, const Vec3& o_b, double w, double x,
+                             double y, double z, double out[3]) {
+  auto element = [&](int i, int k) { return R_a(i, k) + w * (R_b(i, k) - R_a(i, k)); };
+  for (int i = 0; i < 2; ++i) {
+    out[i] = (o_a[i] + w * (o_b[i] - o_a[i])) + ((element(i, 0) * x + element(i, 1) * y) + element(i, 2) * z);
+  }
+  out[2] = (o_a[2] + w * (o_b[2] - o_a[2])) + (element(2, 0) * x + (element(2, 1) * y + element(2, 2) * z));
+}
+
 }  // namespace
 
 ScannerPose Georeferencer::pose_at(double t_scanner, Cursor& cursor) const {
@@ -129,19 +143,21 @@ std::size_t Georeferencer::transform(std::span<LasPoint> points, Cursor& cursor,
     const double w = locate(trajectory_, t, cursor, pose_of);
     const ScannerPose& a = cursor.p0;
     const ScannerPose& b = cursor.p1;
-    const Vec3 p_scanner(pt.x, pt.y, pt.z);
-    // SPEC 1 / Han 2022 eq. 33: p_n = o_n(t) + R_nav_scanner(t) p_s.
-    const Mat3 R = a.R_nav_scanner + w * (b.R_nav_scanner - a.R_nav_scanner);
-    const Vec3 p_nav = a.origin_nav + w * (b.origin_nav - a.origin_nav) + R * p_scanner;
+    // SPEC 1 / Han 2022 eq. 33: p_n = o_n(t) + R_nav_scanner(t) p_s, element by element
+    // in registers (interpolated_map) rather than through a 3x3 temporary, whose
+    // stores and overlapping reload stalled the loop (store forwarding).
+    double p_nav[3];
+    interpolated_map(a.R_nav_scanner, b.R_nav_scanner, a.origin_nav, b.origin_nav, w, pt.x, pt.y, pt.z, p_nav);
     const double chainage = a.chainage_m + w * (b.chainage_m - a.chainage_m);
     if (want_unrolled) {
-      const Mat3 R_level = a.R_level_scanner + w * (b.R_level_scanner - a.R_level_scanner);
-      const Vec3 p_level = a.origin_level + w * (b.origin_level - a.origin_level) + R_level * p_scanner;
-      unrolled[j] = Vec3(chainage + direction_ * p_level.x(), p_level.y(), p_level.z());
+      double p_level[3];
+      interpolated_map(a.R_level_scanner, b.R_level_scanner, a.origin_level, b.origin_level, w, pt.x, pt.y, pt.z,
+                       p_level);
+      unrolled[j] = Vec3(chainage + direction_ * p_level[0], p_level[1], p_level[2]);
     }
-    pt.x = p_nav.x();
-    pt.y = p_nav.y();
-    pt.z = p_nav.z();
+    pt.x = p_nav[0];
+    pt.y = p_nav[1];
+    pt.z = p_nav[2];
     pt.gps_time = t;  // SPEC 3: GPS time in survey time
     pt.chainage_m = chainage;
   }
