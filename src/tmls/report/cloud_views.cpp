@@ -21,7 +21,10 @@ namespace {
 
 constexpr float kEmpty = std::numeric_limits<float>::quiet_NaN();
 
-// Sums and counts on a grid, turned into a mean raster at the end.
+// Sums and counts on a grid, turned into a mean raster at the end. They are held
+// column by column (cell (i, j) at i * height + j): the points of one profile share a
+// chainage column and sweep its angles, so they stay within a few kB instead of
+// touching a new row (and page) at every point; the raster itself is row by row.
 struct Accumulator {
   Raster r;
   std::vector<double> sum;
@@ -46,7 +49,7 @@ struct Accumulator {
     const double fj = (y - r.y0) * inv_dy;
     // Also false for NaN; truncation is floor for the non-negative values left.
     if (!(fi >= 0 && fi < r.width && fj >= 0 && fj < r.height)) return;
-    const std::size_t k = static_cast<std::size_t>(fj) * r.width + static_cast<std::size_t>(fi);
+    const std::size_t k = static_cast<std::size_t>(fi) * r.height + static_cast<std::size_t>(fj);
     sum[k] += v;
     ++count[k];
   }
@@ -54,8 +57,12 @@ struct Accumulator {
   // along x in its row (profiles sparser than the cells leave regular gaps).
   Raster finish(int fill) {
     r.value.assign(sum.size(), kEmpty);
-    for (std::size_t k = 0; k < sum.size(); ++k) {
-      if (count[k]) r.value[k] = static_cast<float>(sum[k] / count[k]);
+    const auto width = static_cast<std::size_t>(r.width), height = static_cast<std::size_t>(r.height);
+    for (std::size_t i = 0; i < width; ++i) {
+      for (std::size_t j = 0; j < height; ++j) {
+        const std::size_t k = i * height + j;
+        if (count[k]) r.value[j * width + i] = static_cast<float>(sum[k] / count[k]);
+      }
     }
     if (fill <= 0) return r;
     const std::vector<float> src = r.value;
