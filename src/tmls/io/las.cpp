@@ -251,7 +251,7 @@ namespace {
 // mean the same angle: 0 at nadir, positive to the right of the direction of travel.
 template <bool Modern, bool HasTime, bool HasChainage>
 void decode_points(const std::uint8_t* r, std::size_t rl, std::ptrdiff_t chainage_at, const LasHeaderInfo& info,
-                   std::vector<LasPoint>& out) {
+                   std::span<LasPoint> out) {
   const double sx = info.scale.x(), sy = info.scale.y(), sz = info.scale.z();
   const double ox = info.offset.x(), oy = info.offset.y(), oz = info.offset.z();
   constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
@@ -483,29 +483,38 @@ std::size_t LasReader::read(std::vector<LasPoint>& out, std::size_t max_points) 
   out.resize(n);
   if (n == 0) return 0;
   const std::size_t rl = info.point_record_length;
-  if (m.buffer.size() < n * rl) m.buffer.resize(n * rl);
-  const std::size_t got = m.laz_points ? (m.laz_points->read(m.buffer.data(), n), n * rl)
-                                       : std::fread(m.buffer.data(), 1, n * rl, m.fp);
-  if (got != n * rl) {
-    m.fail(fmt::format("truncated point data: point {} of {} cannot be read (the file changed while read?)",
-                       m.read_count + got / rl + 1, info.point_count));
-  }
   const bool modern = info.point_format >= 6;
   const unsigned f = info.point_format;
   const bool has_time = f == 1 || f >= 3;
   const bool chainage = m.chainage_at >= 0;
-  const std::uint8_t* r = m.buffer.data();
   const std::ptrdiff_t at = m.chainage_at;
-  // One loop per layout, so that the per-point work has no format branches.
-  if (modern) {
-    if (chainage) decode_points<true, true, true>(r, rl, at, info, out);
-    else decode_points<true, true, false>(r, rl, 0, info, out);
-  } else if (has_time) {
-    if (chainage) decode_points<false, true, true>(r, rl, at, info, out);
-    else decode_points<false, true, false>(r, rl, 0, info, out);
-  } else {
-    if (chainage) decode_points<false, false, true>(r, rl, at, info, out);
-    else decode_points<false, false, false>(r, rl, 0, info, out);
+  // The records are read and decoded a block at a time: the block's bytes are still in
+  // the cache when decoded, and a large read does not touch (and fault in) a raw buffer
+  // of its whole size.
+  constexpr std::size_t kBlock = std::size_t{1} << 14;
+  if (m.buffer.size() < std::min(n, kBlock) * rl) m.buffer.resize(std::min(n, kBlock) * rl);
+  for (std::size_t done = 0; done < n;) {
+    const std::size_t k = std::min(kBlock, n - done);
+    const std::size_t got = m.laz_points ? (m.laz_points->read(m.buffer.data(), k), k * rl)
+                                         : std::fread(m.buffer.data(), 1, k * rl, m.fp);
+    if (got != k * rl) {
+      m.fail(fmt::format("truncated point data: point {} of {} cannot be read (the file changed while read?)",
+                         m.read_count + done + got / rl + 1, info.point_count));
+    }
+    const std::uint8_t* r = m.buffer.data();
+    const std::span<LasPoint> block(out.data() + done, k);
+    // One loop per layout, so that the per-point work has no format branches.
+    if (modern) {
+      if (chainage) decode_points<true, true, true>(r, rl, at, info, block);
+      else decode_points<true, true, false>(r, rl, 0, info, block);
+    } else if (has_time) {
+      if (chainage) decode_points<false, true, true>(r, rl, at, info, block);
+      else decode_points<false, true, false>(r, rl, 0, info, block);
+    } else {
+      if (chainage) decode_points<false, false, true>(r, rl, at, info, block);
+      else decode_points<false, false, false>(r, rl, 0, info, block);
+    }
+    done += k;
   }
   m.read_count += n;
   return n;
