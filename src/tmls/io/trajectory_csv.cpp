@@ -5,8 +5,11 @@
 
 #include <algorithm>
 #include <iterator>
+#include <memory>
+#include <mutex>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "tmls/core/angles.hpp"
 #include "tmls/core/error.hpp"
@@ -85,33 +88,55 @@ void write_trajectory_csv(const std::filesystem::path& path, const Trajectory& t
   constexpr std::size_t kRowsPerBlock = 8192;
   const std::size_t blocks = (rows + kRowsPerBlock - 1) / kRowsPerBlock;
   std::size_t next_block = 0;
+  // A block's text buffer, reused: a fresh 1.2 MB string per block would be zeroed and
+  // faulted in each time.
+  struct BlockText {
+    std::size_t block = 0;
+    std::string text;
+    std::size_t used = 0;
+  };
+  std::vector<std::unique_ptr<BlockText>> texts;
+  std::vector<BlockText*> free_texts;
+  std::mutex texts_mutex;
   tbb::parallel_pipeline(
       kMaxBlocksInFlight,
-      tbb::make_filter<void, std::size_t>(tbb::filter_mode::serial_in_order,
-                                          [&](tbb::flow_control& fc) -> std::size_t {
-                                            if (next_block == blocks) {
-                                              fc.stop();
-                                              return 0;
-                                            }
-                                            return next_block++;
-                                          }) &
-          tbb::make_filter<std::size_t, std::string>(tbb::filter_mode::parallel,
-                                                     [&](std::size_t b) {
-                                                       // Rows written in place; room for a longest
-                                                       // row is kept ahead of each.
-                                                       std::string text(kRowsPerBlock * 144 + kMaxRowChars, '\0');
-                                                       std::size_t used = 0;
-                                                       const std::size_t end = std::min(rows, (b + 1) * kRowsPerBlock);
-                                                       for (std::size_t r = b * kRowsPerBlock; r < end; ++r) {
-                                                         if (text.size() - used < kMaxRowChars) text.resize(2 * text.size());
-                                                         used = static_cast<std::size_t>(
-                                                             format_row(text.data() + used, epoch_of_row(r)) - text.data());
-                                                       }
-                                                       text.resize(used);
-                                                       return text;
-                                                     }) &
-          tbb::make_filter<std::string, void>(tbb::filter_mode::serial_in_order,
-                                              [&](const std::string& text) { file.write(text.data(), text.size()); }));
+      tbb::make_filter<void, BlockText*>(tbb::filter_mode::serial_in_order,
+                                         [&](tbb::flow_control& fc) -> BlockText* {
+                                           if (next_block == blocks) {
+                                             fc.stop();
+                                             return nullptr;
+                                           }
+                                           std::lock_guard lock(texts_mutex);
+                                           if (free_texts.empty()) {
+                                             texts.push_back(std::make_unique<BlockText>());
+                                             texts.back()->text.resize(kRowsPerBlock * 144 + kMaxRowChars);
+                                             free_texts.push_back(texts.back().get());
+                                           }
+                                           BlockText* t = free_texts.back();
+                                           free_texts.pop_back();
+                                           t->block = next_block++;
+                                           return t;
+                                         }) &
+          tbb::make_filter<BlockText*, BlockText*>(tbb::filter_mode::parallel,
+                                                   [&](BlockText* t) {
+                                                     // Rows written in place; room for a longest
+                                                     // row is kept ahead of each.
+                                                     std::string& text = t->text;
+                                                     std::size_t used = 0;
+                                                     const std::size_t end = std::min(rows, (t->block + 1) * kRowsPerBlock);
+                                                     for (std::size_t r = t->block * kRowsPerBlock; r < end; ++r) {
+                                                       if (text.size() - used < kMaxRowChars) text.resize(2 * text.size());
+                                                       used = static_cast<std::size_t>(
+                                                           format_row(text.data() + used, epoch_of_row(r)) - text.data());
+                                                     }
+                                                     t->used = used;
+                                                     return t;
+                                                   }) &
+          tbb::make_filter<BlockText*, void>(tbb::filter_mode::serial_in_order, [&](BlockText* t) {
+            file.write(t->text.data(), t->used);
+            std::lock_guard lock(texts_mutex);
+            free_texts.push_back(t);
+          }));
   file.commit();
 }
 
