@@ -60,6 +60,8 @@ namespace {
 // Makes `c` hold the interval around survey time t; returns the weight of p1.
 inline double locate(const Trajectory& tr, double t, Georeferencer::Cursor& c,
                      const auto& epoch_pose) {
+  // Still inside the interval: find_interval would return it from this hint.
+  if (t >= c.t0 && t < c.t1) return std::clamp((t - c.t0) * c.inv_dt, 0.0, 1.0);
   const std::size_t n = tr.size();
   if (n == 1) {
     if (c.interval != 0) {
@@ -81,6 +83,7 @@ inline double locate(const Trajectory& tr, double t, Georeferencer::Cursor& c,
     c.p1 = epoch_pose(i + 1);
     c.interval = i;
     c.t0 = tr.time_s[i];
+    c.t1 = tr.time_s[i + 1];
     c.inv_dt = 1.0 / (tr.time_s[i + 1] - tr.time_s[i]);
   }
   // Clamped: outside the span the end epoch, as interpolate_pose.

@@ -45,7 +45,7 @@ class Georeferencer {
   struct Cursor {
     std::size_t interval = static_cast<std::size_t>(-1);
     ScannerPose p0, p1;
-    double t0 = 0.0, inv_dt = 0.0;
+    double t0 = 0.0, t1 = 0.0, inv_dt = 0.0;  // the interval [t0, t1)
   };
 
   // Pose of the scanner at scanner time `t_scanner` (offset applied here). Outside
