@@ -8,6 +8,7 @@
 // first time it is used: a fresh model is what the format starts every chunk with,
 // and most contexts and values of k never occur in a chunk.
 #include <bit>
+#include <cassert>
 #include <cstdint>
 #include <optional>
 #include <vector>
@@ -52,7 +53,18 @@ class IntegerCompressor : public IntegerCoderModels {
   IntegerCompressor(std::uint32_t bits, std::uint32_t contexts = 1)
       : IntegerCoderModels(bits, contexts, false) {}
   // Inline: it runs several times a point, and the call's cost is a fair part of it.
-  void compress(ArithmeticEncoder& enc, std::int32_t pred, std::int32_t real, std::uint32_t context = 0);
+  [[gnu::always_inline]] void compress(ArithmeticEncoder& enc, std::int32_t pred, std::int32_t real, std::uint32_t context = 0) {
+    compress_as<false>(enc, pred, real, context);
+  }
+  // The same for a compressor of 32 bits, whose corrector never needs wrapping into
+  // the range (the hot coordinates and times skip the test).
+  [[gnu::always_inline]] void compress32(ArithmeticEncoder& enc, std::int32_t pred, std::int32_t real, std::uint32_t context = 0) {
+    compress_as<true>(enc, pred, real, context);
+  }
+
+ private:
+  template <bool k32>
+  [[gnu::always_inline]] inline void compress_as(ArithmeticEncoder& enc, std::int32_t pred, std::int32_t real, std::uint32_t context);
 };
 
 class IntegerDecompressor : public IntegerCoderModels {
@@ -64,11 +76,17 @@ class IntegerDecompressor : public IntegerCoderModels {
 
 // Arithmetic on correctors is done in uint32_t where it may wrap, as the format
 // defines it modulo 2^32.
-[[gnu::always_inline]] inline void IntegerCompressor::compress(ArithmeticEncoder& enc, std::int32_t pred, std::int32_t real,
-                                 std::uint32_t context) {
+template <bool k32>
+[[gnu::always_inline]] inline void IntegerCompressor::compress_as(ArithmeticEncoder& enc, std::int32_t pred, std::int32_t real,
+                                                            std::uint32_t context) {
   std::int32_t c = static_cast<std::int32_t>(static_cast<std::uint32_t>(real) - static_cast<std::uint32_t>(pred));
-  if (c < corr_min_) c = static_cast<std::int32_t>(static_cast<std::uint32_t>(c) + corr_range_);
-  else if (c > corr_max_) c = static_cast<std::int32_t>(static_cast<std::uint32_t>(c) - corr_range_);
+  if constexpr (k32) {
+    assert(corr_range_ == 0);
+  } else if (c < corr_min_) {
+    c = static_cast<std::int32_t>(static_cast<std::uint32_t>(c) + corr_range_);
+  } else if (c > corr_max_) {
+    c = static_cast<std::int32_t>(static_cast<std::uint32_t>(c) - corr_range_);
+  }
 
   // k: bits needed for c in (-2^k, 2^k]: |c| for c <= 0, c - 1 for c > 0.
   // No branches on c's sign or size: both are coin tosses for a noisy coordinate.

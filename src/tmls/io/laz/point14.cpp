@@ -375,11 +375,11 @@ void Point14Encoder::encode_single_channel(const std::uint8_t* records, std::siz
       const unsigned idx = (static_cast<unsigned>(kReturnMap6[rn][r]) << 1) | (time_changed ? 1u : 0u);
       const std::uint32_t single = rn == 1 ? 1u : 0u;
       const std::int32_t dx = wrap_sub(p.x(), last.x());
-      c.dx.compress(xy, c.median_dx[idx].get(), dx, single);
+      c.dx.compress32(xy, c.median_dx[idx].get(), dx, single);
       c.median_dx[idx].add(dx);
       const std::uint32_t kx = c.dx.k();
       const std::int32_t dy = wrap_sub(p.y(), last.y());
-      c.dy.compress(xy, c.median_dy[idx].get(), dy, single + (kx < 20 ? kx & ~1u : 20u));
+      c.dy.compress32(xy, c.median_dy[idx].get(), dy, single + (kx < 20 ? kx & ~1u : 20u));
       c.median_dy[idx].add(dy);
       const std::uint32_t kxy = (c.dx.k() + c.dy.k()) / 2;
       z_context_[i] = static_cast<std::uint8_t>(single + (kxy < 18 ? kxy & ~1u : 18u));
@@ -391,7 +391,7 @@ void Point14Encoder::encode_single_channel(const std::uint8_t* records, std::siz
     for (std::size_t i = 1; i < n; ++i) {
       const Point14Record p = at(i);
       const unsigned l = return_level(p.number_of_returns(), p.return_number());
-      c.z.compress(e, c.last_z[l], p.z(), z_context_[i]);
+      c.z.compress32(e, c.last_z[l], p.z(), z_context_[i]);
       c.last_z[l] = p.z();
     }
   }
@@ -463,7 +463,7 @@ void Point14Encoder::encode_single_channel(const std::uint8_t* records, std::siz
         const auto diff = static_cast<std::int32_t>(diff64);
         if (time_multiple(diff, last_diff) == 1) {
           e.encode_symbol(c.time_multi, 1);
-          c.time.compress(e, last_diff, diff, 1);
+          c.time.compress32(e, last_diff, diff, 1);
           s.extreme[s.last] = 0;
           s.times[s.last] = static_cast<std::int64_t>(t);
           continue;
