@@ -44,6 +44,19 @@ class ArithmeticEncoder {
     m.count(s);
   }
 
+  // encode_symbol() for a symbol known not to be the model's last (s < symbols() - 1):
+  // its interval's upper end is always d[s + 1] l.
+  [[gnu::always_inline]] void encode_symbol_not_last(SymbolModel& m, std::uint32_t s) {
+    const std::uint32_t l = length_ >> SymbolModel::kLengthShift;
+    const std::uint32_t* d = m.distribution();
+    const std::uint32_t x = d[s] * l;
+    const std::uint32_t upper = d[s + 1] * l;
+    add_to_base(x);
+    length_ = upper - x;
+    if (length_ < kMinLength) renormalize();
+    m.count(s);
+  }
+
   // `n` times encode_symbol(m, s). The distribution stays the same between two
   // updates of the model, so the interval's bounds come from the same two entries
   // for each symbol of such a stretch; for symbol 0 (the lower bound is 0) only the

@@ -92,7 +92,13 @@ template <bool k32>
   // No branches on c's sign or size: both are coin tosses for a noisy coordinate.
   std::uint32_t c1 = c <= 0 ? 0u - static_cast<std::uint32_t>(c) : static_cast<std::uint32_t>(c) - 1u;
   k_ = static_cast<std::uint32_t>(std::bit_width(c1));
-  enc.encode_symbol(k_model(context), k_);
+  if constexpr (k32) {
+    // k = 32, the model's last symbol, only for c = corr_min.
+    if (k_ < 32) [[likely]] enc.encode_symbol_not_last(k_model(context), k_);
+    else enc.encode_symbol(k_model(context), k_);
+  } else {
+    enc.encode_symbol(k_model(context), k_);
+  }
   if (k_ == 0) {
     enc.encode_bit(corrector_0_, static_cast<std::uint32_t>(c));
     return;

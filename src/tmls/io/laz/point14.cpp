@@ -370,7 +370,8 @@ void Point14Encoder::encode_single_channel(const std::uint8_t* records, std::siz
       unsigned changed = (last.point_source_id() != p.point_source_id() ? 1u << 5 : 0) | (time_changed ? 1u << 4 : 0) |
                          (last.scan_angle() != p.scan_angle() ? 1u << 3 : 0) | (rn != last_n ? 1u << 2 : 0);
       changed |= return_number_change(r, last_r);
-      xy.encode_symbol(c.changed_values[lpr], changed);
+      // One channel: bit 6 is clear, so `changed` < 64 is not the last of 128 symbols.
+      xy.encode_symbol_not_last(c.changed_values[lpr], changed);
       encode_returns(xy, c, changed, rn, r, last_n, last_r, time_changed);
       const unsigned idx = (static_cast<unsigned>(kReturnMap6[rn][r]) << 1) | (time_changed ? 1u : 0u);
       const std::uint32_t single = rn == 1 ? 1u : 0u;
@@ -462,7 +463,7 @@ void Point14Encoder::encode_single_channel(const std::uint8_t* records, std::siz
       if (last_diff != 0 && fits_i32(diff64)) {
         const auto diff = static_cast<std::int32_t>(diff64);
         if (time_multiple(diff, last_diff) == 1) {
-          e.encode_symbol(c.time_multi, 1);
+          e.encode_symbol_not_last(c.time_multi, 1);
           c.time.compress32(e, last_diff, diff, 1);
           s.extreme[s.last] = 0;
           s.times[s.last] = static_cast<std::int64_t>(t);
