@@ -148,11 +148,19 @@ TEST(AccuracySlow, RealisticTrolleyPaper260mDefaultBeatsPaperWithHonestSigmas) {
     const EstimatedQuantity& crab = def.statistics.crab_per_curvature_m;
     ASSERT_TRUE(crab.estimated) << seed;
     EXPECT_NEAR(crab.value, 0.13, 3.0 * crab.sigma) << seed;
+    // The inclinometer's pitch zero (docs/estimator.md 16): the declared one is the
+    // true one plus the calibration's residual; the estimate finds the true one.
+    sim::ScenarioConfig truth = sim::make_scenario("paper-260m", seed);
+    sim::apply_scenario_file(truth, trolley);
+    const EstimatedQuantity& zero = def.statistics.inclinometer_zero_pitch_rad;
+    ASSERT_TRUE(zero.estimated) << seed;
+    EXPECT_NEAR(zero.value, truth.calibration.inclinometer_zero_pitch_rad, 3.0 * zero.sigma) << seed;
+    EXPECT_LT(zero.sigma, 0.8 * s.config.sensors.inclinometer_zero_sigma_rad) << seed;
   }
   std::printf("realistic mean of %d seeds: lateral %.2f (paper %.2f) vertical %.2f (paper %.2f) mm, rms z %.2f %.2f\n",
               seeds, lat_def * 1e3, lat_paper * 1e3, vert_def * 1e3, vert_paper * 1e3, zl, zv);
   EXPECT_LE(lat_def, 0.002);
-  EXPECT_LE(vert_def, 0.002);
+  EXPECT_LE(vert_def, 0.0012);  // the inclinometer in motion holds the pitch wander (0.88 mm measured)
   EXPECT_LE(lat_def, lat_paper * 2.0 / 3.0);
   EXPECT_LE(vert_def, vert_paper * 2.0 / 3.0);
   EXPECT_GE(zl, 0.8);

@@ -105,7 +105,8 @@ TEST(ErrorModel, TransitionMatchesNumericalDifferentiationOfTheDeadReckoning) {
     const MatE F = transition_matrix(block.sums());
     // Steps large enough that rounding over 4000 epochs stays below 1e-9 relative;
     // central differences cancel the second-order terms.
-    const VecE steps = (VecE() << 1e-3, 1e-3, 1e-3, 1e-4, 1e-4, 1e-6, 1e-4, 1e-4, 1e-6, 1e-3, 1e-2, 1e-4, 1e-4, 1e-4).finished();
+    const VecE steps =
+        (VecE() << 1e-3, 1e-3, 1e-3, 1e-4, 1e-4, 1e-6, 1e-4, 1e-4, 1e-6, 1e-3, 1e-2, 1e-4, 1e-4, 1e-4, 1e-4).finished();
     for (int c = 0; c < kErrorStates; ++c) {
       VecE xp = VecE::Zero(), xm = VecE::Zero();
       xp(c) = steps(c);
@@ -115,7 +116,8 @@ TEST(ErrorModel, TransitionMatchesNumericalDifferentiationOfTheDeadReckoning) {
         EXPECT_NEAR(F(r, c), col(r), 1e-7 * (1.0 + std::abs(col(r)))) << "F(" << r << "," << c << ")";
     }
     // propagate_mean is F x without forming F.
-    const VecE x = (VecE() << 0.01, -0.02, 0.005, 3e-4, 1e-3, 5e-8, 2e-5, -3e-4, 2e-8, 0.05, 0.13, 1e-4, -1e-4, 7e-5).finished();
+    const VecE x =
+        (VecE() << 0.01, -0.02, 0.005, 3e-4, 1e-3, 5e-8, 2e-5, -3e-4, 2e-8, 0.05, 0.13, 1e-4, -1e-4, 7e-5, 4e-5).finished();
     EXPECT_LT((propagate_mean(block.sums(), x) - F * x).norm(), 1e-15);
   }
 }

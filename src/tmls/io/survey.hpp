@@ -67,6 +67,10 @@ struct SensorAccuracy {
   double level_alignment_rad = deg_to_rad(0.02);
   double odometer_scale = 0.00045;                                     // relative
   double inclinometer_static_rad = deg_to_rad(0.01);
+  // The declared inclinometer zero's pitch (its calibration, 1 sigma) and the sensing
+  // element's time constant: the inclinometer in motion (docs/estimator.md section 16).
+  double inclinometer_zero_sigma_rad = deg_to_rad(0.002);              // from inclinometer_zero_sigma_deg
+  double inclinometer_time_constant_s = 0.3;
   double odometer_slip_m_per_sqrt_m = 0.01 / 31.622776601683793;       // from odometer_slip_m_per_sqrt_km
   // The smallest wheel slip (a spin or skid within a fraction of a second) found in the
   // odometer itself, named and removed (docs/estimator.md section 15); 0: not searched.

@@ -350,6 +350,10 @@ SurveyConfig read_survey_config(const fs::path& folder_or_toml, Feedback& feedba
     v = rad_to_deg(a.inclinometer_static_rad);
     s.number_in("inclinometer_static_deg", v, 0.0, 90.0);
     a.inclinometer_static_rad = deg_to_rad(v);
+    v = rad_to_deg(a.inclinometer_zero_sigma_rad);
+    s.number_in("inclinometer_zero_sigma_deg", v, 0.0, 10.0);
+    a.inclinometer_zero_sigma_rad = deg_to_rad(v);
+    s.number_in("inclinometer_time_constant_s", a.inclinometer_time_constant_s, 0.0, 10.0);
     s.number_in("control_point_m", a.control_point_m, 0.0, 10.0);
     v = a.odometer_slip_m_per_sqrt_m * std::sqrt(1000.0);
     s.number_in("odometer_slip_m_per_sqrt_km", v, 0.0, 1.0);
@@ -481,6 +485,8 @@ void write_survey_config(const SurveyConfig& config, const fs::path& toml_path) 
   out += fmt::format("level_alignment_deg = {}\n", num(rad_to_deg(a.level_alignment_rad)));
   out += fmt::format("odometer_scale = {}\n", num(a.odometer_scale));
   out += fmt::format("inclinometer_static_deg = {}\n", num(rad_to_deg(a.inclinometer_static_rad)));
+  out += fmt::format("inclinometer_zero_sigma_deg = {}\n", num(rad_to_deg(a.inclinometer_zero_sigma_rad)));
+  out += fmt::format("inclinometer_time_constant_s = {}\n", num(a.inclinometer_time_constant_s));
   out += fmt::format("control_point_m = {}\n", num(a.control_point_m));
   out += fmt::format("odometer_slip_m_per_sqrt_km = {}\n", num(a.odometer_slip_m_per_sqrt_m * std::sqrt(1000.0)));
   out += fmt::format("odometer_slip_min_m = {}\n", num(a.odometer_slip_min_m));

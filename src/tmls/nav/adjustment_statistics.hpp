@@ -92,6 +92,7 @@ struct AdjustmentStatistics {
   EstimatedQuantity odometer_time_offset_s;      // [calibration] odometer_time_offset_s
   EstimatedQuantity scanner_time_offset_s;       // [calibration] scanner_time_offset_s
   EstimatedQuantity crab_per_curvature_m;        // the trolley's crab per curvature (declared 0: none)
+  EstimatedQuantity inclinometer_zero_pitch_rad; // [calibration] inclinometer_zero_deg pitch
   std::vector<DetectedStep> steps;
   std::vector<Finding> findings;
   bool good() const {

@@ -60,6 +60,7 @@ enum class ErrorState : int {
   heading_wander,  // rad, Gauss-Markov part of the heading error (in time)
   pitch_wander,    // rad, Gauss-Markov part of the pitch error (in time)
   crab_wander,     // rad, Gauss-Markov part of the crab (in distance)
+  inclinometer_zero,  // rad, declared - true pitch zero of the inclinometer (a constant, docs/estimator.md 16)
   count
 };
 constexpr int kErrorStates = static_cast<int>(ErrorState::count);

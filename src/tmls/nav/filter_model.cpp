@@ -29,7 +29,7 @@ MatX FilterModel::select(const MatE& M) const {
 }
 
 std::vector<FilterModel> make_models(Method method, const SurveyConfig& config, const SolverOptions& options,
-                                     TurnStates turns) {
+                                     TurnStates turns, bool inclinometer_zero) {
   using E = ErrorState;
   const SensorAccuracy& s = config.sensors;
   auto positive = [](double v, double fallback) { return v > 0.0 ? v : fallback; };
@@ -48,6 +48,7 @@ std::vector<FilterModel> make_models(Method method, const SurveyConfig& config, 
       {E::heading_wander, s.attitude_wander_rad},
       {E::pitch_wander, s.attitude_wander_rad},
       {E::crab_wander, s.crab_wander_rad},
+      {E::inclinometer_zero, s.inclinometer_zero_sigma_rad},
   };
   auto model = [&](std::string name, std::vector<E> states, bool lever, bool pitch) {
     FilterModel m;
@@ -74,6 +75,7 @@ std::vector<FilterModel> make_models(Method method, const SurveyConfig& config, 
       joint.push_back(E::pitch_wander);
     }
     if (s.crab_wander_rad > 0.0) joint.push_back(E::crab_wander);
+    if (inclinometer_zero && s.inclinometer_zero_sigma_rad > 0.0) joint.push_back(E::inclinometer_zero);
     models.push_back(model("joint", joint, true, true));
   }
   return models;
@@ -96,7 +98,8 @@ NoiseDensities noise_densities(const SurveyConfig& config, const SolverOptions& 
 
 void site_rows(const FilterModel& m, const Site& s, const Vec3& anchor, double heading_lin, double pitch_lin,
                MatX& H, VecX& z, MatX& R) {
-  if (s.kind == SiteKind::StaticPitch) {
+  if (s.is_pitch()) {
+    // IMU pitch - inclinometer pitch = pitch error + zero error (eq. 16.5).
     if (!m.static_pitch || !m.has_state(ErrorState::pitch)) {
       H.resize(0, m.size());
       z.resize(0);
@@ -106,6 +109,7 @@ void site_rows(const FilterModel& m, const Site& s, const Vec3& anchor, double h
     H = MatX::Zero(1, m.size());
     H(0, m.col(ErrorState::pitch)) = 1.0;
     if (m.has_state(ErrorState::pitch_wander)) H(0, m.col(ErrorState::pitch_wander)) = 1.0;
+    if (m.has_state(ErrorState::inclinometer_zero)) H(0, m.col(ErrorState::inclinometer_zero)) = 1.0;
     z = VecX::Constant(1, s.pitch_observed);
     R = MatX::Constant(1, 1, s.pitch_sigma * s.pitch_sigma);
     return;

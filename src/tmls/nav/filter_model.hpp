@@ -29,7 +29,7 @@ struct FilterModel {
   std::string name;
   std::vector<ErrorState> states;
   bool lever_arm_terms = false;   // observation H includes d(C l)/d(heading, pitch)
-  bool static_pitch = false;      // inclinometer pitch observations
+  bool static_pitch = false;      // inclinometer pitch observations, at rest and in motion
   Eigen::VectorXd prior_sigma;    // also the scaling D of the filter's internal state
 
   int size() const { return static_cast<int>(states.size()); }
@@ -47,9 +47,11 @@ struct TurnStates {
   bool crab = false;         // the crab per curvature
 };
 
-// Han 2022 eq. 24 (paper: horizontal and vertical) or the joint default filter.
+// Han 2022 eq. 24 (paper: horizontal and vertical) or the joint default filter;
+// inclinometer_zero: the joint filter carries the inclinometer zero's error (there is
+// an inclinometer and its zero has a sigma, docs/estimator.md section 16).
 std::vector<FilterModel> make_models(Method method, const SurveyConfig& config, const SolverOptions& options,
-                                     TurnStates turns = {});
+                                     TurnStates turns = {}, bool inclinometer_zero = false);
 
 // Continuous noise densities from survey.toml [sensors] (docs/estimator.md section 3).
 NoiseDensities noise_densities(const SurveyConfig& config, const SolverOptions& options);

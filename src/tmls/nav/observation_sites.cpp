@@ -16,12 +16,14 @@ std::string Site::label() const {
     case SiteKind::Control: return id;
     case SiteKind::Fix: return fmt::format("fix at t = {:.3f} s", time_s);
     case SiteKind::StaticPitch: return fmt::format("static pitch at t = {:.1f} s", time_s);
+    case SiteKind::MovingPitch: return fmt::format("pitch in motion at t = {:.1f} s", time_s);
   }
   return id;
 }
 
-ObservationSites collect_sites(const SurveyConfig& config, const SurveyData& data,
+ObservationSites collect_sites(const SurveyConfig& config, const SurveyData& data, const OdometerSeries& odometer,
                                const std::vector<TargetObservation>& observations, double target_pick_sigma_m,
+                               const InclinometerMotionOptions& motion,
                                const std::function<void(const std::string&)>& warn) {
   ObservationSites out;
   const ImuSeries& imu = data.imu;
@@ -89,6 +91,18 @@ ObservationSites collect_sites(const SurveyConfig& config, const SurveyData& dat
                                                                  : kFallbackInclinometerStaticRad;
     out.sites.push_back(s);
   }
+  if (data.inclinometer)
+    out.moving = find_moving_tilts(odometer, config.calibration.odometer_time_offset_s, *data.inclinometer,
+                                   config.calibration.inclinometer_zero_pitch_rad,
+                                   config.sensors.inclinometer_time_constant_s, t_first, t_last, motion);
+  for (std::size_t k = 0; k < out.moving.size(); ++k) {
+    Site s;
+    s.kind = SiteKind::MovingPitch;
+    s.source = k;
+    s.time_s = 0.5 * (out.moving[k].window.begin_s + out.moving[k].window.end_s);
+    s.pitch_sigma = out.moving[k].incl_sigma_rad;
+    out.sites.push_back(s);
+  }
   std::stable_sort(out.sites.begin(), out.sites.end(),
                    [](const Site& a, const Site& b) { return a.time_s < b.time_s; });
   const std::size_t n = imu.size();
@@ -122,6 +136,14 @@ void fill_sites(std::vector<Site>& sites, std::size_t& next, const DeadReckoning
 void finish_sites(ObservationSites& s, const PiecewiseLinear& roll_fix) {
   for (Site& site : s.sites) {
     site.attitude_dr.roll += roll_fix.at(site.time_s);
+    if (site.kind == SiteKind::MovingPitch) {
+      const MovingTilt& mt = s.moving[site.source];
+      if (mt.imu_samples > 0)
+        site.pitch_observed = mt.imu_pitch_rad - mt.incl_pitch_rad;  // = pitch error + zero error (eq. 16.5)
+      else
+        site.filled = false;
+      continue;
+    }
     if (site.kind != SiteKind::StaticPitch) continue;
     const StaticTilt& st = s.tilts[site.source];
     if (st.imu_samples > 0)

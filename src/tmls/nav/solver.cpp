@@ -27,6 +27,7 @@
 #include "tmls/core/error.hpp"
 #include "tmls/nav/attitude_filters.hpp"
 #include "tmls/nav/chain_adjustment.hpp"
+#include "tmls/nav/chi_square.hpp"
 #include "tmls/nav/correction_pass.hpp"
 #include "tmls/nav/dead_reckoning.hpp"
 #include "tmls/nav/error_model.hpp"
@@ -65,6 +66,7 @@ bool SolverOptions::validate(std::string* error) const {
   if (!heading_steps.validate(&step_error)) return fail(step_error);
   if (!odometer_slips.validate(error)) return false;
   if (!time_offsets.validate(error)) return false;
+  if (!inclinometer_motion.validate(error)) return false;
   return true;
 }
 
@@ -94,7 +96,8 @@ const std::vector<StateOutput>& state_outputs() {
                                                 {ErrorState::crab, "crab_per_curvature_m", 1.0},
                                                 {ErrorState::heading_wander, "heading_wander_deg", deg},
                                                 {ErrorState::pitch_wander, "pitch_wander_deg", deg},
-                                                {ErrorState::crab_wander, "crab_wander_deg", deg}};
+                                                {ErrorState::crab_wander, "crab_wander_deg", deg},
+                                                {ErrorState::inclinometer_zero, "inclinometer_zero_pitch_error_deg", deg}};
   return outs;
 }
 
@@ -137,8 +140,9 @@ FirstPass first_pass(const SurveyConfig& config, const SurveyData& data, const O
                          odometer_offset_s);
   if (modelled) dr.set_heading_corrections(heading_corrections(steps));
   BlockIntegrator block(noise_densities(config, options));
-  std::size_t next_site = 0, span_k = 0, next_step = 0, next_slip = 0;
+  std::size_t next_site = 0, span_k = 0, moving_k = 0, next_step = 0, next_slip = 0;
   std::vector<StaticTilt>& tilts = obs.tilts;
+  std::vector<MovingTilt>& moving = obs.moving;
   while (dr.next()) {
     const DeadReckoningEpoch& e = dr.current();
     const std::size_t j = e.index;
@@ -167,6 +171,11 @@ FirstPass first_pass(const SurveyConfig& config, const SurveyData& data, const O
       st.imu_pitch_rad += e.attitude.pitch;
       ++st.imu_samples;
     }
+    while (moving_k < moving.size() && e.time_s > moving[moving_k].window.end_s) ++moving_k;
+    if (moving_k < moving.size() && moving[moving_k].window.contains(e.time_s)) {
+      moving[moving_k].imu_pitch_rad += e.attitude.pitch;
+      ++moving[moving_k].imu_samples;
+    }
     if (grid.is_output(j)) {
       dr_out.time_s.push_back(e.time_s);
       dr_out.chainage_m.push_back(config.survey.start_chainage_m + dir * e.distance_m);
@@ -187,6 +196,8 @@ FirstPass first_pass(const SurveyConfig& config, const SurveyData& data, const O
       st.imu_roll_rad /= static_cast<double>(st.imu_samples);
       st.imu_pitch_rad /= static_cast<double>(st.imu_samples);
     }
+  for (MovingTilt& mt : moving)
+    if (mt.imu_samples > 0) mt.imu_pitch_rad /= static_cast<double>(mt.imu_samples);
   return fp;
 }
 
@@ -281,6 +292,48 @@ std::vector<DetectedStep> name_odometer_slips(const SurveyConfig& config, const 
   return out;
 }
 
+// The inclinometer windows' variance components (docs/estimator.md eq. 16.6): in each
+// group of consecutive windows whose forward innovations exceed their sigmas (the sum
+// of nu^2 / S above its chi-square quantile), the group's sigmas are scaled up by the
+// root of its mean, and the adjustment is run again, at most
+// InclinometerMotionOptions::max_sigma_rescaling times. Returns the last run's passes
+// (0: none run).
+int scale_moving_pitch_sigmas(ChainAdjustment& adj, std::vector<Site>& sites, const InclinometerMotionOptions& o) {
+  std::vector<std::size_t> windows;  // in time order
+  for (std::size_t i = 0; i < sites.size(); ++i)
+    if (sites[i].kind == SiteKind::MovingPitch) windows.push_back(i);
+  const auto group = static_cast<std::size_t>(o.sigma_rescaling_group);
+  int passes = 0;
+  for (int round = 0; round < o.max_sigma_rescaling; ++round) {
+    bool scaled = false;
+    for (std::size_t g0 = 0; g0 < windows.size(); g0 += group) {
+      // The last group takes the remainder when it would be less than half a group.
+      std::size_t g1 = std::min(windows.size(), g0 + group);
+      if (windows.size() - g1 < group / 2) g1 = windows.size();
+      double nis = 0.0;
+      int n = 0;
+      for (std::size_t k = g0; k < g1; ++k) {
+        const std::size_t i = windows[k];
+        if (!adj.active()[i]) continue;
+        for (const SmoothedSites& s : adj.current())
+          if (!std::isnan(s.site_nis[i])) {
+            nis += s.site_nis[i];
+            n += s.site_dof[i];
+          }
+      }
+      if (n > 0 && nis > chi_square_quantile(n, o.sigma_rescaling_probability)) {
+        const double root = std::sqrt(nis / n);
+        for (std::size_t k = g0; k < g1; ++k) sites[windows[k]].pitch_sigma *= root;
+        scaled = true;
+      }
+      if (g1 == windows.size()) break;
+    }
+    if (!scaled) break;
+    passes = adj.iterate();
+  }
+  return passes;
+}
+
 }  // namespace
 
 SolverResult solve_trajectory(const SurveyConfig& config, const SurveyData& data,
@@ -323,7 +376,11 @@ SolverResult solve_trajectory(const SurveyConfig& config, const SurveyData& data
   OdometerSeries slip_free;
   if (model_steps && !odometer_slips.empty()) slip_free = remove_odometer_slips(data.odometer, odometer_slips, slip_options);
   const OdometerSeries& odometer = slip_free.size() > 0 ? slip_free : data.odometer;
-  ObservationSites obs = collect_sites(config, data, observations, options.target_pick_sigma_m, warn);
+  // The inclinometer in motion: the default method's pitch observation (section 16).
+  InclinometerMotionOptions motion = options.inclinometer_motion;
+  motion.enabled = motion.enabled && model_steps;
+  ObservationSites obs =
+      collect_sites(config, data, odometer, observations, options.target_pick_sigma_m, motion, warn);
   const FirstPass fp = first_pass(config, data, odometer, options, grid, heading_steps, model_steps, odometer_slips, obs,
                                   result.dead_reckoning, feedback);
   std::vector<DetectedStep> named_steps = name_heading_steps(config, heading_steps, fp.step_distance_m, model_steps, warn);
@@ -343,7 +400,9 @@ SolverResult solve_trajectory(const SurveyConfig& config, const SurveyData& data
   TurnStates turns;
   turns.lever_arm_y = options.method == Method::Default && turn >= options.lever_arm_min_heading_change_rad;
   turns.crab = options.method == Method::Default && turn >= options.crab_min_heading_change_rad;
-  const std::vector<FilterModel> models = make_models(options.method, config, options, turns);
+  const bool inclinometer_zero = data.inclinometer.has_value() &&
+                                 std::any_of(sites.begin(), sites.end(), [](const Site& s) { return s.is_pitch(); });
+  const std::vector<FilterModel> models = make_models(options.method, config, options, turns, inclinometer_zero);
   for (const auto& [id, reason] : obs.rejected) result.rejected_controls.push_back({id, reason});
   ChainAdjustment adj(models, nodes, sites, q, options);
   NodeStates states;
@@ -359,6 +418,8 @@ SolverResult solve_trajectory(const SurveyConfig& config, const SurveyData& data
                      n_controls, n_controls == 0 ? " from the origin" : " through the one control"));
   } else {
     result.iterations = adj.iterate();
+    const int after_scaling = scale_moving_pitch_sigmas(adj, obs.sites, options.inclinometer_motion);
+    if (after_scaling > 0) result.iterations = after_scaling;
     const int after_rejection = reject_gross_errors(adj, sites, config, options, result.rejected_controls,
                                                     result.statistics, warn);
     if (after_rejection > 0) result.iterations = after_rejection;
@@ -460,6 +521,21 @@ SolverResult solve_trajectory(const SurveyConfig& config, const SurveyData& data
       crab.estimated = true;
       crab.value = grid_x[mi][0](c);
       crab.sigma = std::sqrt(std::max(grid_P[mi][0](c, c), 0.0));
+    }
+    // The inclinometer's pitch zero (a constant state, section 16): declared - error.
+    EstimatedQuantity& zero = result.statistics.inclinometer_zero_pitch_rad;
+    zero.declared = config.calibration.inclinometer_zero_pitch_rad;
+    zero.value = zero.declared;
+    for (std::size_t mi = 0; mi < models.size(); ++mi) {
+      const int c = models[mi].col(ErrorState::inclinometer_zero);
+      if (c < 0) continue;
+      zero.estimated = true;
+      zero.value = zero.declared - grid_x[mi][0](c);
+      zero.sigma = std::sqrt(std::max(grid_P[mi][0](c, c), 0.0));
+      if (zero.significant())
+        warn(fmt::format("inclinometer zero: pitch {:.4f} deg +- {:.4f} deg from the controls and the inclinometer "
+                         "in motion, {:.4f} deg declared in [calibration] inclinometer_zero_deg",
+                         rad_to_deg(zero.value), rad_to_deg(zero.sigma), rad_to_deg(zero.declared)));
     }
   }
   grid_x.clear();

@@ -11,6 +11,7 @@
 #include "tmls/io/survey.hpp"
 #include "tmls/nav/adjustment_statistics.hpp"
 #include "tmls/nav/heading_steps.hpp"
+#include "tmls/nav/inclinometer_motion.hpp"
 #include "tmls/nav/odometer_slips.hpp"
 #include "tmls/nav/time_offsets.hpp"
 
@@ -52,6 +53,9 @@ struct SolverOptions {
   // [sensors] odometer_slip_min_m.
   OdometerSlipOptions odometer_slips;
   TimeOffsetOptions time_offsets;     // sensor time offsets from the data (docs/estimator.md section 14)
+  // The inclinometer in motion (docs/estimator.md section 16): the default method's
+  // observation of the pitch error in windows of steady travel.
+  InclinometerMotionOptions inclinometer_motion;
   bool validate(std::string* error) const;
 };
 

@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 
 #include "tmls/core/angles.hpp"
+#include "tmls/nav/inclinometer_motion.hpp"
 
 namespace tmls::nav {
 namespace {
@@ -108,6 +109,7 @@ SyntheticSurvey make_synthetic_survey(const SyntheticOptions& o) {
   cfg.sensors.level_alignment_rad = deg_to_rad(0.02);
   cfg.sensors.odometer_scale = 4.5e-4;
   cfg.sensors.inclinometer_static_rad = deg_to_rad(0.01);
+  cfg.sensors.inclinometer_time_constant_s = 0.0;  // the synthetic inclinometer reads without delay
   cfg.sensors.control_point_m = 0.002;
   cfg.sensors.attitude_wander_rad = 0.0;  // the synthetic survey has no wander
   cfg.sensors.crab_wander_rad = 0.0;
@@ -166,9 +168,15 @@ SyntheticSurvey make_synthetic_survey(const SyntheticOptions& o) {
   for (std::size_t j = 0; j < n_inc; ++j) {
     const double t = 100.0 + static_cast<double>(j) / o.inclinometer_rate_hz;
     const PathPoint p = path_at(o, s_at(t - 100.0));
+    // The tilt of the specific force: the along-track acceleration a adds a / g to the
+    // pitch's tangent (docs/estimator.md eq. 16.2); a by a central second difference.
+    constexpr double h = 0.01;
+    const double u = t - 100.0;
+    const double a = (s_at(u + h) - 2.0 * s_at(u) + s_at(u - h)) / (h * h);
+    const double tilt_pitch = std::atan(std::tan(p.attitude.pitch) + a / (kStandardGravity_m_s2 * std::cos(p.attitude.pitch)));
     inc.time_s.push_back(t);
     inc.roll_rad.push_back(p.attitude.roll + o.inclinometer_zero_roll_rad + o.inclinometer_noise_rad * gauss(rng));
-    inc.pitch_rad.push_back(p.attitude.pitch + o.inclinometer_zero_pitch_rad + o.inclinometer_noise_rad * gauss(rng));
+    inc.pitch_rad.push_back(tilt_pitch + o.inclinometer_zero_pitch_rad + o.inclinometer_noise_rad * gauss(rng));
   }
   out.data.inclinometer = inc;
 

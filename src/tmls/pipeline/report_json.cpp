@@ -92,11 +92,12 @@ json targets_json(const TargetTable& t, const nav::SolverResult& nav, const scan
 }
 
 
-json estimated_json(const nav::EstimatedQuantity& q) {
+// unit: the factor from the quantity's SI unit to the one in its name (degrees for an angle).
+json estimated_json(const nav::EstimatedQuantity& q, double unit = 1.0) {
   return {{"estimated", q.estimated},
-          {"declared", number_or_null(q.declared)},
-          {"value", number_or_null(q.value)},
-          {"sigma", number_or_null(q.sigma, q.estimated)},
+          {"declared", number_or_null(q.declared * unit)},
+          {"value", number_or_null(q.value * unit)},
+          {"sigma", number_or_null(q.sigma * unit, q.estimated)},
           {"significant", q.significant()}};
 }
 
@@ -158,7 +159,8 @@ json adjustment_json(const nav::AdjustmentStatistics& st) {
            {{"odometer_lever_arm_y_m", estimated_json(st.odometer_lever_arm_y_m)},
             {"odometer_time_offset_s", estimated_json(st.odometer_time_offset_s)},
             {"scanner_time_offset_s", estimated_json(st.scanner_time_offset_s)},
-            {"crab_per_curvature_m", estimated_json(st.crab_per_curvature_m)}}},
+            {"crab_per_curvature_m", estimated_json(st.crab_per_curvature_m)},
+            {"inclinometer_zero_pitch_deg", estimated_json(st.inclinometer_zero_pitch_rad, 180.0 / kPi)}}},
           {"steps", steps},
           {"findings", findings},
           {"good", st.good()}};

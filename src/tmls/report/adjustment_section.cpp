@@ -132,6 +132,7 @@ void adjustment_section(std::string& h, const json& report) {
     quantity_row(h, cal.value("odometer_time_offset_s", json()), "odometer time offset", "ms", 1000.0, 1);
     quantity_row(h, cal.value("scanner_time_offset_s", json()), "scanner time offset", "ms", 1000.0, 1);
     quantity_row(h, cal.value("crab_per_curvature_m", json()), "trolley crab per curvature", "mm", 1000.0, 0);
+    quantity_row(h, cal.value("inclinometer_zero_pitch_deg", json()), "inclinometer zero, pitch", "deg", 1.0, 4);
     h += "</table>\n";
   }
 

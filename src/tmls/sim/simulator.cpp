@@ -184,6 +184,8 @@ SurveyConfig survey_config(const ScenarioConfig& c, const InjectedErrors& e, con
   s.sensors.level_alignment_rad = c.imu.level_alignment_sigma_rad;
   s.sensors.odometer_scale = c.odometer.scale_error_sigma;
   s.sensors.inclinometer_static_rad = c.inclinometer.noise_rad;
+  s.sensors.inclinometer_zero_sigma_rad = c.calibration.inclinometer_zero_residual_rad;
+  s.sensors.inclinometer_time_constant_s = c.inclinometer.lowpass_tau_s;
   s.sensors.control_point_m = 0.002;
   s.sensors.attitude_wander_rad = c.imu.attitude_wander_sigma_rad;
   s.sensors.attitude_wander_correlation_s = c.imu.attitude_wander_correlation_s;
