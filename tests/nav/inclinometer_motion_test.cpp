@@ -17,7 +17,7 @@
 namespace tmls::nav {
 namespace {
 
-constexpr double g = kStandardGravity_m_s2;
+constexpr double kG = kStandardGravity_m_s2;
 
 // A steady run: speed v0 + a t from t = 0 at a constant pitch p, the odometer at
 // 100 Hz, the inclinometer at 50 Hz reading the tilt of the specific force (a + g sin p
@@ -34,7 +34,7 @@ Run steady_run(double v0, double a, double pitch, double true_zero, double durat
     r.odometer.time_s.push_back(t);
     r.odometer.distance_m.push_back(v0 * t + 0.5 * a * t * t);
   }
-  const double theta = std::atan2(a + g * std::sin(pitch), g * std::cos(pitch));
+  const double theta = std::atan2(a + kG * std::sin(pitch), kG * std::cos(pitch));
   for (int k = 0; k * 0.02 <= duration + lag; ++k) {
     r.inclinometer.time_s.push_back(k * 0.02);
     r.inclinometer.roll_rad.push_back(0.0);
@@ -59,7 +59,7 @@ double observed(double v0, double a, double pitch, double true_zero, double pitc
 TEST(InclinometerMotion, CompensatedPitchIsTheBodyPitchAtAnyAcceleration) {
   for (double a : {-0.3, -0.05, 0.0, 0.02, 0.3}) {
     for (double p : {-0.03, 0.0, 0.02}) {
-      const double theta = std::atan2(a + g * std::sin(p), g * std::cos(p));
+      const double theta = std::atan2(a + kG * std::sin(p), kG * std::cos(p));
       EXPECT_NEAR(compensated_pitch(std::tan(theta), a), p, 1e-7) << a << " " << p;
       if (a != 0.0) {
         EXPECT_GT(std::abs(theta - p), 1e-3);  // uncompensated it would be wrong
@@ -124,7 +124,7 @@ TEST(InclinometerMotion, WindowsOnlyInSteadyTravelWithTheTimeConstantsDelay) {
     const double t = k * 0.02;
     inc.time_s.push_back(t);
     inc.roll_rad.push_back(0.0);
-    inc.pitch_rad.push_back(std::atan(acc(t - tau) / g));  // level track, the delayed acceleration
+    inc.pitch_rad.push_back(std::atan(acc(t - tau) / kG));  // level track, the delayed acceleration
   }
   const std::vector<MovingTilt> w = find_moving_tilts(odo, 0.02, inc, 0.0, tau, 0.0, 29.0, {});
   ASSERT_GE(w.size(), 7u);
