@@ -7,12 +7,17 @@ namespace tmls::nav {
 
 ChainAdjustment::ChainAdjustment(const std::vector<FilterModel>& models, const std::vector<Node>& nodes,
                                  const std::vector<Site>& sites, const NoiseDensities& q, const SolverOptions& options)
-    : models_(models), sites_(sites), options_(options) {
-  for (const FilterModel& m : models) chains_.push_back(build_chain(m, nodes, sites, q));
+    : models_(models), nodes_(nodes), sites_(sites), q_(q), options_(options) {
+  refold();
   active_.assign(sites.size(), 0);
   for (std::size_t i = 0; i < sites.size(); ++i) active_[i] = sites[i].filled ? 1 : 0;
   lin_.heading.assign(sites.size(), 0.0);
   lin_.pitch.assign(sites.size(), 0.0);
+}
+
+void ChainAdjustment::refold() {
+  chains_.clear();
+  for (const FilterModel& m : models_) chains_.push_back(build_chain(m, nodes_, sites_, q_));
 }
 
 std::set<std::string> ChainAdjustment::control_labels() const {
@@ -32,17 +37,18 @@ void ChainAdjustment::set_anchor() {
     }
 }
 
-std::vector<SmoothedSites> ChainAdjustment::run(const std::vector<char>& active) const {
+std::vector<SmoothedSites> ChainAdjustment::run(const std::vector<char>& active, bool window_nis) const {
   std::vector<SmoothedSites> out;
   for (std::size_t mi = 0; mi < models_.size(); ++mi) {
     const CompositeChain& c = chains_[mi];
     out.push_back(smooth_sites(
         models_[mi], c.node,
-        [&c](std::size_t t, MatX& F, MatX& Q) {
+        [&c](std::size_t t, MatX& F, MatX& Q, VecX& b) {
           F = c.F[t];
           Q = c.Q[t];
+          b = c.b[t];
         },
-        sites_, active, lin_, anchor_));
+        sites_, active, lin_, anchor_, &c, window_nis));
   }
   return out;
 }
@@ -52,9 +58,12 @@ int ChainAdjustment::iterate() {
   std::fill(lin_.pitch.begin(), lin_.pitch.end(), 0.0);
   int it = 0;
   for (; it < options_.max_iterations; ++it) {
-    current_ = run(active_);
+    current_ = run(active_, true);
     double change = 0.0;
     for (std::size_t i = 0; i < sites_.size(); ++i) {
+      // Only a position site is linearised (the pitch rows are linear; the windows
+      // folded into the chain have no step of their own).
+      if (!sites_[i].is_position()) continue;
       double h = 0.0, p = 0.0;
       for (std::size_t mi = 0; mi < models_.size(); ++mi) {
         const VecX& x = current_[mi].x[chains_[mi].step_of_node(sites_[i].node)];
@@ -77,7 +86,7 @@ LeaveOneOut ChainAdjustment::leave_one_out(const std::string& label) const {
   std::vector<char> act = active_;
   for (std::size_t i = 0; i < sites_.size(); ++i)
     if (sites_[i].is_position() && sites_[i].label() == label) act[i] = 0;
-  const std::vector<SmoothedSites> loo = run(act);
+  const std::vector<SmoothedSites> loo = run(act, false);
   LeaveOneOut out;
   for (std::size_t i = 0; i < sites_.size(); ++i) {
     if (!active_[i] || !sites_[i].is_position() || sites_[i].label() != label) continue;

@@ -39,6 +39,8 @@ class ChainAdjustment {
   // secondary_threshold_m. Returns the passes run; current() holds the last.
   int iterate();
   const std::vector<SmoothedSites>& current() const { return current_; }
+  // Builds the chains again: after the windows' sigmas changed (they are folded into it).
+  void refold();
   // The adjustment without the control `label`, predicting its sites.
   LeaveOneOut leave_one_out(const std::string& label) const;
   void deactivate(const std::string& label);
@@ -48,9 +50,12 @@ class ChainAdjustment {
   const std::vector<FilterModel>& models() const { return models_; }
 
  private:
-  std::vector<SmoothedSites> run(const std::vector<char>& active) const;
+  // window_nis: the windows' forward innovations too (not needed by a leave-one-out).
+  std::vector<SmoothedSites> run(const std::vector<char>& active, bool window_nis) const;
   const std::vector<FilterModel>& models_;
+  const std::vector<Node>& nodes_;
   const std::vector<Site>& sites_;
+  const NoiseDensities q_;
   const SolverOptions& options_;
   std::vector<CompositeChain> chains_;
   std::vector<char> active_;

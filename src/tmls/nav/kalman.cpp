@@ -61,6 +61,7 @@ KalmanSmoothed kalman_rts(const VecX& x0, const MatX& P0, KalmanChain& chain, Ka
     }
     x_pred[t] = x;
     P_pred[t] = P;
+    chain.predicted(t, x, P);
     if (chain.observation(t, H, z, R, d) && H.rows() > 0) {
       const Innovation in = kf_update(x, P, H, z, R, d);
       chain.innovation(t, in);

@@ -49,6 +49,8 @@ class KalmanChain {
   virtual bool observation(std::size_t t, MatX& H, VecX& z, MatX& R, VecX& d) const = 0;
   // What the update of step t saw (the forward innovation test).
   virtual void innovation(std::size_t /*t*/, const Innovation& /*in*/) {}
+  // The predicted state of step t, before its update (x0, P0 at step 0).
+  virtual void predicted(std::size_t /*t*/, const VecX& /*x*/, const MatX& /*P*/) {}
 };
 
 // What a pass keeps besides the smoothed states (for tests and diagnostics).

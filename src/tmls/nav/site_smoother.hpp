@@ -20,20 +20,40 @@ struct Node {
   BlockSums block;   // from the previous node to this one (empty at node 0)
 };
 
-// Node 0 and the nodes with sites, with the blocks between them composed exactly
-// (F = F_k ... F_1, Q accumulated), in the model's unscaled units.
+// A window of steady travel (SiteKind::MovingPitch) folded into the chain step before
+// it (docs/estimator.md section 5, "Folded windows"): the filter from that step's state
+// x_a through the nodes to the window predicts it as h (A x_a + c), so given x_a the
+// window is the row y = M x_a + e, e ~ N(0, S), independent of the other windows' rows.
+struct FoldedWindow {
+  std::size_t site = 0;
+  VecX M;               // unscaled
+  double y = 0.0, S = 0.0;
+};
+
+// Node 0 and the nodes with sites other than windows of steady travel, with the blocks
+// between them composed exactly (F = F_k ... F_1, Q accumulated), in the model's unscaled
+// units. The windows the model observes are folded into the step before them: the
+// composed transition is then the filter's from x_a given the windows, x_b = F x_a + b + w,
+// w ~ N(0, Q), and their rows are held in one block per step.
 struct CompositeChain {
   std::vector<std::size_t> node;   // grid node of each chain step
   std::vector<MatX> F, Q;          // into each step
-  // Chain step of a grid node that has sites.
+  std::vector<VecX> b;             // offset into each step (size 0: none)
+  std::vector<std::vector<FoldedWindow>> windows;  // folded into each step, in time order
+  // The rows of a step's windows in one block with unit noise, W x = w + e (at most as
+  // many rows as states: their QR factor).
+  std::vector<MatX> W;
+  std::vector<VecX> w;
+  std::vector<char> folded;        // per site: a window folded into a step
+  // Chain step of a grid node that has sites (not folded windows).
   std::size_t step_of_node(std::size_t grid_node) const;
 };
 
 CompositeChain build_chain(const FilterModel& m, const std::vector<Node>& nodes, const std::vector<Site>& sites,
                            const NoiseDensities& q);
 
-// Transition (unscaled) into step t of a run.
-using TransitionFn = std::function<void(std::size_t t, MatX& F, MatX& Q)>;
+// Transition (unscaled) into step t of a run; b: offset (size 0: none).
+using TransitionFn = std::function<void(std::size_t t, MatX& F, MatX& Q, VecX& b)>;
 
 struct SmoothedSites {
   std::vector<VecX> x;             // per step, unscaled
@@ -47,10 +67,13 @@ struct SmoothedSites {
 };
 
 // KF + RTS over steps at the grid nodes `step_node`; the active, filled sites at those
-// nodes observe the state with the linearisation `lin` and the anchor.
+// nodes observe the state with the linearisation `lin` and the anchor. With `folded`
+// (a chain whose steps are step_node), its windows observe their steps instead (they are
+// always active), and with window_nis their forward innovations are those the windows
+// would have had in the unfolded chain (site_nis, site_dof of 1).
 SmoothedSites smooth_sites(const FilterModel& m, const std::vector<std::size_t>& step_node, const TransitionFn& transition,
                            const std::vector<Site>& sites, const std::vector<char>& active, const SiteLinearisation& lin,
-                           const Vec3& anchor);
+                           const Vec3& anchor, const CompositeChain* folded = nullptr, bool window_nis = true);
 
 // Predicted-residual statistic nu' (H P H' + R)^-1 nu of a site from a state (x, P)
 // that did not use it; its rows and the position residual (observed - predicted, E/N/U).

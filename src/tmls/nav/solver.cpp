@@ -329,6 +329,7 @@ int scale_moving_pitch_sigmas(ChainAdjustment& adj, std::vector<Site>& sites, co
       if (g1 == windows.size()) break;
     }
     if (!scaled) break;
+    adj.refold();
     passes = adj.iterate();
   }
   return passes;
@@ -445,9 +446,10 @@ SolverResult solve_trajectory(const SurveyConfig& config, const SurveyData& data
       const FilterModel& m = models[mi];
       SmoothedSites g = smooth_sites(
           m, all,
-          [&](std::size_t k, MatX& F, MatX& Q) {
+          [&](std::size_t k, MatX& F, MatX& Q, VecX& b) {
             F = m.select(transition_matrix(nodes[k].block));
             Q = m.select(process_noise(nodes[k].block, q));
+            b.resize(0);
           },
           sites, adj.active(), adj.linearisation(), adj.anchor());
       grid_x[mi] = std::move(g.x);
