@@ -122,12 +122,17 @@ FirstPass first_pass(const SurveyConfig& config, const SurveyData& data, const O
   const std::size_t n_epochs = imu.size();
   const double imu_rate = static_cast<double>(n_epochs - 1) / (imu.time_s.back() - imu.time_s.front());
   const double dir = config.survey.chainage_direction < 0 ? -1.0 : 1.0;
+  const auto node_stride = std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(options.node_interval_s * imu_rate)));
+  // A window of steady travel observes its mean over seconds: it sits on the grid node
+  // nearest its middle instead of a node of its own (docs/estimator.md section 16).
+  for (Site& s : obs.sites)
+    if (s.kind == SiteKind::MovingPitch)
+      s.epoch = std::min(n_epochs - 1, (s.epoch + node_stride / 2) / node_stride * node_stride);
   std::set<std::size_t> site_epochs;
   for (const Site& s : obs.sites) site_epochs.insert(s.epoch);
   std::map<std::size_t, double> step_variance;  // at the step's epoch
   for (const HeadingStep& st : steps)
     if (modelled) step_variance[st.epoch] += st.sigma_rad * st.sigma_rad;
-  const auto node_stride = std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(options.node_interval_s * imu_rate)));
   FirstPass fp;
   fp.nodes.reserve(n_epochs / node_stride + site_epochs.size() + step_variance.size() + 2);
   fp.step_distance_m.assign(steps.size(), 0.0);
@@ -186,11 +191,11 @@ FirstPass first_pass(const SurveyConfig& config, const SurveyData& data, const O
   }
   while (next_slip < slips.size()) fp.slip_distance_m[next_slip++] = dr.current().distance_m;
   // Site node index (nodes sit at every site epoch).
-  std::size_t k = 0;
-  for (Site& s : obs.sites) {
-    while (k < fp.nodes.size() && fp.nodes[k].epoch < s.epoch) ++k;
-    s.node = k;
-  }
+  for (Site& s : obs.sites)
+    s.node = static_cast<std::size_t>(
+        std::lower_bound(fp.nodes.begin(), fp.nodes.end(), s.epoch,
+                         [](const Node& nd, std::size_t epoch) { return nd.epoch < epoch; }) -
+        fp.nodes.begin());
   for (StaticTilt& st : tilts)
     if (st.imu_samples > 0) {
       st.imu_roll_rad /= static_cast<double>(st.imu_samples);
