@@ -4,6 +4,7 @@
 // filter over every node of the grid with each window at its own node.
 #include "tmls/nav/site_smoother.hpp"
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -53,7 +54,7 @@ Site control_at(std::size_t node, double time_s, std::mt19937& rng) {
   std::normal_distribution<double> mm(0.0, 0.003);
   Site s;
   s.kind = SiteKind::Control;
-  s.id = "C" + std::to_string(node);
+  s.id = fmt::format("C{}", node);
   s.node = node;
   s.time_s = time_s;
   s.filled = true;
@@ -104,10 +105,10 @@ TEST(SiteSmoother, FoldedWindowsGiveTheStatesAndInnovationsOfTheFullGrid) {
   for (std::size_t k = 0; k < nodes.size(); ++k) all[k] = k;
   const SmoothedSites grid = smooth_sites(
       m, all,
-      [&](std::size_t k, MatX& F, MatX& Q, VecX& b) {
+      [&](std::size_t k, MatX& F, MatX* Q, VecX* b) {
         F = m.select(transition_matrix(nodes[k].block));
-        Q = m.select(process_noise(nodes[k].block, q));
-        b.resize(0);
+        if (Q) *Q = m.select(process_noise(nodes[k].block, q));
+        if (b) b->resize(0);
       },
       sites, active, lin, Vec3::Zero());
 
@@ -124,10 +125,10 @@ TEST(SiteSmoother, FoldedWindowsGiveTheStatesAndInnovationsOfTheFullGrid) {
   EXPECT_GT(most, static_cast<std::size_t>(m.size()));
   const SmoothedSites chain = smooth_sites(
       m, c.node,
-      [&c](std::size_t t, MatX& F, MatX& Q, VecX& b) {
+      [&c](std::size_t t, MatX& F, MatX* Q, VecX* b) {
         F = c.F[t];
-        Q = c.Q[t];
-        b = c.b[t];
+        if (Q) *Q = c.Q[t];
+        if (b) *b = c.b[t];
       },
       sites, active, lin, Vec3::Zero(), &c, true);
 
@@ -148,8 +149,9 @@ TEST(SiteSmoother, FoldedWindowsGiveTheStatesAndInnovationsOfTheFullGrid) {
     ASSERT_FALSE(std::isnan(chain.site_nis[i])) << i;
     EXPECT_NEAR(chain.site_nis[i], grid.site_nis[i], 1e-6 * (1.0 + grid.site_nis[i])) << sites[i].label();
     EXPECT_EQ(chain.site_dof[i], grid.site_dof[i]);
-    if (sites[i].kind == SiteKind::Control)
+    if (sites[i].kind == SiteKind::Control) {
       EXPECT_NEAR(chain.site_along_m[i], grid.site_along_m[i], 1e-9);
+    }
     windows += sites[i].kind == SiteKind::MovingPitch;
   }
   EXPECT_EQ(windows, 66);
@@ -157,15 +159,17 @@ TEST(SiteSmoother, FoldedWindowsGiveTheStatesAndInnovationsOfTheFullGrid) {
   // Without the windows' innovations (a leave-one-out): the same states, none for them.
   const SmoothedSites quick = smooth_sites(
       m, c.node,
-      [&c](std::size_t t, MatX& F, MatX& Q, VecX& b) {
+      [&c](std::size_t t, MatX& F, MatX* Q, VecX* b) {
         F = c.F[t];
-        Q = c.Q[t];
-        b = c.b[t];
+        if (Q) *Q = c.Q[t];
+        if (b) *b = c.b[t];
       },
       sites, active, lin, Vec3::Zero(), &c, false);
   for (std::size_t t = 0; t < c.node.size(); ++t) EXPECT_LT((quick.x[t] - chain.x[t]).norm(), 1e-15 + 1e-12 * chain.x[t].norm());
   for (std::size_t i = 0; i < sites.size(); ++i)
-    if (sites[i].kind == SiteKind::MovingPitch) EXPECT_TRUE(std::isnan(quick.site_nis[i]));
+    if (sites[i].kind == SiteKind::MovingPitch) {
+      EXPECT_TRUE(std::isnan(quick.site_nis[i]));
+    }
 }
 
 }  // namespace

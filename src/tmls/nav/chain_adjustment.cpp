@@ -16,6 +16,7 @@ ChainAdjustment::ChainAdjustment(const std::vector<FilterModel>& models, const s
 }
 
 void ChainAdjustment::refold() {
+  left_out_.clear();
   chains_.clear();
   for (const FilterModel& m : models_) chains_.push_back(build_chain(m, nodes_, sites_, q_));
 }
@@ -28,6 +29,7 @@ std::set<std::string> ChainAdjustment::control_labels() const {
 }
 
 void ChainAdjustment::set_anchor() {
+  left_out_.clear();
   for (std::size_t i = 0; i < sites_.size(); ++i)
     if (active_[i] && sites_[i].is_position()) {
       const Site& s = sites_[i];
@@ -43,10 +45,10 @@ std::vector<SmoothedSites> ChainAdjustment::run(const std::vector<char>& active,
     const CompositeChain& c = chains_[mi];
     out.push_back(smooth_sites(
         models_[mi], c.node,
-        [&c](std::size_t t, MatX& F, MatX& Q, VecX& b) {
+        [&c](std::size_t t, MatX& F, MatX* Q, VecX* b) {
           F = c.F[t];
-          Q = c.Q[t];
-          b = c.b[t];
+          if (Q) *Q = c.Q[t];
+          if (b) *b = c.b[t];
         },
         sites_, active, lin_, anchor_, &c, window_nis));
   }
@@ -54,6 +56,7 @@ std::vector<SmoothedSites> ChainAdjustment::run(const std::vector<char>& active,
 }
 
 int ChainAdjustment::iterate() {
+  left_out_.clear();
   std::fill(lin_.heading.begin(), lin_.heading.end(), 0.0);
   std::fill(lin_.pitch.begin(), lin_.pitch.end(), 0.0);
   int it = 0;
@@ -83,6 +86,7 @@ int ChainAdjustment::iterate() {
 }
 
 LeaveOneOut ChainAdjustment::leave_one_out(const std::string& label) const {
+  if (const auto kept = left_out_.find(label); kept != left_out_.end()) return kept->second;
   std::vector<char> act = active_;
   for (std::size_t i = 0; i < sites_.size(); ++i)
     if (sites_[i].is_position() && sites_[i].label() == label) act[i] = 0;
@@ -105,10 +109,12 @@ LeaveOneOut ChainAdjustment::leave_one_out(const std::string& label) const {
       }
     }
   }
+  left_out_.emplace(label, out);
   return out;
 }
 
 void ChainAdjustment::deactivate(const std::string& label) {
+  left_out_.clear();
   for (std::size_t i = 0; i < sites_.size(); ++i)
     if (sites_[i].is_position() && sites_[i].label() == label) active_[i] = 0;
 }

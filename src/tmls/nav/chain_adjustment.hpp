@@ -3,6 +3,7 @@
 // (docs/estimator.md sections 1, 5, 6): the anchor of the dead reckoning, the filters
 // of the method over the composed chain, secondary filtering (relinearised
 // observations), and the leave-one-out prediction of a control.
+#include <map>
 #include <set>
 #include <string>
 #include <vector>
@@ -41,7 +42,8 @@ class ChainAdjustment {
   const std::vector<SmoothedSites>& current() const { return current_; }
   // Builds the chains again: after the windows' sigmas changed (they are folded into it).
   void refold();
-  // The adjustment without the control `label`, predicting its sites.
+  // The adjustment without the control `label`, predicting its sites (kept until the
+  // adjustment changes: the gross-error test and the statistics ask for the same ones).
   LeaveOneOut leave_one_out(const std::string& label) const;
   void deactivate(const std::string& label);
 
@@ -62,6 +64,7 @@ class ChainAdjustment {
   SiteLinearisation lin_;
   Vec3 anchor_ = Vec3::Zero();
   std::vector<SmoothedSites> current_;
+  mutable std::map<std::string, LeaveOneOut> left_out_;
 };
 
 }  // namespace tmls::nav

@@ -78,7 +78,7 @@ KalmanSmoothed kalman_rts(const VecX& x0, const MatX& P0, KalmanChain& chain, Ka
   }
   // Backward pass in place: x_filt, P_filt become the smoothed values.
   for (std::size_t t = n - 1; t-- > 0;) {
-    chain.transition(t + 1, F, Q, b);
+    chain.backward_transition(t + 1, F);
     VecX xs;
     MatX Ps;
     rts_step(x_filt[t], P_filt[t], F, x_pred[t + 1], P_pred[t + 1], x_filt[t + 1], P_filt[t + 1], xs, Ps);

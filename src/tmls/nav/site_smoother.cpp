@@ -140,10 +140,15 @@ class SiteChain : public KalmanChain {
   std::size_t size() const override { return step_node_.size(); }
   void transition(std::size_t t, MatX& F, MatX& Q, VecX& b) const override {
     MatX Fu, Qu;
-    transition_(t, Fu, Qu, b);
+    transition_(t, Fu, &Qu, &b);
     F = Dinv_.asDiagonal() * Fu * D_.asDiagonal();
     Q = Dinv_.asDiagonal() * Qu * Dinv_.asDiagonal();
     if (b.size() > 0) b = Dinv_.cwiseProduct(b);
+  }
+  void backward_transition(std::size_t t, MatX& F) const override {
+    MatX Fu;
+    transition_(t, Fu, nullptr, nullptr);
+    F = Dinv_.asDiagonal() * Fu * D_.asDiagonal();
   }
   // The forward innovations of the windows folded into step t, in their order after the
   // step's own sites: from the predicted state, the sites' update, then one window at a time.

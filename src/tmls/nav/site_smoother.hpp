@@ -52,8 +52,9 @@ struct CompositeChain {
 CompositeChain build_chain(const FilterModel& m, const std::vector<Node>& nodes, const std::vector<Site>& sites,
                            const NoiseDensities& q);
 
-// Transition (unscaled) into step t of a run; b: offset (size 0: none).
-using TransitionFn = std::function<void(std::size_t t, MatX& F, MatX& Q, VecX& b)>;
+// Transition (unscaled) into step t of a run; b: offset (size 0: none). Q and b are
+// null where only F is needed (the smoother's backward pass).
+using TransitionFn = std::function<void(std::size_t t, MatX& F, MatX* Q, VecX* b)>;
 
 struct SmoothedSites {
   std::vector<VecX> x;             // per step, unscaled

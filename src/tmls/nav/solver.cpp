@@ -18,7 +18,6 @@
 #include <limits>
 #include <map>
 #include <numeric>
-#include <set>
 
 #include <fmt/format.h>
 
@@ -128,11 +127,17 @@ FirstPass first_pass(const SurveyConfig& config, const SurveyData& data, const O
   for (Site& s : obs.sites)
     if (s.kind == SiteKind::MovingPitch)
       s.epoch = std::min(n_epochs - 1, (s.epoch + node_stride / 2) / node_stride * node_stride);
-  std::set<std::size_t> site_epochs;
-  for (const Site& s : obs.sites) site_epochs.insert(s.epoch);
+  // The epochs that need a node besides the stride's, in order, met by a cursor.
+  std::vector<std::size_t> site_epochs;
+  site_epochs.reserve(obs.sites.size());
+  for (const Site& s : obs.sites) site_epochs.push_back(s.epoch);
+  std::sort(site_epochs.begin(), site_epochs.end());
+  site_epochs.erase(std::unique(site_epochs.begin(), site_epochs.end()), site_epochs.end());
   std::map<std::size_t, double> step_variance;  // at the step's epoch
   for (const HeadingStep& st : steps)
     if (modelled) step_variance[st.epoch] += st.sigma_rad * st.sigma_rad;
+  std::size_t next_site_epoch = 0;
+  auto next_step_variance = step_variance.begin();
   FirstPass fp;
   fp.nodes.reserve(n_epochs / node_stride + site_epochs.size() + step_variance.size() + 2);
   fp.step_distance_m.assign(steps.size(), 0.0);
@@ -158,10 +163,13 @@ FirstPass first_pass(const SurveyConfig& config, const SurveyData& data, const O
       fp.nodes.push_back(Node{0, e.time_s, BlockSums{}});
     } else {
       block.step(dr.previous(), e);
-      const auto step_here = step_variance.find(j);
-      if (j % node_stride == 0 || j + 1 == n_epochs || site_epochs.count(j) || step_here != step_variance.end()) {
+      while (next_site_epoch < site_epochs.size() && site_epochs[next_site_epoch] < j) ++next_site_epoch;
+      while (next_step_variance != step_variance.end() && next_step_variance->first < j) ++next_step_variance;
+      const bool site_here = next_site_epoch < site_epochs.size() && site_epochs[next_site_epoch] == j;
+      const bool step_here = next_step_variance != step_variance.end() && next_step_variance->first == j;
+      if (j % node_stride == 0 || j + 1 == n_epochs || site_here || step_here) {
         fp.nodes.push_back(Node{j, e.time_s, block.sums()});
-        if (step_here != step_variance.end()) fp.nodes.back().block.heading_step_variance_rad2 = step_here->second;
+        if (step_here) fp.nodes.back().block.heading_step_variance_rad2 = next_step_variance->second;
         block.reset(e);
       }
     }
@@ -451,10 +459,10 @@ SolverResult solve_trajectory(const SurveyConfig& config, const SurveyData& data
       const FilterModel& m = models[mi];
       SmoothedSites g = smooth_sites(
           m, all,
-          [&](std::size_t k, MatX& F, MatX& Q, VecX& b) {
+          [&](std::size_t k, MatX& F, MatX* Q, VecX* b) {
             F = m.select(transition_matrix(nodes[k].block));
-            Q = m.select(process_noise(nodes[k].block, q));
-            b.resize(0);
+            if (Q) *Q = m.select(process_noise(nodes[k].block, q));
+            if (b) b->resize(0);
           },
           sites, adj.active(), adj.linearisation(), adj.anchor());
       grid_x[mi] = std::move(g.x);
@@ -478,16 +486,17 @@ SolverResult solve_trajectory(const SurveyConfig& config, const SurveyData& data
   // Full error state and position covariance at every node; the error-state series.
   for (const Node& nd : nodes) result.state_time_s.push_back(nd.time_s);
   if (states.corrected) {
-    for (std::size_t k = 0; k < nodes.size(); ++k)
-      for (std::size_t mi = 0; mi < models.size(); ++mi) {
-        const FilterModel& m = models[mi];
+    for (std::size_t mi = 0; mi < models.size(); ++mi) {
+      const FilterModel& m = models[mi];
+      int pos_col[3];
+      for (int a = 0; a < 3; ++a) pos_col[a] = m.col(static_cast<ErrorState>(a));
+      for (std::size_t k = 0; k < nodes.size(); ++k) {
         for (int c = 0; c < m.size(); ++c) states.x[k](idx(m.states[static_cast<std::size_t>(c)])) = grid_x[mi][k](c);
         for (int a = 0; a < 3; ++a)
-          for (int b = 0; b < 3; ++b) {
-            const int ca = m.col(static_cast<ErrorState>(a)), cb = m.col(static_cast<ErrorState>(b));
-            if (ca >= 0 && cb >= 0) states.P_position[k](a, b) = grid_P[mi][k](ca, cb);
-          }
+          for (int b = 0; b < 3; ++b)
+            if (pos_col[a] >= 0 && pos_col[b] >= 0) states.P_position[k](a, b) = grid_P[mi][k](pos_col[a], pos_col[b]);
       }
+    }
     for (const StateOutput& o : state_outputs())
       for (std::size_t mi = 0; mi < models.size(); ++mi) {
         const int c = models[mi].col(o.state);
