@@ -118,11 +118,12 @@ TEST(SiteSmoother, FoldedWindowsGiveTheStatesAndInnovationsOfTheFullGrid) {
   for (std::size_t t = 0; t < c.windows.size(); ++t) {
     folded += c.windows[t].size();
     most = std::max(most, c.windows[t].size());
-    // Their own rows, or the states' rows where there are more windows than states.
-    EXPECT_EQ(static_cast<std::size_t>(c.W[t].rows()), std::min(c.windows[t].size(), static_cast<std::size_t>(m.size())));
+    // Their own rows, or the rows of the states they reach where there are more windows:
+    // pitch, its bias, its wander and the zero.
+    EXPECT_EQ(static_cast<std::size_t>(c.W[t].rows()), std::min<std::size_t>(c.windows[t].size(), 4));
   }
   EXPECT_EQ(folded, 66u);
-  EXPECT_GT(most, static_cast<std::size_t>(m.size()));
+  EXPECT_GT(most, static_cast<std::size_t>(m.size()));  // one step's more than the states
   const SmoothedSites chain = smooth_sites(
       m, c.node,
       [&c](std::size_t t, MatX& F, MatX* Q, VecX* b) {

@@ -101,8 +101,10 @@ CompositeChain build_chain(const FilterModel& m, const std::vector<Node>& nodes,
     }
     fold(k);
   }
-  // Each step's windows in one block: the QR factor of their whitened rows (the part of
-  // their residual no state explains is left out; it does not depend on the state).
+  // Each step's windows in one block: the QR factor of their whitened rows over the
+  // states they reach (pitch, its bias, its wander, the zero; the other columns are
+  // zero). The part of their residual no state explains is left out: it does not depend
+  // on the state.
   for (const std::vector<FoldedWindow>& ws : c.windows) {
     const auto rows = static_cast<Eigen::Index>(ws.size());
     MatX Wm(rows, n);
@@ -112,14 +114,23 @@ CompositeChain build_chain(const FilterModel& m, const std::vector<Node>& nodes,
       Wm.row(r) = s * ws[static_cast<std::size_t>(r)].M.transpose();
       wv(r) = s * ws[static_cast<std::size_t>(r)].y;
     }
-    if (rows <= n) {
+    std::vector<Eigen::Index> reached;
+    for (Eigen::Index j = 0; j < n; ++j)
+      if (Wm.col(j).squaredNorm() > 0.0) reached.push_back(j);
+    const auto k = static_cast<Eigen::Index>(reached.size());
+    if (rows <= k) {
       c.W.push_back(std::move(Wm));
       c.w.push_back(std::move(wv));
       continue;
     }
-    const Eigen::HouseholderQR<MatX> qr(Wm);
-    c.W.push_back(qr.matrixQR().topRows(n).triangularView<Eigen::Upper>());
-    c.w.push_back((qr.householderQ().transpose() * wv).head(n));
+    MatX Wr(rows, k);
+    for (Eigen::Index j = 0; j < k; ++j) Wr.col(j) = Wm.col(reached[static_cast<std::size_t>(j)]);
+    const Eigen::HouseholderQR<MatX> qr(Wr);
+    const MatX R = qr.matrixQR().topRows(k).triangularView<Eigen::Upper>();
+    MatX W = MatX::Zero(k, n);
+    for (Eigen::Index j = 0; j < k; ++j) W.col(reached[static_cast<std::size_t>(j)]) = R.col(j);
+    c.W.push_back(std::move(W));
+    c.w.push_back((qr.householderQ().transpose() * wv).head(k));
   }
   return c;
 }
