@@ -13,6 +13,7 @@ constexpr double rad_to_deg(double rad) { return rad * (180.0 / kPi); }
 
 // [0, 2 pi): headings (SPEC 1).
 inline double wrap_two_pi(double a) {
+  if (a >= 0.0 && a < kTwoPi) return a;  // what fmod gives for it (exact), without its cost
   double w = std::fmod(a, kTwoPi);
   if (w < 0.0) w += kTwoPi;
   if (w >= kTwoPi) w -= kTwoPi;  // fmod of -tiny + 2 pi rounds to 2 pi

@@ -2,9 +2,39 @@
 
 #include <cstddef>
 #include <algorithm>
-#include <deque>
+#include <vector>
 
 namespace tmls {
+
+namespace {
+
+// A double-ended queue of indices on one vector whose front only moves forward (the
+// window's start): no allocation per restart, as std::deque's assign had.
+class IndexQueue {
+ public:
+  bool empty() const { return head_ == v_.size(); }
+  std::size_t front() const { return v_[head_]; }
+  std::size_t back() const { return v_.back(); }
+  void pop_front() { ++head_; }
+  void pop_back() { v_.pop_back(); }
+  void push_back(std::size_t i) {
+    if (head_ > 4096 && 2 * head_ > v_.size()) {  // drop the consumed front
+      v_.erase(v_.begin(), v_.begin() + static_cast<std::ptrdiff_t>(head_));
+      head_ = 0;
+    }
+    v_.push_back(i);
+  }
+  void restart(std::size_t i) {
+    v_.assign(1, i);
+    head_ = 0;
+  }
+
+ private:
+  std::vector<std::size_t> v_;
+  std::size_t head_ = 0;
+};
+
+}  // namespace
 
 // Two pointers with monotonic deques (sliding-window min and max): for each start
 // index l the furthest end r(l) with max - min <= tolerance, r(l) non-decreasing in l.
@@ -18,8 +48,8 @@ std::vector<TimeSpan> find_static_spans(const OdometerSeries& odometer, double t
   const std::size_t n = std::min(t.size(), d.size());
   if (n == 0) return spans;
 
-  std::deque<std::size_t> max_q;  // indices, distance decreasing
-  std::deque<std::size_t> min_q;  // indices, distance increasing
+  IndexQueue max_q;  // indices, distance decreasing
+  IndexQueue min_q;  // indices, distance increasing
   std::size_t r = 0;              // one past the window end
   bool open = false;
   std::size_t span_begin = 0, span_end = 0;  // indices of the open span
@@ -29,8 +59,8 @@ std::vector<TimeSpan> find_static_spans(const OdometerSeries& odometer, double t
     while (!min_q.empty() && min_q.front() < l) min_q.pop_front();
     if (r <= l) {  // empty window: restart it at l
       r = l + 1;
-      max_q.assign(1, l);
-      min_q.assign(1, l);
+      max_q.restart(l);
+      min_q.restart(l);
     }
     while (r < n) {
       const double hi = std::max(d[max_q.front()], d[r]);

@@ -120,7 +120,7 @@ void correction_pass(const SurveyConfig& config, const SurveyData& data, const O
       tr.time_s.push_back(e.time_s);
       tr.chainage_m.push_back(config.survey.start_chainage_m + dir * chainage_distance);
       tr.position_nav.push_back(e.position_nav + anchor - x.head<3>());
-      tr.attitude.push_back(Attitude{wrap_two_pi(vals[0]), vals[1], vals[2]});
+      tr.attitude.push_back(Attitude{});  // the smoothed attitude, set when the moving average emits it
       Vec3 sig = Vec3::Zero();
       if (corrected) {
         const std::size_t k1 = std::min(node_k + 1, nodes.size() - 1);
