@@ -81,6 +81,13 @@ tmls_add_module(io       DEPS tmls_core PkgConfig::TOMLPP PkgConfig::PROJ TBB::t
 # The LAZ codec lives in its own folder of the io layer (src/tmls/io/laz).
 file(GLOB TMLS_LAZ_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/tmls/io/laz/*.cpp)
 target_sources(tmls_io PRIVATE ${TMLS_LAZ_SOURCES})
+# In a unity build the codec's files are still compiled one by one (not in the
+# sanitizer tree, whose speed does not matter): inside the io layer's single unit GCC
+# inlines less into the coder's per-point passes, and LAZ writing was 10 to 13 %
+# slower (laz_bench BM_Write).
+if(NOT TMLS_SANITIZE)
+  set_source_files_properties(${TMLS_LAZ_SOURCES} PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
+endif()
 # The COPC writer too (src/tmls/io/copc): the octree, its records and its scratch file.
 file(GLOB TMLS_COPC_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/tmls/io/copc/*.cpp)
 target_sources(tmls_io PRIVATE ${TMLS_COPC_SOURCES})
