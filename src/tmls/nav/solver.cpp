@@ -514,45 +514,34 @@ SolverResult solve_trajectory(const SurveyConfig& config, const SurveyData& data
     result.position_covariance_nav = states.P_position;
     const double s2 = result.statistics.sigma_scale * result.statistics.sigma_scale;  // 1 unless scaled
     for (Mat3& P : result.position_covariance_nav) P *= s2;
-    // The lever-arm correction (a constant state): declared - error.
+    // A constant state's estimate from the smoothed grid's first node: the declared value
+    // less the error (sign -1), or the state itself (sign +1, nothing declared).
+    auto constant_state = [&](ErrorState state, double declared, double sign, EstimatedQuantity& q) {
+      q.declared = declared;
+      q.value = declared;
+      for (std::size_t mi = 0; mi < models.size(); ++mi) {
+        const int c = models[mi].col(state);
+        if (c < 0) continue;
+        q.estimated = true;
+        q.value = declared + sign * grid_x[mi][0](c);
+        q.sigma = std::sqrt(std::max(grid_P[mi][0](c, c), 0.0));
+      }
+    };
     EstimatedQuantity& lever = result.statistics.odometer_lever_arm_y_m;
-    lever.declared = config.calibration.odometer_lever_arm_body.y();
-    lever.value = lever.declared;
-    for (std::size_t mi = 0; mi < models.size(); ++mi) {
-      const int c = models[mi].col(ErrorState::lever_arm_y);
-      if (c < 0) continue;
-      lever.estimated = true;
-      lever.value = lever.declared - grid_x[mi][0](c);
-      lever.sigma = std::sqrt(std::max(grid_P[mi][0](c, c), 0.0));
-      if (lever.significant())
-        warn(fmt::format("odometer lever arm: y = {:.3f} m +- {:.3f} m from the controls, {:.3f} m declared in "
-                         "[calibration] odometer_lever_arm_m",
-                         lever.value, lever.sigma, lever.declared));
-    }
-    // The crab per curvature (a constant state; none declared).
-    EstimatedQuantity& crab = result.statistics.crab_per_curvature_m;
-    for (std::size_t mi = 0; mi < models.size(); ++mi) {
-      const int c = models[mi].col(ErrorState::crab);
-      if (c < 0) continue;
-      crab.estimated = true;
-      crab.value = grid_x[mi][0](c);
-      crab.sigma = std::sqrt(std::max(grid_P[mi][0](c, c), 0.0));
-    }
-    // The inclinometer's pitch zero (a constant state, section 16): declared - error.
+    constant_state(ErrorState::lever_arm_y, config.calibration.odometer_lever_arm_body.y(), -1.0, lever);
+    if (lever.significant())
+      warn(fmt::format("odometer lever arm: y = {:.3f} m +- {:.3f} m from the controls, {:.3f} m declared in "
+                       "[calibration] odometer_lever_arm_m",
+                       lever.value, lever.sigma, lever.declared));
+    // The crab per curvature: none declared.
+    constant_state(ErrorState::crab, 0.0, 1.0, result.statistics.crab_per_curvature_m);
+    // The inclinometer's pitch zero (section 16).
     EstimatedQuantity& zero = result.statistics.inclinometer_zero_pitch_rad;
-    zero.declared = config.calibration.inclinometer_zero_pitch_rad;
-    zero.value = zero.declared;
-    for (std::size_t mi = 0; mi < models.size(); ++mi) {
-      const int c = models[mi].col(ErrorState::inclinometer_zero);
-      if (c < 0) continue;
-      zero.estimated = true;
-      zero.value = zero.declared - grid_x[mi][0](c);
-      zero.sigma = std::sqrt(std::max(grid_P[mi][0](c, c), 0.0));
-      if (zero.significant())
-        warn(fmt::format("inclinometer zero: pitch {:.4f} deg +- {:.4f} deg from the controls and the inclinometer "
-                         "in motion, {:.4f} deg declared in [calibration] inclinometer_zero_deg",
-                         rad_to_deg(zero.value), rad_to_deg(zero.sigma), rad_to_deg(zero.declared)));
-    }
+    constant_state(ErrorState::inclinometer_zero, config.calibration.inclinometer_zero_pitch_rad, -1.0, zero);
+    if (zero.significant())
+      warn(fmt::format("inclinometer zero: pitch {:.4f} deg +- {:.4f} deg from the controls and the inclinometer "
+                       "in motion, {:.4f} deg declared in [calibration] inclinometer_zero_deg",
+                       rad_to_deg(zero.value), rad_to_deg(zero.sigma), rad_to_deg(zero.declared)));
   }
   grid_x.clear();
   grid_P.clear();
