@@ -35,6 +35,15 @@ if(CMAKE_UNITY_BUILD AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
 endif()
 
 add_compile_options(-Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor)
+# Most test executables' own sources (tests/*/) are compiled without optimisation:
+# they hold GoogleTest's macros and the checks, while the code under test is in the
+# libraries, compiled with the build type's flags (-O3 in Release, -O1 in the sanitizer
+# tree). Optimising them took about a third of a fresh build's compile time. A module
+# whose tests run long surveys keeps the build's flags (tmls_add_module
+# OPTIMISED_TESTS): inline library code its tests instantiate would otherwise run
+# unoptimised too (the linker keeps one copy of it). -DTMLS_TEST_COMPILE_OPTIONS=
+# builds every test with the build type's flags.
+set(TMLS_TEST_COMPILE_OPTIONS "-O0" CACHE STRING "Compile options added to the sources of the test executables without OPTIMISED_TESTS")
 if(TMLS_WERROR)
   add_compile_options(-Werror)
 endif()
@@ -92,8 +101,8 @@ endif()
 file(GLOB TMLS_COPC_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/tmls/io/copc/*.cpp)
 target_sources(tmls_io PRIVATE ${TMLS_COPC_SOURCES})
 tmls_add_module(sim      DEPS tmls_io TBB::tbb Threads::Threads)
-tmls_add_module(nav      DEPS tmls_io TEST_DEPS tmls_sim)
-tmls_add_module(scan     DEPS tmls_nav TBB::tbb Threads::Threads TEST_DEPS tmls_sim)
+tmls_add_module(nav      DEPS tmls_io TEST_DEPS tmls_sim OPTIMISED_TESTS)
+tmls_add_module(scan     DEPS tmls_nav TBB::tbb Threads::Threads TEST_DEPS tmls_sim OPTIMISED_TESTS)
 tmls_add_module(calib    DEPS tmls_io TEST_DEPS tmls_sim)
 tmls_add_module(report   DEPS tmls_io nlohmann_json::nlohmann_json ZLIB::ZLIB)
 tmls_add_module(analysis DEPS tmls_io TBB::tbb pugixml::pugixml PkgConfig::DXFLIB nlohmann_json::nlohmann_json TEST_DEPS tmls_pipeline tmls_sim)

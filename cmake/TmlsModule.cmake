@@ -1,11 +1,14 @@
-# tmls_add_module(NAME DEPS ... [TEST_DEPS ...])
+# tmls_add_module(NAME DEPS ... [TEST_DEPS ...] [OPTIMISED_TESTS])
 #
 # One library per layer: every src/tmls/NAME/*.cpp becomes tmls_NAME; every
 # tests/NAME/*_test.cpp is compiled into tmls_NAME_tests and registered with ctest
 # (one ctest entry per GoogleTest case) and added to the tmls_tests target (what
 # `make test` builds). New files need no CMake edit.
+#
+# The test sources are compiled with TMLS_TEST_COMPILE_OPTIONS (CMakeLists.txt), or,
+# with OPTIMISED_TESTS, with the build type's flags like the libraries.
 function(tmls_add_module name)
-  cmake_parse_arguments(ARG "" "" "DEPS;TEST_DEPS" ${ARGN})
+  cmake_parse_arguments(ARG "OPTIMISED_TESTS" "" "DEPS;TEST_DEPS" ${ARGN})
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/tmls/${name}/*.cpp)
   if(NOT sources)
     set(stub ${CMAKE_BINARY_DIR}/generated/${name}_empty.cpp)
@@ -25,7 +28,12 @@ function(tmls_add_module name)
     target_compile_definitions(tmls_${name}_tests PRIVATE
       TMLS_TEST_DATA_DIR="${CMAKE_SOURCE_DIR}/tests/data"
       TMLS_BINARY_DIR="${CMAKE_BINARY_DIR}")
-    tmls_use_pch(tmls_${name}_tests TEST)
+    if(ARG_OPTIMISED_TESTS OR NOT TMLS_TEST_COMPILE_OPTIONS)
+      tmls_use_pch(tmls_${name}_tests TEST)
+    else()
+      target_compile_options(tmls_${name}_tests PRIVATE ${TMLS_TEST_COMPILE_OPTIONS})
+      tmls_use_pch(tmls_${name}_tests TEST_UNOPTIMISED)
+    endif()
     add_dependencies(tmls_tests tmls_${name}_tests)
     include(GoogleTest)
     gtest_discover_tests(tmls_${name}_tests PROPERTIES LABELS ${name} DISCOVERY_TIMEOUT 60)

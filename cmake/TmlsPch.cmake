@@ -1,10 +1,11 @@
 # Precompiled headers: the third-party and standard headers nearly every translation
 # unit includes are parsed once per build tree instead of once per .cpp file.
 #
-# Two hosts are compiled, and every other target reuses one of them
-# (target_precompile_headers REUSE_FROM), so each build tree compiles two headers only:
-#   tmls_pch       the standard library, Eigen, fmt              libraries, tmls, benches
-#   tmls_test_pch  the same plus GoogleTest and GoogleMock       tests/*/ executables
+# Three hosts are compiled, and every other target reuses one of them
+# (target_precompile_headers REUSE_FROM), so each build tree compiles three headers only:
+#   tmls_pch                   the standard library, Eigen, fmt      libraries, tmls, benches
+#   tmls_test_pch              the same plus GoogleTest, GoogleMock  tests with the build's flags
+#   tmls_test_unoptimised_pch  the same, TMLS_TEST_COMPILE_OPTIONS   the other tests
 #
 # Sources never rely on this: every file still includes what it uses, and
 # -DTMLS_PCH=OFF builds without it (do that once before landing a file with a new
@@ -44,16 +45,27 @@ if(TMLS_PCH)
   add_library(tmls_test_pch OBJECT ${stub})
   target_link_libraries(tmls_test_pch PRIVATE Eigen3::Eigen fmt::fmt GTest::gtest GTest::gmock)
   target_precompile_headers(tmls_test_pch PRIVATE ${TMLS_TEST_PCH_HEADERS})
+
+  # A precompiled header serves only units compiled with its own optimisation: the
+  # tests built with TMLS_TEST_COMPILE_OPTIONS have their own.
+  if(TMLS_TEST_COMPILE_OPTIONS)
+    add_library(tmls_test_unoptimised_pch OBJECT ${stub})
+    target_link_libraries(tmls_test_unoptimised_pch PRIVATE Eigen3::Eigen fmt::fmt GTest::gtest GTest::gmock)
+    target_precompile_headers(tmls_test_unoptimised_pch PRIVATE ${TMLS_TEST_PCH_HEADERS})
+    target_compile_options(tmls_test_unoptimised_pch PRIVATE ${TMLS_TEST_COMPILE_OPTIONS})
+  endif()
 endif()
 
-# tmls_use_pch(TARGET [TEST]): TARGET reuses the common precompiled header (the test
-# one with TEST).
+# tmls_use_pch(TARGET [TEST | TEST_UNOPTIMISED]): TARGET reuses the common precompiled
+# header (a test one with TEST, or TEST_UNOPTIMISED for TMLS_TEST_COMPILE_OPTIONS).
 function(tmls_use_pch target)
   if(NOT TMLS_PCH)
     return()
   endif()
-  cmake_parse_arguments(ARG "TEST" "" "" ${ARGN})
-  if(ARG_TEST)
+  cmake_parse_arguments(ARG "TEST;TEST_UNOPTIMISED" "" "" ${ARGN})
+  if(ARG_TEST_UNOPTIMISED)
+    target_precompile_headers(${target} REUSE_FROM tmls_test_unoptimised_pch)
+  elseif(ARG_TEST)
     target_precompile_headers(${target} REUSE_FROM tmls_test_pch)
   else()
     target_precompile_headers(${target} REUSE_FROM tmls_pch)
