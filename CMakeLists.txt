@@ -38,11 +38,12 @@ add_compile_options(-Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor)
 # Most test executables' own sources (tests/*/) are compiled without optimisation:
 # they hold GoogleTest's macros and the checks, while the code under test is in the
 # libraries, compiled with the build type's flags (-O3 in Release, -O1 in the sanitizer
-# tree). Optimising them took about a third of a fresh build's compile time. A module
-# whose tests run long surveys keeps the build's flags (tmls_add_module
-# OPTIMISED_TESTS): inline library code its tests instantiate would otherwise run
-# unoptimised too (the linker keeps one copy of it). -DTMLS_TEST_COMPILE_OPTIONS=
-# builds every test with the build type's flags.
+# tree). Optimising them took about a third of their compile time. A module whose
+# tests simulate surveys or run them through the solver keeps the build's flags
+# (tmls_add_module OPTIMISED_TESTS: sim, nav, scan): the library's inline code its tests
+# instantiate would otherwise run unoptimised too (the linker keeps one copy of it),
+# and under the sanitizers those tests took two to twelve times as long.
+# -DTMLS_TEST_COMPILE_OPTIONS= builds every test with the build type's flags.
 set(TMLS_TEST_COMPILE_OPTIONS "-O0" CACHE STRING "Compile options added to the sources of the test executables without OPTIMISED_TESTS")
 if(TMLS_WERROR)
   add_compile_options(-Werror)
@@ -100,7 +101,7 @@ endif()
 # The COPC writer too (src/tmls/io/copc): the octree, its records and its scratch file.
 file(GLOB TMLS_COPC_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/tmls/io/copc/*.cpp)
 target_sources(tmls_io PRIVATE ${TMLS_COPC_SOURCES})
-tmls_add_module(sim      DEPS tmls_io TBB::tbb Threads::Threads)
+tmls_add_module(sim      DEPS tmls_io TBB::tbb Threads::Threads OPTIMISED_TESTS)
 tmls_add_module(nav      DEPS tmls_io TEST_DEPS tmls_sim OPTIMISED_TESTS)
 tmls_add_module(scan     DEPS tmls_nav TBB::tbb Threads::Threads TEST_DEPS tmls_sim OPTIMISED_TESTS)
 tmls_add_module(calib    DEPS tmls_io TEST_DEPS tmls_sim)

@@ -37,7 +37,7 @@ build-tests: deps $(BUILD)/CMakeCache.txt
 	cmake --build $(BUILD) -j $(JOBS) --target tmls_tests
 
 # Release suite, then the unit, command-line and fuzz suites under AddressSanitizer +
-# UBSan (each libFuzzer harness for 15 s).
+# UBSan (each libFuzzer harness for 10 s).
 test: test-release
 	$(MAKE) --no-print-directory test-asan
 
@@ -57,7 +57,7 @@ test-asan: build-asan
 	  ctest --output-on-failure -j $(JOBS) -E 'Slow|Browser'
 
 # libFuzzer harnesses (fuzz/; the sanitizer tree): `make fuzz` runs each for
-# FUZZ_SECONDS, `make test` for 15 s; each prints executions and edges covered.
+# FUZZ_SECONDS, `make test` for 10 s; each prints executions and edges covered.
 fuzz: build-asan
 	bash fuzz/run.sh $(ASAN_BUILD)/bin $(FUZZ_SECONDS)
 

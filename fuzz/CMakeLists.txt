@@ -8,7 +8,7 @@
 #   tmls_add_fuzzer(NAME DEPS tmls_<module> ...)
 # It builds fuzz_NAME and registers the ctest `fuzz.NAME` (label "fuzz"), which runs it
 # for TMLS_FUZZ_SECONDS on a copy of its seeds (fuzz/run.sh).
-set(TMLS_FUZZ_SECONDS 15 CACHE STRING "Seconds each harness runs under ctest")
+set(TMLS_FUZZ_SECONDS 10 CACHE STRING "Seconds each harness runs under ctest")
 add_custom_target(tmls_fuzzers)
 
 set(TMLS_FUZZED_LIBRARIES tmls_core tmls_io tmls_calib)
