@@ -10,6 +10,7 @@
 // and values too large for an exact integer, go to fmt.
 #include <fmt/format.h>
 
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -28,10 +29,40 @@ inline constexpr char kDigitPairs[201] =
     "40414243444546474849505152535455565758596061626364656667686970717273747576777879"
     "8081828384858687888990919293949596979899";
 
-// Decimal digits of v into the end of `out` (no sign).
-inline char* write_uint(char* out, std::uint64_t v) {
-  char buf[24];
-  char* p = buf + sizeof buf;
+inline constexpr std::uint64_t kPow10Int[] = {1ull,
+                                              10ull,
+                                              100ull,
+                                              1000ull,
+                                              10000ull,
+                                              100000ull,
+                                              1000000ull,
+                                              10000000ull,
+                                              100000000ull,
+                                              1000000000ull,
+                                              10000000000ull,
+                                              100000000000ull,
+                                              1000000000000ull,
+                                              10000000000000ull,
+                                              100000000000000ull,
+                                              1000000000000000ull,
+                                              10000000000000000ull,
+                                              100000000000000000ull,
+                                              1000000000000000000ull,
+                                              10000000000000000000ull};
+
+// How many decimal digits v has (1 for 0): log10 from the bit length (1233 / 4096 is
+// just above log10(2)), corrected by one comparison (v | 1 makes 0 count as 1; the
+// powers of ten above 1 are even, so it changes no other count).
+inline int decimal_digits(std::uint64_t v) {
+  const std::uint64_t odd = v | 1;
+  const int guess = static_cast<int>((std::bit_width(odd) * 1233) >> 12);
+  return guess + (odd >= kPow10Int[guess] ? 1 : 0);
+}
+
+// The digits of v (below 100 * 2^32 when T is 32 bits) back from end, two at a time.
+template <typename T>
+inline void write_digits_back(char* end, T v) {
+  char* p = end;
   while (v >= 100) {
     const std::size_t pair = static_cast<std::size_t>(v % 100) * 2;
     v /= 100;
@@ -39,19 +70,27 @@ inline char* write_uint(char* out, std::uint64_t v) {
     std::memcpy(p, kDigitPairs + pair, 2);
   }
   if (v >= 10) {
-    p -= 2;
-    std::memcpy(p, kDigitPairs + static_cast<std::size_t>(v) * 2, 2);
+    std::memcpy(p - 2, kDigitPairs + static_cast<std::size_t>(v) * 2, 2);
   } else {
-    *--p = static_cast<char>('0' + v);
+    p[-1] = static_cast<char>('0' + v);
   }
-  const std::size_t n = static_cast<std::size_t>(buf + sizeof buf - p);
-  std::memcpy(out, p, n);
-  return out + n;
 }
 
-// Exactly D digits of f (< 10^D) at out, leading zeros kept.
+// Decimal digits of v at out (no sign), written from the last digit back straight
+// into place; in 32-bit arithmetic (cheaper products) when v fits.
+inline char* write_uint(char* out, std::uint64_t v) {
+  char* const end = out + decimal_digits(v);
+  if (v <= 0xffffffffu) {
+    write_digits_back(end, static_cast<std::uint32_t>(v));
+  } else {
+    write_digits_back(end, v);
+  }
+  return end;
+}
+
+// Exactly D digits of f (< 10^D, D <= 9, so 32 bits hold it) at out, leading zeros kept.
 template <int D>
-inline void write_fraction(char* out, std::uint64_t f) {
+inline void write_fraction(char* out, std::uint32_t f) {
   int k = D;
   while (k >= 2) {
     k -= 2;
@@ -72,12 +111,15 @@ char* write_fixed(char* out, double value) {
   const double scaled = std::fabs(value) * detail::kPow10[D];
   constexpr double kExact = 4503599627370496.0;  // 2^52: integers and halves exact below
   if (!(scaled < kExact)) return nullptr;         // NaN, inf, huge
-  const double whole = std::floor(scaled);
-  const double frac = scaled - whole;
+  // The integer part by truncation, which is the floor of a non-negative value below
+  // 2^52 (std::floor is a library call on the baseline x86-64 target).
+  const std::uint64_t whole = static_cast<std::uint64_t>(scaled);
+  const double frac = scaled - static_cast<double>(whole);
   // 4 ulps of margin around the half (the product is within half an ulp of exact).
   if (std::fabs(frac - 0.5) <= 4.0 * 2.220446049250313e-16 * scaled) return nullptr;
-  const std::uint64_t r = static_cast<std::uint64_t>(whole) + (frac > 0.5 ? 1 : 0);
-  if (std::signbit(value)) *out++ = '-';
+  const std::uint64_t r = whole + (frac > 0.5 ? 1 : 0);
+  *out = '-';
+  out += std::signbit(value) ? 1 : 0;
   constexpr std::uint64_t kUnit = [] {
     std::uint64_t u = 1;
     for (int k = 0; k < D; ++k) u *= 10;
@@ -86,7 +128,7 @@ char* write_fixed(char* out, double value) {
   out = detail::write_uint(out, r / kUnit);
   if constexpr (D > 0) {
     *out++ = '.';
-    detail::write_fraction<D>(out, r % kUnit);
+    detail::write_fraction<D>(out, static_cast<std::uint32_t>(r % kUnit));
     out += D;
   }
   return out;

@@ -1,6 +1,7 @@
 #include "tmls/pipeline/diagnostics.hpp"
 
 #include <fmt/format.h>
+#include <tbb/parallel_invoke.h>
 
 #include <algorithm>
 #include <cmath>
@@ -103,10 +104,18 @@ void write_smoothing(const std::filesystem::path& path, const nav::SmoothingWind
 
 void write_diagnostics(const std::filesystem::path& folder, const nav::SolverResult& result) {
   std::filesystem::create_directories(folder);
-  if (!result.dead_reckoning.empty()) write_trajectory_csv(folder / "dead_reckoning.csv", result.dead_reckoning);
-  if (!result.states.empty()) write_error_states(folder / "error_states.csv", result);
-  write_roll(folder / "roll.csv", result.roll);
-  write_smoothing(folder / "attitude_smoothing.csv", result.attitude_smoothing);
+  // Four independent files, written side by side.
+  tbb::parallel_invoke(
+      [&] {
+        if (!result.dead_reckoning.empty()) write_trajectory_csv(folder / "dead_reckoning.csv", result.dead_reckoning);
+      },
+      [&] {
+        if (!result.states.empty()) write_error_states(folder / "error_states.csv", result);
+      },
+      [&] {
+        write_roll(folder / "roll.csv", result.roll);
+        write_smoothing(folder / "attitude_smoothing.csv", result.attitude_smoothing);
+      });
 }
 
 }  // namespace tmls::pipeline

@@ -8,6 +8,7 @@
 #include <optional>
 #include <nlohmann/json.hpp>
 #include <sys/resource.h>
+#include <tbb/parallel_invoke.h>
 
 #include "tmls/core/angles.hpp"
 #include "tmls/core/chainage.hpp"
@@ -256,12 +257,17 @@ ProcessSummary run_process(const ProcessOptions& options, Feedback& outer_feedba
     tg_clock.done();
 
     // trajectory.csv and the diagnostics the report reads (docs/architecture.md).
+    // The files are independent: trajectory.csv (and .sbet) and the diagnostics are
+    // written side by side, each formatting its rows on both cores.
     StageClock wr_clock(stages, "write trajectory");
-    write_trajectory_csv(out / "trajectory.csv", trajectory);
-    if (!config.survey.crs.empty()) {  // docs/formats.md#trajectory-sbet
-      write_trajectory_sbet(out / "trajectory.sbet", trajectory, Crs::resolve(config.survey.crs, config.toml_path.string()));
-    }
-    write_diagnostics(out / "diagnostics", nav_result);
+    std::optional<Crs> sbet_crs;
+    if (!config.survey.crs.empty()) sbet_crs.emplace(Crs::resolve(config.survey.crs, config.toml_path.string()));
+    tbb::parallel_invoke(
+        [&] {
+          write_trajectory_csv(out / "trajectory.csv", trajectory);
+          if (sbet_crs) write_trajectory_sbet(out / "trajectory.sbet", trajectory, *sbet_crs);  // docs/formats.md#trajectory-sbet
+        },
+        [&] { write_diagnostics(out / "diagnostics", nav_result); });
     wr_clock.done(static_cast<double>(trajectory.size()));
 
     // 6. Evaluation against the reference trajectory (SPEC 2 `reference`).
