@@ -4,6 +4,7 @@
 #include <cmath>
 #include <filesystem>
 #include <algorithm>
+#include <chrono>
 #include <fstream>
 #include <regex>
 #include <sstream>
@@ -12,6 +13,7 @@
 #include "tmls/core/error.hpp"
 #include "tmls/io/atomic_file.hpp"
 #include "tmls/io/las.hpp"
+#include "tmls/report/child_process.hpp"
 #include "tmls/report/cloud_views.hpp"
 #include "tmls/report/figures.hpp"
 #include "tmls/report/gnuplot.hpp"
@@ -89,6 +91,34 @@ TEST(ReportGnuplot, RendersSvgWithHostileTitle) {
   ASSERT_FALSE(svg.empty()) << error;
   EXPECT_NE(svg.find("system"), std::string::npos);  // shown as text, not run
   EXPECT_FALSE(fs::exists("/tmp/tmls-pwned"));
+}
+
+// A child started ahead reads its input when finished; one that ended before reading
+// it gives its own exit status and does not end this process (SIGPIPE: the input is
+// larger than a pipe holds); one left unfinished is ended, not waited for.
+TEST(ReportChildProcess, PendingChildTakesItsInputWhenFinished) {
+  const fs::path dir = fresh_dir("pending");
+  PendingChild cat({"cat"}, dir / "out.txt", {});
+  ASSERT_TRUE(cat.started());
+  const ChildResult r = cat.finish("load 'plots.gp'\n", 30.0);
+  EXPECT_TRUE(r.started);
+  EXPECT_FALSE(r.timed_out);
+  EXPECT_EQ(r.exit_code, 0);
+  EXPECT_EQ(slurp(dir / "out.txt"), "load 'plots.gp'\n");
+
+  PendingChild gone({"sh", "-c", "exit 3"}, {}, {});
+  ASSERT_TRUE(gone.started());
+  const ChildResult g = gone.finish(std::string(std::size_t{1} << 20, 'x'), 30.0);
+  EXPECT_TRUE(g.started);
+  EXPECT_EQ(g.exit_code, 3);
+
+  EXPECT_FALSE(PendingChild({"tmls-no-such-program"}, {}, {}).started());
+  const auto t0 = std::chrono::steady_clock::now();
+  {
+    PendingChild sleeper({"sleep", "30"}, {}, {});
+    ASSERT_TRUE(sleeper.started());
+  }
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 20.0);
 }
 
 TEST(ReportChainage, TicsInKilometreNotation) {

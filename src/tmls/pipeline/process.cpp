@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <future>
 #include <map>
 #include <optional>
 #include <nlohmann/json.hpp>
@@ -204,6 +205,13 @@ ProcessSummary run_process(const ProcessOptions& options, Feedback& outer_feedba
   try {
     const std::filesystem::path& out = staged.path();
 
+    // gnuplot for the report started now, while the stages before the point cloud
+    // leave a core free (report/html_report.hpp, ReportAhead).
+    report::ReportOptions report_options;
+    report_options.shown_out_dir = staged.final_path();
+    std::optional<report::ReportAhead> report_ahead;
+    if (options.write_html) report_ahead.emplace(report_options);
+
     // 2.-3. Target observations: manual picks, or extracted from the scan with a
     // first (dead-reckoned) trajectory.
     std::vector<TargetObservation> observations = data.target_observations;
@@ -286,13 +294,11 @@ ProcessSummary run_process(const ProcessOptions& options, Feedback& outer_feedba
 
     // The report reads the trajectory files while the point stage runs
     // (report/html_report.hpp, ReportAhead): every one of them is written.
-    report::ReportOptions report_options;
-    report_options.shown_out_dir = staged.final_path();
-    std::optional<report::ReportAhead> report_ahead;
-    if (options.write_html) report_ahead.emplace(out, report_options);
+    if (report_ahead) report_ahead->read_tables(out);
 
     // 7. The point cloud.
     scan::CloudResult cloud;
+    std::future<void> views_written;  // diagnostics/cloud_views.json
     if (options.write_cloud && !config.files.scan.empty()) {
       StageClock cl_clock(stages, "point cloud");
       scan::CloudOptions cloud_options;
@@ -315,8 +321,12 @@ ProcessSummary run_process(const ProcessOptions& options, Feedback& outer_feedba
       if (views) {
         report::CloudViews gathered = views->finish();
         gathered.tiles_read = cloud.tiles.size();
-        report::write_cloud_views_json(out / "diagnostics" / "cloud_views.json", gathered);
-        report_ahead->set_cloud_views(report::as_stored(std::move(gathered)));
+        report_ahead->set_cloud_views(report::as_stored(gathered));
+        // Its JSON (a few MB of rasters) is written beside report.json and the page,
+        // which take the views from memory; done before the folder is committed.
+        views_written = std::async(std::launch::async, [&out, views = std::move(gathered)] {
+          report::write_cloud_views_json(out / "diagnostics" / "cloud_views.json", views);
+        });
       }
       cl_clock.done(static_cast<double>(cloud.points_in));
       summary.points_in = cloud.points_in;
@@ -341,6 +351,7 @@ ProcessSummary run_process(const ProcessOptions& options, Feedback& outer_feedba
       // The stage list in report.json is final except for the report's own time.
       write_report_json(out / "report.json", inputs, options);
     }
+    if (views_written.valid()) views_written.get();
     staged.commit();
   } catch (const OutputError& e) {
     // Name the path the user asked for, not the staging folder beside it.

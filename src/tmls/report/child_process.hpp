@@ -3,6 +3,7 @@
 // the arguments go to posix_spawnp as they are, so nothing in them is interpreted.
 #include <filesystem>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace tmls::report {
@@ -19,6 +20,27 @@ struct ChildResult {
 ChildResult run_child(const std::vector<std::string>& argv, const std::filesystem::path& stdin_file,
                       const std::filesystem::path& stdout_file, const std::filesystem::path& stderr_file,
                       double timeout_s);
+
+// A child started ahead of its work, its standard input a pipe: it starts up (loads
+// its libraries) at once and then waits at its first read; finish() gives it its
+// input, closes the pipe and waits for it as run_child does. Destroyed unfinished, it
+// is killed with what it started.
+class PendingChild {
+ public:
+  // argv as for run_child; stdout and stderr into the given files (empty = /dev/null).
+  PendingChild(const std::vector<std::string>& argv, const std::filesystem::path& stdout_file,
+               const std::filesystem::path& stderr_file);
+  ~PendingChild();
+  PendingChild(const PendingChild&) = delete;
+  PendingChild& operator=(const PendingChild&) = delete;
+  bool started() const { return pid_ > 0; }
+  // Once only. A child that ended before reading its input gives its exit status.
+  ChildResult finish(std::string_view input, double timeout_s);
+
+ private:
+  int pid_ = -1;
+  int stdin_fd_ = -1;
+};
 
 // Is `program` an executable file in PATH (or a path to one)?
 std::filesystem::path find_program(const std::string& program);

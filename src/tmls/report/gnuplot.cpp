@@ -3,10 +3,15 @@
 #include <fmt/format.h>
 #include <stdlib.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <future>
+#include <optional>
+#include <memory>
+#include <mutex>
+#include <numeric>
 #include <sstream>
 
 #include "tmls/report/child_process.hpp"
@@ -51,6 +56,17 @@ void replace_all(std::string& s, std::string_view from, std::string_view to) {
 }
 
 }  // namespace
+
+// gnuplot processes started ahead (Gnuplot::start_ahead), each with the folder its
+// batch will use and its stderr file in it.
+struct Gnuplot::Ahead {
+  struct Process {
+    TempDir dir;
+    std::unique_ptr<PendingChild> child;
+  };
+  std::mutex mutex;
+  std::vector<std::unique_ptr<Process>> ready;
+};
 
 std::string gnuplot_quote(std::string_view text) {
   std::string out = "'";
@@ -164,7 +180,20 @@ Gnuplot::Probe Gnuplot::probe(const std::string& program) {
 Gnuplot::Gnuplot(std::string program, double timeout_s)
     : program_(std::move(program)),
       timeout_s_(timeout_s),
-      probe_(std::async(std::launch::async, &Gnuplot::probe, program_).share()) {}
+      probe_(std::async(std::launch::async, &Gnuplot::probe, program_).share()),
+      ahead_(std::make_shared<Ahead>()) {}
+
+void Gnuplot::start_ahead() const {
+  std::lock_guard lock(ahead_->mutex);
+  while (ahead_->ready.size() < 2) {
+    auto process = std::make_unique<Ahead::Process>();
+    if (process->dir.path().empty()) return;
+    process->child = std::make_unique<PendingChild>(std::vector<std::string>{program_}, fs::path(),
+                                                    process->dir.path() / "stderr.txt");
+    if (!process->child->started()) return;
+    ahead_->ready.push_back(std::move(process));
+  }
+}
 
 std::string Gnuplot::svg(const std::string& body, int width, int height, const std::string& id_prefix, std::string* error,
                          const std::vector<std::pair<std::string, std::string>>& files) const {
@@ -207,7 +236,18 @@ std::string Gnuplot::svg(const std::string& body, int width, int height, const s
 
 void Gnuplot::run_group(const std::vector<Job>& jobs, const std::vector<std::size_t>& which,
                         std::vector<Result>& results) const {
-  TempDir dir;
+  // A process started ahead, with its folder, when there is one; else both now.
+  std::unique_ptr<Ahead::Process> started;
+  {
+    std::lock_guard lock(ahead_->mutex);
+    if (!ahead_->ready.empty()) {
+      started = std::move(ahead_->ready.back());
+      ahead_->ready.pop_back();
+    }
+  }
+  std::optional<TempDir> own_dir;
+  if (!started) own_dir.emplace();
+  const TempDir& dir = started ? started->dir : *own_dir;
   bool ok = !dir.path().empty();
   std::string script = "set encoding utf8\n";
   for (std::size_t n = 0; ok && n < which.size(); ++n) {
@@ -240,8 +280,12 @@ void Gnuplot::run_group(const std::vector<Job>& jobs, const std::vector<std::siz
     ok = static_cast<bool>(s);
     s.close();
     if (ok) {
-      const ChildResult r = run_child({program_, script_path.string()}, {}, {}, dir.path() / "stderr.txt",
-                                      timeout_s_ * static_cast<double>(which.size()));
+      // The started process reads `load 'plots.gp'` on its standard input: the same
+      // script as the file argument of a new one.
+      const double timeout_s = timeout_s_ * static_cast<double>(which.size());
+      const ChildResult r =
+          started ? started->child->finish("load " + gnuplot_quote(script_path.string()) + "\n", timeout_s)
+                  : run_child({program_, script_path.string()}, {}, {}, dir.path() / "stderr.txt", timeout_s);
       ok = r.started && !r.timed_out;
     }
   }
@@ -261,17 +305,33 @@ std::vector<Gnuplot::Result> Gnuplot::svg_batch(const std::vector<Job>& jobs) co
     for (Result& r : results) r.error = "gnuplot is not installed";
     return results;
   }
-  // Two groups, alternating, so that both halves hold big and small plots.
-  std::vector<std::size_t> even, odd;
-  for (std::size_t k = 0; k < jobs.size(); ++k) (k % 2 == 0 ? even : odd).push_back(k);
   if (jobs.size() < 4) {
     std::vector<std::size_t> all(jobs.size());
     for (std::size_t k = 0; k < all.size(); ++k) all[k] = k;
     run_group(jobs, all, results);
     return results;
   }
-  auto second = std::async(std::launch::async, [&] { run_group(jobs, odd, results); });
-  run_group(jobs, even, results);
+  // Two groups of about the same work, the script's and its files' bytes standing
+  // for a plot's time (the data it reads and draws): the largest plots first, each
+  // to the lighter group (a plot's SVG does not depend on its group).
+  std::vector<std::size_t> order(jobs.size());
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  auto weight = [&](std::size_t k) {
+    std::size_t w = jobs[k].body.size();
+    for (const auto& file : jobs[k].files) w += file.second.size();
+    return w;
+  };
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return weight(a) > weight(b); });
+  std::vector<std::size_t> group[2];
+  std::size_t load[2] = {0, 0};
+  for (std::size_t k : order) {
+    const int g = load[1] < load[0] ? 1 : 0;
+    group[g].push_back(k);
+    load[g] += weight(k);
+  }
+  for (auto& g : group) std::sort(g.begin(), g.end());
+  auto second = std::async(std::launch::async, [&] { run_group(jobs, group[1], results); });
+  run_group(jobs, group[0], results);
   second.get();
   return results;
 }

@@ -3,6 +3,7 @@
 // script file: the data travel inside the script as datablocks, titles as quoted
 // strings (gnuplot_quote), so nothing from the output folder reaches a shell.
 #include <future>
+#include <memory>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -36,6 +37,12 @@ class Gnuplot {
   std::string svg(const std::string& body, int width, int height, const std::string& id_prefix, std::string* error,
                   const std::vector<std::pair<std::string, std::string>>& files = {}) const;
 
+  // Starts, now, the two gnuplot processes the next svg_batch will use: each loads
+  // its libraries and waits for its script on its standard input, so that the batch
+  // does not wait for their start (a process start costs more than most plots). A
+  // program that does not run is found out as before, at the batch.
+  void start_ahead() const;
+
   // Several plots in one gnuplot process each for up to two groups run side by side
   // (a process start costs more than most plots): the same SVG as svg() for each job,
   // in order. A plot the batch did not finish (a script error stops gnuplot) is run
@@ -63,6 +70,8 @@ class Gnuplot {
   std::string program_;
   double timeout_s_;
   std::shared_future<Probe> probe_;
+  struct Ahead;
+  std::shared_ptr<Ahead> ahead_;  // shared by copies; the processes end with the last
 };
 
 // The inlining step of Gnuplot::svg, exposed for tests.

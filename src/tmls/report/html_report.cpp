@@ -599,10 +599,19 @@ struct ReportAhead::State {
   std::optional<CloudViews> views;
 };
 
-ReportAhead::ReportAhead(fs::path out_dir, const ReportOptions& options)
-    : state_(std::make_unique<State>(State{std::move(out_dir), Gnuplot(options.gnuplot), {}, {}})) {
+ReportAhead::ReportAhead(fs::path out_dir, const ReportOptions& options) : ReportAhead(options) {
+  read_tables(std::move(out_dir));
+}
+
+ReportAhead::ReportAhead(const ReportOptions& options)
+    : state_(std::make_unique<State>(State{{}, Gnuplot(options.gnuplot), {}, {}})) {
+  state_->gp.start_ahead();
+}
+
+void ReportAhead::read_tables(fs::path out_dir) {
   // Only the reading: drawing the plots here too, beside the point stage, took the
   // processor from it and made the whole run slower on two cores (docs/report.md#plots).
+  state_->out_dir = std::move(out_dir);
   state_->tables = std::async(std::launch::async, [dir = state_->out_dir] { return read_output_folder(dir); });
 }
 

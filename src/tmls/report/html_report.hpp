@@ -64,6 +64,12 @@ class ReportAhead {
  public:
   // Starts at once, in the background; `options` as given to write_html_report.
   ReportAhead(std::filesystem::path out_dir, const ReportOptions& options);
+  // Only gnuplot, at once: its check and the processes the plots will use
+  // (Gnuplot::start_ahead), so that their start overlaps earlier work; the tables
+  // are read from read_tables().
+  explicit ReportAhead(const ReportOptions& options);
+  // Starts reading the tables of `out_dir` in the background, once they are written.
+  void read_tables(std::filesystem::path out_dir);
   ~ReportAhead();  // waits for the background work
   ReportAhead(const ReportAhead&) = delete;
   ReportAhead& operator=(const ReportAhead&) = delete;
