@@ -13,9 +13,13 @@
 // metro-2km: pairs every 450 m instead of 150 m). Prints a Markdown table in millimetres; --where 1
 // adds, under each row, the chainage of each axis's largest error, the chainages of
 // the controls used, the smoother's largest lateral and vertical sigma and the mean
-// |error| its sigmas predict (sqrt(2/pi) sigma over the nodes). --odometer-slip-min M sets [sensors] odometer_slip_min_m (0: the
+// |error| its sigmas predict (sqrt(2/pi) sigma over the nodes), and each control's minimal
+// detectable bias on the three track axes (starred: unchecked, docs/estimator.md section 10). --odometer-slip-min M sets [sensors] odometer_slip_min_m (0: the
 // odometer is not searched for wheel slips, as before that test existed).
+// After the table, per method and axis: the spread of one seed's rms of error/sigma that
+// the smoother's own error correlation implies, beside the seeds' (per_seed_spread).
 // Uses $TMPDIR/tmls_nav_accuracy-PID/ as scratch for the simulator's output (removed after reading).
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -30,6 +34,7 @@
 
 #include "tmls/core/trajectory.hpp"
 #include "tmls/io/survey.hpp"
+#include "tmls/nav/chi_square.hpp"
 #include "tmls/nav/evaluation.hpp"
 #include "tmls/nav/solver.hpp"
 #include "tmls/sim/simulator.hpp"
@@ -96,6 +101,7 @@ std::vector<TargetObservation> thin_controls(const Survey& s, int k) {
 // the truth's axes), rejected controls, the variance factor.
 struct Extra {
   double z_lateral = 0.0, z_vertical = 0.0;
+  std::vector<double> z_lateral_series, z_vertical_series;  // error / sigma at the nodes, in time
   int rejected = 0;
   int slips = 0;  // wheel slips named (in the odometer and between controls)
   int heading_steps = 0;  // INS heading steps named
@@ -112,7 +118,89 @@ Extra extra(const nav::SolverResult& r, const Trajectory& truth) {
       nav::normalised_error_rms(r.trajectory, truth, r.state_time_s, r.position_covariance_nav);
   x.z_lateral = z.lateral;
   x.z_vertical = z.vertical;
+  // The same normalised errors node by node (as normalised_error_rms forms them), for
+  // their correlation along the track (per_seed_spread).
+  std::size_t h1 = 0, h2 = 0;
+  for (std::size_t k = 0; k < r.state_time_s.size() && k < r.position_covariance_nav.size(); ++k) {
+    const Pose est = interpolate_pose(r.trajectory, r.state_time_s[k], &h1);
+    const Pose ref = interpolate_pose(truth, r.state_time_s[k], &h2);
+    const Vec3 left(-std::cos(ref.attitude.heading), std::sin(ref.attitude.heading), 0.0);
+    const Vec3 e = est.position_nav - ref.position_nav;
+    const Eigen::Matrix3d& P = r.position_covariance_nav[k];
+    const double vl = left.dot(P * left), vv = P(2, 2);
+    if (!(vl > 0.0) || !(vv > 0.0)) continue;
+    x.z_lateral_series.push_back(e.dot(left) / std::sqrt(vl));
+    x.z_vertical_series.push_back(e.z() / std::sqrt(vv));
+  }
   return x;
+}
+
+// The spread of one seed's rms of error/sigma that an honest estimator shows
+// (docs/estimator.md section 10, "The rms of error/sigma seed by seed"). With z at the
+// N nodes Gaussian of unit variance and correlation rho(lag) along the track, the mean
+// square m = sum z^2 / N has the variance 2 sum_jk rho_jk^2 / N^2 (Isserlis), that of
+// chi-square with N_eff = N / (1 + 2 sum_l (1 - l/N) rho_l^2) degrees of freedom over
+// N_eff; rho is pooled over the seeds (z z at lag l over z^2), summed up to its first
+// lag <= 0. Prints N_eff, the 95 % range of the rms sqrt(chi2(N_eff)/N_eff), the chance
+// that it lies in [0.8, 1.25], and the seeds' own rms beside it.
+void per_seed_spread(const char* method, const char* axis, const std::vector<Extra>& xs, bool lateral) {
+  std::vector<const std::vector<double>*> series;
+  double n_mean = 0.0;
+  for (const Extra& x : xs) {
+    series.push_back(lateral ? &x.z_lateral_series : &x.z_vertical_series);
+    n_mean += static_cast<double>(series.back()->size()) / static_cast<double>(xs.size());
+  }
+  double zz0 = 0.0;
+  std::size_t n0 = 0, longest = 0;
+  for (const auto* z : series) {
+    for (double v : *z) zz0 += v * v;
+    n0 += z->size();
+    longest = std::max(longest, z->size());
+  }
+  if (n0 == 0 || xs.size() < 2) return;
+  const double var0 = zz0 / static_cast<double>(n0);
+  double sum_rho2 = 0.0;
+  std::size_t lags = 0;
+  for (std::size_t l = 1; l < longest; ++l) {
+    double zz = 0.0;
+    std::size_t n = 0;
+    for (const auto* z : series)
+      for (std::size_t k = 0; k + l < z->size(); ++k) {
+        zz += (*z)[k] * (*z)[k + l];
+        ++n;
+      }
+    if (n == 0) break;
+    const double rho = zz / static_cast<double>(n) / var0;
+    if (!(rho > 0.0)) break;
+    sum_rho2 += (1.0 - static_cast<double>(l) / n_mean) * rho * rho;
+    lags = l;
+  }
+  const double n_eff = n_mean / (1.0 + 2.0 * sum_rho2);
+  // chi-square quantile with a real number of degrees of freedom (Wilson-Hilferty).
+  auto quantile = [](double nu, double p) {
+    const double a = 2.0 / (9.0 * nu), w = std::max(0.0, 1.0 - a + nav::normal_quantile(p) * std::sqrt(a));
+    return nu * w * w * w;
+  };
+  const int nu = std::max(1, static_cast<int>(std::lround(n_eff)));
+  const double inside = nav::chi_square_cdf(nu, 1.25 * 1.25 * nu) - nav::chi_square_cdf(nu, 0.8 * 0.8 * nu);
+  double lo = 1e9, hi = 0.0, m2 = 0.0, m4 = 0.0;
+  int in_band = 0;
+  for (const Extra& x : xs) {
+    const double r = lateral ? x.z_lateral : x.z_vertical;
+    lo = std::min(lo, r);
+    hi = std::max(hi, r);
+    m2 += r * r / static_cast<double>(xs.size());
+    m4 += r * r * r * r / static_cast<double>(xs.size());
+    in_band += r >= 0.8 && r <= 1.25 ? 1 : 0;
+  }
+  const double sd_ms = std::sqrt(std::max(0.0, m4 - m2 * m2) * static_cast<double>(xs.size()) /
+                                 static_cast<double>(xs.size() - 1));
+  std::printf("%s, %s: %.0f nodes per seed, correlated over %zu nodes: N_eff = %.1f; an honest rms of error/sigma "
+              "lies in [%.2f, %.2f] (95 %%) and in [0.8, 1.25] with probability %.2f; the %zu seeds: %.2f to %.2f, "
+              "%d in [0.8, 1.25]; sd of the mean square %.2f (predicted sqrt(2/N_eff) = %.2f)\n",
+              method, axis, n_mean, lags, n_eff, std::sqrt(quantile(n_eff, 0.025) / n_eff),
+              std::sqrt(quantile(n_eff, 0.975) / n_eff), inside, xs.size(), lo, hi, in_band, sd_ms,
+              std::sqrt(2.0 / n_eff));
 }
 
 void row(const char* scenario, std::uint64_t seed, const char* method, const nav::DeviationStats& d,
@@ -142,7 +230,13 @@ void where(const std::vector<nav::DeviationSample>& dev, const nav::SolverResult
               "controls at",
               worst[0]->lateral_m * 1e3, worst[0]->chainage_m, worst[1]->vertical_m * 1e3, worst[1]->chainage_m,
               worst[2]->along_m * 1e3, worst[2]->chainage_m);
-  for (const nav::ControlResidual& c : r.statistics.controls) std::printf(" %.1f%s", c.chainage_m, c.rejected ? "(rejected)" : "");
+  for (const nav::ControlResidual& c : r.statistics.controls)
+    std::printf(" %.1f%s", c.chainage_m, c.rejected ? "(rejected)" : "");
+  // Each control's minimal detectable bias, lateral / vertical / along (mm), unchecked ones starred.
+  std::printf("; MDB lat/vert/along mm:");
+  for (const nav::ControlResidual& c : r.statistics.controls)
+    std::printf(" %s %.0f/%.0f/%.0f%s", c.id.c_str(), c.mdb_lateral_m * 1e3, c.mdb_vertical_m * 1e3, c.mdb_along_m * 1e3,
+                c.checked ? "" : "*");
   // The smoother's own largest lateral and vertical sigma along the track (its
   // position covariance on the trajectory's axes at the filter nodes).
   double worst_lat = 0.0, worst_vert = 0.0, at_lat = 0.0, at_vert = 0.0;
@@ -271,6 +365,11 @@ int main(int argc, char** argv) {
     }
     row(label.c_str(), 0, (method + " (all seeds: mean of means, max of max, totals of rejected and steps)").c_str(), mean,
         xs.empty() ? nullptr : &mx);
+  }
+  std::printf("\n");
+  for (const auto& [method, xs] : extras) {
+    per_seed_spread(method.c_str(), "lateral", xs, true);
+    per_seed_spread(method.c_str(), "vertical", xs, false);
   }
   return 0;
 }

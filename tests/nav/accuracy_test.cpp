@@ -367,7 +367,8 @@ TEST(AccuracySlow, HeadingStepBetweenControlsIsNamedAndModelled) {
 // the first, a middle and the last control, and across the track at a middle one;
 // that control and no other is rejected. Across the track at the first or the last
 // control the same typo is not found: with the INS and crab wander, the adjustment
-// without that control predicts it only to about 20 mm (docs/estimator.md section 10).
+// without that control predicts it only to about 17 mm (docs/estimator.md section 10),
+// and that control is named as unchecked instead.
 TEST(AccuracySlow, RealisticTrolleyTypoInAControlIsRejected) {
   const fs::path trolley = fs::path(TMLS_SOURCE_DIR) / "scenarios" / "realistic-trolley.toml";
   const SimRun s = simulate("paper-260m", 1, trolley);
@@ -396,6 +397,36 @@ TEST(AccuracySlow, RealisticTrolleyTypoInAControlIsRejected) {
     const SolverResult r = solve_trajectory(s.config, data, data.target_observations, SolverOptions{});
     ASSERT_EQ(r.rejected_controls.size(), 1u) << data.targets[pick].id << " typo " << typo.transpose();
     EXPECT_EQ(r.rejected_controls.front().id, data.targets[pick].id);
+  }
+  // The same typo across the track at the first or the last control is below their
+  // minimal detectable bias: not rejected, but that control is named in the warnings as
+  // one the others cannot check, and the section beyond its neighbour as unchecked
+  // (docs/estimator.md section 10, "Minimal detectable bias").
+  for (const std::size_t pick : {first, last}) {
+    SurveyData data = s.data;
+    data.targets[pick].position_nav += 0.04 * across(pick);
+    const SolverResult r = solve_trajectory(s.config, data, data.target_observations, SolverOptions{});
+    const std::string& id = data.targets[pick].id;
+    EXPECT_TRUE(r.rejected_controls.empty()) << id;
+    const auto named = std::find_if(r.warnings.begin(), r.warnings.end(), [&](const std::string& w) {
+      return w.rfind("control " + id + " at chainage", 0) == 0 && w.find("a lateral error below") != std::string::npos &&
+             w.find("would go unnoticed") != std::string::npos;
+    });
+    EXPECT_NE(named, r.warnings.end()) << id;
+    const ControlResidual* c = nullptr;
+    for (const ControlResidual& x : r.statistics.controls)
+      if (x.id == id) c = &x;
+    ASSERT_NE(c, nullptr) << id;
+    EXPECT_FALSE(c->checked);
+    EXPECT_GT(c->mdb_lateral_m, 0.04) << id;
+    bool section = false;
+    for (const UncheckedSection& u : r.statistics.unchecked)
+      section = section || (u.at_start == (pick == first) && std::count(u.controls.begin(), u.controls.end(), id) == 1);
+    EXPECT_TRUE(section) << id;
+    // The middle controls check each other.
+    for (const ControlResidual& x : r.statistics.controls) {
+      if (x.id == data.targets[middle].id) EXPECT_TRUE(x.checked) << x.id;
+    }
   }
 }
 

@@ -3,13 +3,17 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
+
+#include <fmt/format.h>
 
 #include "nav_test_util.hpp"
 #include "tmls/core/angles.hpp"
 #include "tmls/nav/chi_square.hpp"
 #include "tmls/nav/evaluation.hpp"
+#include "tmls/nav/gross_errors.hpp"
 #include "tmls/nav/synthetic.hpp"
 
 namespace tmls::nav {
@@ -369,6 +373,82 @@ TEST(Solver, SeveralRejectedControlsMakeTheVerdictNotGood) {
   }
   // Either way the variance factor shows the wrong model.
   EXPECT_FALSE(r.statistics.good());
+}
+
+}  // namespace
+}  // namespace tmls::nav
+
+namespace tmls::nav {
+namespace {
+
+const ControlResidual* control(const AdjustmentStatistics& st, const std::string& id) {
+  for (const ControlResidual& c : st.controls)
+    if (c.id == id) return &c;
+  return nullptr;
+}
+
+// A control far beyond the others is extrapolated: the others predict it only loosely
+// across the track, and a typo below its minimal detectable bias would go unnoticed. It
+// is named as unchecked with the section beyond the last checked control, while the
+// close middle controls check each other. The MDB is what it says: a typo of exactly
+// the MDB along an axis raises the control's leave-one-out statistic by lambda0.
+TEST(Solver, EndControlsTheOthersCannotCheckAreNamed) {
+  SyntheticOptions o = fast();
+  o.control_at_m = {20.0, 60.0, 100.0, 250.0};
+  const SyntheticSurvey s = make_synthetic_survey(o);
+  testing::RecordingFeedback fb;
+  const SolverOptions options;
+  const SolverResult r = solve_trajectory(s.config, s.data, s.observations, options, fb);
+  const AdjustmentStatistics& st = r.statistics;
+  ASSERT_EQ(st.controls.size(), 4u);
+  const ControlResidual* c2 = control(st, "C2");
+  const ControlResidual* c4 = control(st, "C4");
+  ASSERT_TRUE(c2 && c4);
+  // 150 m beyond C3: the lateral MDB is several times the middle controls'.
+  EXPECT_FALSE(c4->checked);
+  EXPECT_GT(c4->mdb_lateral_m, 2.0 * options.mdb_limit_m);
+  EXPECT_TRUE(c2->checked);
+  EXPECT_LT(std::max({c2->mdb_lateral_m, c2->mdb_vertical_m, c2->mdb_along_m}), options.mdb_limit_m);
+  EXPECT_GT(c2->mdb_lateral_m, 0.0);
+  EXPECT_TRUE(fb.warned("control C4 at chainage"));
+  EXPECT_TRUE(fb.warned(fmt::format("control C4 at chainage 249.9 m: a lateral error below {:.0f} mm", c4->mdb_lateral_m * 1e3)));
+  EXPECT_TRUE(fb.warned("would go unnoticed (the other controls cannot check it to 30 mm): survey a control or check target "
+                        "beyond it"));
+  EXPECT_FALSE(fb.warned("control C2 at chainage"));
+  ASSERT_FALSE(st.unchecked.empty());
+  const UncheckedSection& end = st.unchecked.back();
+  EXPECT_FALSE(end.at_start);
+  EXPECT_EQ(end.checked_control, "C3");
+  EXPECT_EQ(end.controls, std::vector<std::string>{"C4"});
+  bool named = false;
+  for (const Finding& f : st.findings)
+    if (f.cause == FindingCause::UncheckedControls && f.words.find("after control C3") != std::string::npos) named = !f.bad;
+  EXPECT_TRUE(named);
+  EXPECT_TRUE(st.good());
+
+  // A lateral typo of exactly C2's MDB: the leave-one-out residual moves by it, so the
+  // statistic gains lambda0 = b^2 u' W u, up to the cross term 2 b' W nu0, which
+  // Cauchy-Schwarz bounds by 2 sqrt(lambda0 chi2_0).
+  SyntheticSurvey typo = s;
+  const double lambda0 = detection_noncentrality(c2->dof, options);
+  Vec3 left = Vec3::Zero();
+  {
+    std::size_t nearest = 0;
+    Vec3 p = Vec3::Zero();
+    for (const Target& t : s.data.targets)
+      if (t.id == "C2") p = t.position_nav;
+    for (std::size_t k = 0; k < s.truth.size(); ++k)
+      if ((s.truth.position_nav[k] - p).head<2>().norm() < (s.truth.position_nav[nearest] - p).head<2>().norm()) nearest = k;
+    const double heading = s.truth.attitude[nearest].heading;
+    left = Vec3(-std::cos(heading), std::sin(heading), 0.0);
+  }
+  for (Target& t : typo.data.targets)
+    if (t.id == "C2") t.position_nav += c2->mdb_lateral_m * left;
+  const SolverResult rt = solve_trajectory(typo.config, typo.data, typo.observations, options);
+  const ControlResidual* t2 = control(rt.statistics, "C2");
+  ASSERT_NE(t2, nullptr);
+  EXPECT_NEAR(t2->chi_square - c2->chi_square, lambda0, 2.0 * std::sqrt(lambda0 * c2->chi_square) + 0.05 * lambda0)
+      << "lambda0 " << lambda0 << " chi2 without the typo " << c2->chi_square;
 }
 
 }  // namespace

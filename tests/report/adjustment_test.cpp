@@ -119,7 +119,7 @@ TEST(ReportAdjustment, TheSectionShowsTheVarianceFactorResidualsCalibrationSteps
   EXPECT_NE(html.find("<tr class=\"\"><td class=\"l\">T1</td><td>K0+010.400</td><td>0.4</td><td>-0.3</td><td>0.2</td><td>0.40</td>"),
             std::string::npos);
   EXPECT_NE(html.find("<tr class=\"rejected\"><td class=\"l\">T3</td><td>K0+143.000</td><td>41.0</td><td>-12.0</td><td>8.0</td>"
-                      "<td>9.30</td><td class=\"l\">rejected</td>"),
+                      "<td>9.30</td><td>&ndash;</td><td>&ndash;</td><td>&ndash;</td><td class=\"l\">rejected</td>"),
             std::string::npos);
   // Calibration from the data: lever arm agrees, odometer offset differs by > 3 sigma, scanner not observable.
   EXPECT_NE(html.find("<td class=\"l\">odometer lever arm y (mm)</td><td>750.0</td><td>746.2</td><td>4.0</td><td>-3.8</td>"
@@ -135,6 +135,39 @@ TEST(ReportAdjustment, TheSectionShowsTheVarianceFactorResidualsCalibrationSteps
             std::string::npos);
   EXPECT_NE(html.find("<td class=\"l\">INS heading step</td><td>160.00</td><td>K0+130.000</td><td>0.1003&deg;</td>"), std::string::npos);
   EXPECT_NE(html.find("<li class=\"ok\"><b>gross_error</b>: control T3 is 41 mm off"), std::string::npos);
+}
+
+// A control the others cannot check: its minimal detectable biases in the table, marked
+// unchecked, and the section it leaves unchecked under the verdict (which stays GOOD).
+TEST(ReportAdjustment, AnUncheckedEndControlIsMarkedAndItsSectionNamedUnderTheVerdict) {
+  const fs::path dir = fixture_folder("unchecked");
+  Json a = healthy();
+  a["detection_power"] = 0.8;
+  a["mdb_limit_m"] = 0.03;
+  a["controls"][3]["mdb_along_m"] = 0.021;
+  a["controls"][3]["mdb_lateral_m"] = 0.024;
+  a["controls"][3]["mdb_vertical_m"] = 0.007;
+  a["controls"][3]["checked"] = true;
+  a["controls"][4]["mdb_along_m"] = 0.046;
+  a["controls"][4]["mdb_lateral_m"] = 0.081;
+  a["controls"][4]["mdb_vertical_m"] = 0.010;
+  a["controls"][4]["checked"] = false;
+  a["unchecked"] = Json::array({{{"at", "end"}, {"checked_control", "T4"}, {"chainage_m", 182.0}, {"controls", {"T5"}}}});
+  const std::string words = "the run after control T4 (chainage 182.0 m), the last one the others check to 30 mm, is "
+                            "unchecked: it rests on T5 (lateral 81 mm, along-track 46 mm)";
+  a["findings"].push_back({{"cause", "unchecked_controls"}, {"bad", false}, {"words", words}});
+  set_adjustment(dir, a);
+  EXPECT_EQ(write_html_report(dir, no_cloud()).verdict, "GOOD");
+  const std::string html = slurp(dir / "report.html");
+  EXPECT_NE(html.find("<td class=\"l\">T4</td><td>K0+182.000</td><td>0.8</td><td>0.2</td><td>0.4</td><td>0.70</td><td>21.0</td>"
+                      "<td>24.0</td><td>7.0</td><td class=\"l\">used</td>"),
+            std::string::npos);
+  EXPECT_NE(html.find("<td class=\"l\">T5</td><td>K0+249.600</td><td>-0.5</td><td>-0.4</td><td>0.1</td><td>0.50</td><td>46.0</td>"
+                      "<td>81.0</td><td>10.0</td><td class=\"l\">used, unchecked</td>"),
+            std::string::npos);
+  EXPECT_NE(html.find("with 80 % probability; unchecked = an MDB above 30.0 mm"), std::string::npos);
+  EXPECT_NE(html.find("<li>" + words + "</li>"), std::string::npos);
+  EXPECT_NE(html.find("<li class=\"ok\"><b>unchecked_controls</b>: " + words), std::string::npos);
 }
 
 TEST(ReportAdjustment, UnscaledSigmasAndAVarianceFactorAboveItsBoundAreSaidSo) {

@@ -19,6 +19,7 @@ const char* to_string(FindingCause cause) {
     case FindingCause::Pitch: return "pitch";
     case FindingCause::WheelSlip: return "wheel_slip";
     case FindingCause::ClockOffset: return "clock_offset";
+    case FindingCause::UncheckedControls: return "unchecked_controls";
     case FindingCause::VarianceFactor: return "variance_factor";
     case FindingCause::TooFewControls: return "too_few_controls";
   }
@@ -95,6 +96,83 @@ void assess_adjustment(AdjustmentStatistics& st, int used_controls) {
                           what, rv * 1e3);
   }
   st.findings.push_back(f);
+}
+
+namespace {
+
+// "lateral 96 mm, along-track 41 mm": the axes whose minimal detectable bias exceeds the limit.
+std::string undetectable_axes(const ControlResidual& c, double limit_m) {
+  std::string out;
+  const std::pair<const char*, double> axes[] = {
+      {"lateral", c.mdb_lateral_m}, {"vertical", c.mdb_vertical_m}, {"along-track", c.mdb_along_m}};
+  for (const auto& [axis, mdb] : axes) {
+    if (!(mdb > limit_m)) continue;
+    if (!out.empty()) out += ", ";
+    out += std::isfinite(mdb) ? fmt::format("{} {:.0f} mm", axis, mdb * 1e3) : fmt::format("{} not observed", axis);
+  }
+  return out;
+}
+
+}  // namespace
+
+void find_unchecked_sections(AdjustmentStatistics& st) {
+  st.unchecked.clear();
+  std::vector<const ControlResidual*> used;
+  for (const ControlResidual& c : st.controls)
+    if (!c.rejected) used.push_back(&c);
+  if (used.empty()) return;
+  std::size_t first = used.size(), last = 0;
+  for (std::size_t i = 0; i < used.size(); ++i)
+    if (used[i]->checked) {
+      first = std::min(first, i);
+      last = i;
+    }
+  auto names = [&](std::size_t from, std::size_t to) {  // [from, to)
+    std::string out;
+    for (std::size_t i = from; i < to; ++i) {
+      out += (out.empty() ? "" : ", ") + used[i]->id + " (" + undetectable_axes(*used[i], st.mdb_limit_m) + ")";
+    }
+    return out;
+  };
+  const double limit_mm = st.mdb_limit_m * 1e3;
+  if (first == used.size()) {
+    UncheckedSection u;
+    u.at_start = true;
+    for (const ControlResidual* c : used) u.controls.push_back(c->id);
+    st.unchecked.push_back(u);
+    st.findings.push_back({FindingCause::UncheckedControls, false,
+                           fmt::format("no control is checked by the others to {:.0f} mm, the whole run is unchecked: "
+                                       "errors below these sizes would go unnoticed: {}; survey more controls or check "
+                                       "targets",
+                                       limit_mm, names(0, used.size()))});
+    return;
+  }
+  if (first > 0) {
+    UncheckedSection u;
+    u.at_start = true;
+    u.checked_control = used[first]->id;
+    u.chainage_m = used[first]->chainage_m;
+    for (std::size_t i = 0; i < first; ++i) u.controls.push_back(used[i]->id);
+    st.unchecked.push_back(u);
+    st.findings.push_back({FindingCause::UncheckedControls, false,
+                           fmt::format("the run before control {} (chainage {:.1f} m), the first one the others check "
+                                       "to {:.0f} mm, is unchecked: it rests on {} whose errors below these sizes "
+                                       "would go unnoticed; survey a control or check target beyond it",
+                                       used[first]->id, used[first]->chainage_m, limit_mm, names(0, first))});
+  }
+  if (last + 1 < used.size()) {
+    UncheckedSection u;
+    u.at_start = false;
+    u.checked_control = used[last]->id;
+    u.chainage_m = used[last]->chainage_m;
+    for (std::size_t i = last + 1; i < used.size(); ++i) u.controls.push_back(used[i]->id);
+    st.unchecked.push_back(u);
+    st.findings.push_back({FindingCause::UncheckedControls, false,
+                           fmt::format("the run after control {} (chainage {:.1f} m), the last one the others check "
+                                       "to {:.0f} mm, is unchecked: it rests on {} whose errors below these sizes "
+                                       "would go unnoticed; survey a control or check target beyond it",
+                                       used[last]->id, used[last]->chainage_m, limit_mm, names(last + 1, used.size()))});
+  }
 }
 
 }  // namespace tmls::nav

@@ -28,6 +28,7 @@ enum class FindingCause {
   Pitch,                 // vertical residuals grow along the track
   WheelSlip,             // an along-track step between two controls
   ClockOffset,           // residuals follow the speed (sensor time offsets)
+  UncheckedControls,     // controls whose errors the others cannot expose (end controls)
   VarianceFactor,        // s0^2 outside its chi-square bound without a clearer pattern
   TooFewControls,        // no redundancy: the model cannot be checked
 };
@@ -54,6 +55,23 @@ struct ControlResidual {
   double chi_square = 0.0;                   // nu' S^-1 nu
   int dof = 0;                               // rows of nu
   bool rejected = false;
+  // Minimal detectable bias on each track axis (m; infinite when the axis is not
+  // observed): the smallest error of this control's coordinates that its leave-one-out
+  // test finds with the adjustment's detection power (docs/estimator.md section 10,
+  // "Minimal detectable bias").
+  double mdb_lateral_m = 0.0, mdb_vertical_m = 0.0, mdb_along_m = 0.0;
+  // Every axis's minimal detectable bias within AdjustmentStatistics::mdb_limit_m: the
+  // other controls check this one.
+  bool checked = true;
+};
+
+// The run beyond the last control that the others check (or before the first), which
+// rests on controls that nothing checks.
+struct UncheckedSection {
+  bool at_start = false;               // before the first checked control (else after the last)
+  std::string checked_control;         // the checked control it begins at; empty: none is checked
+  double chainage_m = 0.0;             // that control's chainage
+  std::vector<std::string> controls;   // the unchecked controls in it, in time order
 };
 
 // An estimated calibration quantity with its 1-sigma and the declared value.
@@ -88,6 +106,9 @@ struct AdjustmentStatistics {
   bool sigmas_scaled = false;      // trajectory sigmas multiplied by sigma_scale
   double sigma_scale = 1.0;        // sqrt(s0^2) when scaled, else 1
   std::vector<ControlResidual> controls;
+  double detection_power = 0.8;    // of the leave-one-out test, for the minimal detectable biases
+  double mdb_limit_m = 0.0;        // a control with a larger minimal detectable bias is unchecked
+  std::vector<UncheckedSection> unchecked;
   EstimatedQuantity odometer_lever_arm_y_m;      // [calibration] odometer_lever_arm_m y
   EstimatedQuantity odometer_time_offset_s;      // [calibration] odometer_time_offset_s
   EstimatedQuantity scanner_time_offset_s;       // [calibration] scanner_time_offset_s
@@ -107,5 +128,10 @@ struct AdjustmentStatistics {
 // heading change, make the verdict NOT GOOD with the likely cause in words; a variance
 // factor above its bound too. `used_controls`: controls left in the adjustment.
 void assess_adjustment(AdjustmentStatistics& statistics, int used_controls);
+
+// The unchecked sections at the start and the end of the run from the used controls'
+// `checked` (in time order), and a finding that names them (not bad: unchecked is not
+// wrong, but nothing proves it right).
+void find_unchecked_sections(AdjustmentStatistics& statistics);
 
 }  // namespace tmls::nav

@@ -100,7 +100,7 @@ LeaveOneOut ChainAdjustment::leave_one_out(const std::string& label) const {
       int d = 0;
       Vec3 r = Vec3::Zero();
       out.chi_square += residual_statistic(models_[mi], sites_[i], anchor_, lin_.heading[i], lin_.pitch[i],
-                                           loo[mi].x[t], loo[mi].P[t], &d, &r);
+                                           loo[mi].x[t], loo[mi].P[t], &d, &r, &out.information_nav);
       out.dof += d;
       out.residual_nav += r;
       if (!current_.empty() && !std::isnan(current_[mi].site_nis[i])) {

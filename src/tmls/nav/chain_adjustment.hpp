@@ -22,6 +22,7 @@ struct LeaveOneOut {
   double forward_nis = 0.0;  // forward innovation statistic of its updates in the full run
   int forward_dof = 0;
   Vec3 residual_nav = Vec3::Zero();   // observed - predicted, summed over the filters' rows
+  Mat3 information_nav = Mat3::Zero(); // sum of the predictions' S^-1 on E/N/U (1/m^2)
   std::size_t site = 0;               // one of its sites
 };
 

@@ -45,4 +45,65 @@ double chi_square_quantile(int dof, double p) {
   return k * w * w * w;
 }
 
+namespace {
+
+// Regularised lower incomplete gamma P(a, x), a > 0, x >= 0.
+double lower_gamma_regularised(double a, double x) {
+  if (x <= 0.0) return 0.0;
+  const double log_front = a * std::log(x) - x - std::lgamma(a);
+  if (x < a + 1.0) {
+    // Series: P = x^a e^-x / Gamma(a + 1) * sum_n x^n / ((a + 1) ... (a + n)).
+    double term = 1.0 / a, sum = term;
+    for (int n = 1; n < 1000; ++n) {
+      term *= x / (a + n);
+      sum += term;
+      if (std::abs(term) < std::abs(sum) * 1e-15) break;
+    }
+    return std::min(1.0, sum * std::exp(log_front));
+  }
+  // Continued fraction for Q = 1 - P (modified Lentz).
+  const double tiny = 1e-300;
+  double b = x + 1.0 - a, c = 1.0 / tiny, d = 1.0 / b, h = d;
+  for (int n = 1; n < 1000; ++n) {
+    const double an = -n * (n - a);
+    b += 2.0;
+    d = an * d + b;
+    if (std::abs(d) < tiny) d = tiny;
+    c = b + an / c;
+    if (std::abs(c) < tiny) c = tiny;
+    d = 1.0 / d;
+    const double delta = d * c;
+    h *= delta;
+    if (std::abs(delta - 1.0) < 1e-15) break;
+  }
+  return std::max(0.0, 1.0 - std::exp(log_front) * h);
+}
+
+}  // namespace
+
+double chi_square_cdf(int dof, double x) { return lower_gamma_regularised(0.5 * std::max(dof, 1), 0.5 * x); }
+
+double noncentral_chi_square_cdf(int dof, double lambda, double x) {
+  if (lambda <= 0.0) return chi_square_cdf(dof, x);
+  const double mu = 0.5 * lambda;  // Poisson mean
+  const int last = static_cast<int>(mu + 12.0 * std::sqrt(mu + 1.0) + 30.0);
+  double sum = 0.0;
+  for (int j = 0; j <= last; ++j) {
+    const double weight = std::exp(-mu + j * std::log(mu) - std::lgamma(j + 1.0));
+    sum += weight * lower_gamma_regularised(0.5 * std::max(dof, 1) + j, 0.5 * x);
+  }
+  return std::clamp(sum, 0.0, 1.0);
+}
+
+double chi_square_noncentrality(int dof, double critical, double power) {
+  // The power 1 - F(critical; dof, lambda) grows with lambda: bisection.
+  double lo = 0.0, hi = 1.0;
+  while (1.0 - noncentral_chi_square_cdf(dof, hi, critical) < power && hi < 1e4) hi *= 2.0;
+  for (int i = 0; i < 60 && hi - lo > 1e-7 * hi; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (1.0 - noncentral_chi_square_cdf(dof, mid, critical) < power ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
 }  // namespace tmls::nav

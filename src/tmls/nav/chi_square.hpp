@@ -11,4 +11,20 @@ double normal_quantile(double p);
 // within 1% of the exact value for dof >= 2 and p in [0.001, 0.999]).
 double chi_square_quantile(int dof, double p);
 
+// Chi-square distribution function with dof degrees of freedom, P(X <= x): the
+// regularised lower incomplete gamma function P(dof/2, x/2) (its series below a + 1,
+// its continued fraction above; relative error below 1e-12).
+double chi_square_cdf(int dof, double x);
+
+// Non-central chi-square distribution function, dof degrees of freedom and
+// non-centrality lambda: the Poisson(lambda/2) mixture of central ones,
+// sum_j e^(-lambda/2) (lambda/2)^j / j! P(dof/2 + j, x/2).
+double noncentral_chi_square_cdf(int dof, double lambda, double x);
+
+// Baarda's non-centrality lambda0 of a test with dof degrees of freedom that rejects
+// beyond `critical`: the lambda whose non-central chi-square exceeds `critical` with
+// probability `power` (docs/estimator.md section 10, "Minimal detectable bias"). With
+// dof 1, the critical value of alpha = 0.001 (10.83) and power 0.8 it is 17.07.
+double chi_square_noncentrality(int dof, double critical, double power);
+
 }  // namespace tmls::nav

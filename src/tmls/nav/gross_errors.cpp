@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <map>
+#include <tuple>
 
 #include <fmt/format.h>
 
@@ -9,8 +12,30 @@
 
 namespace tmls::nav {
 
+double detection_noncentrality(int dof, const SolverOptions& options) {
+  thread_local std::map<std::tuple<int, double, double>, double> kept;
+  const auto key = std::make_tuple(dof, options.gross_error_probability, options.detection_power);
+  if (const auto k = kept.find(key); k != kept.end()) return k->second;
+  const double lambda0 = chi_square_noncentrality(
+      dof, chi_square_quantile(dof, options.gross_error_probability), options.detection_power);
+  kept.emplace(key, lambda0);
+  return lambda0;
+}
+
+namespace {
+
+// MDB along the unit vector u: the bias b u raises the expectation of the statistic by
+// lambda = b^2 u' W u (W: the predictions' S^-1), detected with the power when
+// lambda >= lambda0 (docs/estimator.md eq. 10.1).
+double minimal_detectable_bias(const Mat3& W, const Vec3& u, double lambda0) {
+  const double w = u.dot(W * u);
+  return w > 0.0 ? std::sqrt(lambda0 / w) : std::numeric_limits<double>::infinity();
+}
+
+}  // namespace
+
 ControlResidual control_residual(const std::string& label, const LeaveOneOut& l, const Site& s,
-                                 const SurveyConfig& config) {
+                                 const SurveyConfig& config, const SolverOptions& options) {
   ControlResidual c;
   c.id = label;
   c.time_s = s.time_s;
@@ -26,6 +51,13 @@ ControlResidual control_residual(const std::string& label, const LeaveOneOut& l,
   c.chi_square = l.chi_square;
   c.dof = l.dof;
   c.normalised = std::sqrt(l.chi_square / std::max(l.dof, 1));
+  if (l.dof > 0) {
+    const double lambda0 = detection_noncentrality(l.dof, options);
+    c.mdb_lateral_m = minimal_detectable_bias(l.information_nav, Vec3(-std::cos(h), std::sin(h), 0.0), lambda0);
+    c.mdb_vertical_m = minimal_detectable_bias(l.information_nav, Vec3(0.0, 0.0, 1.0), lambda0);
+    c.mdb_along_m = minimal_detectable_bias(l.information_nav, Vec3(std::sin(h), std::cos(h), 0.0), lambda0);
+    c.checked = std::max({c.mdb_lateral_m, c.mdb_vertical_m, c.mdb_along_m}) <= options.mdb_limit_m;
+  }
   return c;
 }
 
@@ -58,7 +90,7 @@ int reject_gross_errors(ChainAdjustment& adj, const std::vector<Site>& sites, co
         r.norm() * 1e3, r(0) * 1e3, r(1) * 1e3, r(2) * 1e3, worst.chi_square, bound, worst.forward_nis, nis_bound);
     rejected.push_back({worst_label, reason});
     warn(fmt::format("control {} rejected: {}", worst_label, reason));
-    ControlResidual c = control_residual(worst_label, worst, sites[worst.site], config);
+    ControlResidual c = control_residual(worst_label, worst, sites[worst.site], config, options);
     c.rejected = true;
     statistics.controls.push_back(c);
     adj.deactivate(worst_label);
@@ -97,7 +129,7 @@ bool reject_disagreeing_pair(ChainAdjustment& adj, const std::vector<Site>& site
         other, r.norm() * 1e3, r(0) * 1e3, r(1) * 1e3, r(2) * 1e3, l.chi_square, bound);
     rejected.push_back({label, reason});
     warn(fmt::format("control {} rejected: {}", label, reason));
-    ControlResidual c = control_residual(label, l, sites[l.site], config);
+    ControlResidual c = control_residual(label, l, sites[l.site], config, options);
     c.rejected = true;
     statistics.controls.push_back(c);
   }
@@ -106,7 +138,7 @@ bool reject_disagreeing_pair(ChainAdjustment& adj, const std::vector<Site>& site
 }
 
 void fill_statistics(const ChainAdjustment& adj, const std::vector<Site>& sites, const SurveyConfig& config,
-                     AdjustmentStatistics& st, const WarnFn& warn) {
+                     const SolverOptions& options, AdjustmentStatistics& st, const WarnFn& warn) {
   // The variance factor from the forward innovations of every active site; the
   // redundancy is their rows less the position states the first control fixes.
   double nis_sum = 0.0;
@@ -134,13 +166,44 @@ void fill_statistics(const ChainAdjustment& adj, const std::vector<Site>& sites,
   if (labels.size() >= 2)
     for (const std::string& label : labels) {
       const LeaveOneOut l = adj.leave_one_out(label);
-      if (l.dof > 0) st.controls.push_back(control_residual(label, l, sites[l.site], config));
+      if (l.dof > 0) st.controls.push_back(control_residual(label, l, sites[l.site], config, options));
     }
   std::stable_sort(st.controls.begin(), st.controls.end(),
                    [](const ControlResidual& a, const ControlResidual& b) { return a.time_s < b.time_s; });
+  st.detection_power = options.detection_power;
+  st.mdb_limit_m = options.mdb_limit_m;
   assess_adjustment(st, static_cast<int>(labels.size()));
   for (const Finding& f : st.findings)
     if (f.bad) warn(f.words);
+  // The controls the others cannot check, by name with what would go unnoticed
+  // (docs/estimator.md section 10, "Minimal detectable bias"), and the sections of the
+  // run that rest on them alone.
+  if (labels.size() >= 3) {
+    const ControlResidual* first_used = nullptr;
+    const ControlResidual* last_used = nullptr;
+    for (const ControlResidual& c : st.controls)
+      if (!c.rejected) {
+        if (!first_used) first_used = &c;
+        last_used = &c;
+      }
+    for (const ControlResidual& c : st.controls) {
+      if (c.rejected || c.checked) continue;
+      std::string what;
+      const std::pair<const char*, double> axes[] = {
+          {"lateral", c.mdb_lateral_m}, {"vertical", c.mdb_vertical_m}, {"along-track", c.mdb_along_m}};
+      for (const auto& [axis, mdb] : axes) {
+        if (!(mdb > options.mdb_limit_m)) continue;
+        if (!what.empty()) what += " or ";
+        what += std::isfinite(mdb) ? fmt::format("{} {} error below {:.0f} mm", axis[0] == 'a' ? "an" : "a", axis, mdb * 1e3)
+                                   : fmt::format("any {} error", axis);
+      }
+      warn(fmt::format("control {} at chainage {:.1f} m: {} would go unnoticed (the other controls cannot check it "
+                       "to {:.0f} mm): survey a control or check target {} it",
+                       c.id, c.chainage_m, what, options.mdb_limit_m * 1e3,
+                       &c == first_used || &c == last_used ? "beyond" : "near"));
+    }
+    find_unchecked_sections(st);
+  }
 }
 
 }  // namespace tmls::nav

@@ -310,7 +310,7 @@ SmoothedSites smooth_sites(const FilterModel& m, const std::vector<std::size_t>&
 }
 
 double residual_statistic(const FilterModel& m, const Site& s, const Vec3& anchor, double heading_lin, double pitch_lin,
-                          const VecX& x, const MatX& P, int* dof, Vec3* residual) {
+                          const VecX& x, const MatX& P, int* dof, Vec3* residual, Mat3* information) {
   MatX H, R;
   VecX z;
   site_rows(m, s, anchor, heading_lin, pitch_lin, H, z, R);
@@ -318,14 +318,22 @@ double residual_statistic(const FilterModel& m, const Site& s, const Vec3& ancho
   if (H.rows() == 0) return 0.0;
   const VecX nu = z - H * x;
   const MatX S = H * P * H.transpose() + R;
-  if (residual) {
+  const auto S_ldlt = S.ldlt();
+  if (residual || information) {
     Vec3 mask;
     m.position_rows(&mask);
-    int r = 0;
+    int axis[3], r = 0;
     for (int a = 0; a < 3; ++a)
-      if (mask(a) != 0.0) (*residual)(a) = nu(r++);
+      if (mask(a) != 0.0) axis[r++] = a;
+    if (residual)
+      for (int k = 0; k < r; ++k) (*residual)(axis[k]) = nu(k);
+    if (information) {
+      const MatX W = S_ldlt.solve(MatX::Identity(S.rows(), S.cols()));
+      for (int k = 0; k < r; ++k)
+        for (int l = 0; l < r; ++l) (*information)(axis[k], axis[l]) += W(k, l);
+    }
   }
-  return nu.dot(S.ldlt().solve(nu));
+  return nu.dot(S_ldlt.solve(nu));
 }
 
 }  // namespace tmls::nav

@@ -78,7 +78,10 @@ SmoothedSites smooth_sites(const FilterModel& m, const std::vector<std::size_t>&
 
 // Predicted-residual statistic nu' (H P H' + R)^-1 nu of a site from a state (x, P)
 // that did not use it; its rows and the position residual (observed - predicted, E/N/U).
+// `information` (when given) gains S^-1 on the E/N/U axes the model observes: a bias b u
+// of the observed position adds b^2 u' S^-1 u to the statistic's expectation
+// (docs/estimator.md section 10, "Minimal detectable bias").
 double residual_statistic(const FilterModel& m, const Site& s, const Vec3& anchor, double heading_lin, double pitch_lin,
-                          const VecX& x, const MatX& P, int* dof, Vec3* residual);
+                          const VecX& x, const MatX& P, int* dof, Vec3* residual, Mat3* information = nullptr);
 
 }  // namespace tmls::nav

@@ -54,6 +54,8 @@ bool SolverOptions::validate(std::string* error) const {
   if (!(gross_error_probability > 0.5 && gross_error_probability < 1.0))
     return fail("gross_error_probability must be in (0.5, 1)");
   if (!(secondary_threshold_m > 0.0)) return fail("secondary_threshold_m must be > 0");
+  if (!(detection_power > 0.0 && detection_power < 1.0)) return fail("detection_power must be in (0, 1)");
+  if (!(mdb_limit_m > 0.0)) return fail("mdb_limit_m must be > 0");
   if (max_iterations < 1) return fail("max_iterations must be >= 1");
   if (min_dof_sigma_scaling < 1) return fail("min_dof_sigma_scaling must be >= 1");
   if (!(odometer_scale_walk_m > 0.0) || !(gyro_bias_walk_s > 0.0)) return fail("walk lengths must be > 0");
@@ -438,7 +440,7 @@ SolverResult solve_trajectory(const SurveyConfig& config, const SurveyData& data
                                                     result.statistics, warn);
     if (after_rejection > 0) result.iterations = after_rejection;
     if (adj.control_labels().size() < 3) warn("fewer than 3 controls: gross errors in the controls cannot be detected");
-    fill_statistics(adj, sites, config, result.statistics, warn);
+    fill_statistics(adj, sites, config, options, result.statistics, warn);
     result.statistics.steps = find_wheel_slips(adj, sites, config, options.gross_error_probability, warn);
     result.statistics.scanner_time_offset_s = estimate_scanner_time_offset(
         models, nodes, sites, adj.active(), q, options, config, data, result.statistics.degrees_of_freedom);

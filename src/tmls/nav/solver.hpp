@@ -37,6 +37,11 @@ struct SolverOptions {
   double lever_arm_min_heading_change_rad = 0.349066;  // 20 deg: estimate the lever arm's y from this turn on
   double crab_min_heading_change_rad = 0.0872665;      // 5 deg: estimate the crab from this turn on
   double gross_error_probability = 0.999;  // chi-square bound of the innovation and leave-one-out tests
+  // Minimal detectable bias of every control (docs/estimator.md section 10): with this
+  // power of the leave-one-out test; a control that cannot expose an error of
+  // mdb_limit_m on some track axis is named as unchecked.
+  double detection_power = 0.8;
+  double mdb_limit_m = 0.03;
   double secondary_threshold_m = 1.0e-4;   // secondary filtering stops below this change
   // The trajectory sigmas are scaled by sqrt(variance factor) when the adjustment has
   // at least this redundancy and the factor lies above its chi-square upper bound

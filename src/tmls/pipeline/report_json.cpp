@@ -121,7 +121,18 @@ json adjustment_json(const nav::AdjustmentStatistics& st) {
                         {"normalised", number_or_null(c.normalised)},
                         {"chi_square", number_or_null(c.chi_square)},
                         {"dof", c.dof},
-                        {"rejected", c.rejected}});
+                        {"rejected", c.rejected},
+                        {"mdb_lateral_m", number_or_null(c.mdb_lateral_m, c.dof > 0)},
+                        {"mdb_vertical_m", number_or_null(c.mdb_vertical_m, c.dof > 0)},
+                        {"mdb_along_m", number_or_null(c.mdb_along_m, c.dof > 0)},
+                        {"checked", c.checked}});
+  }
+  json unchecked = json::array();
+  for (const nav::UncheckedSection& u : st.unchecked) {
+    unchecked.push_back({{"at", u.at_start ? "start" : "end"},
+                         {"checked_control", u.checked_control.empty() ? json(nullptr) : json(u.checked_control)},
+                         {"chainage_m", number_or_null(u.chainage_m, !u.checked_control.empty())},
+                         {"controls", u.controls}});
   }
   json steps = json::array();
   for (const nav::DetectedStep& s : st.steps) {
@@ -155,6 +166,9 @@ json adjustment_json(const nav::AdjustmentStatistics& st) {
           {"sigmas_scaled", st.sigmas_scaled},
           {"sigma_scale", st.sigma_scale},
           {"controls", controls},
+          {"detection_power", st.detection_power},
+          {"mdb_limit_m", st.mdb_limit_m},
+          {"unchecked", unchecked},
           {"calibration",
            {{"odometer_lever_arm_y_m", estimated_json(st.odometer_lever_arm_y_m)},
             {"odometer_time_offset_s", estimated_json(st.odometer_time_offset_s)},

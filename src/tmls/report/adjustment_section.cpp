@@ -71,6 +71,13 @@ AdjustmentVerdict adjustment_verdict(const json& report, const std::vector<std::
     v.line = "the adjustment does not fit its controls: " + html_escape(bad.front());
     for (std::size_t i = 1; i < bad.size(); ++i) v.remarks.push_back(html_escape(bad[i]));
   }
+  // Sections that rest on controls the others cannot check: not wrong, but unproven
+  // by the adjustment (docs/estimator.md section 10, "Minimal detectable bias").
+  if (adjustment.is_object() && adjustment.contains("findings") && adjustment["findings"].is_array()) {
+    for (const json& f : adjustment["findings"]) {
+      if (text(f, "cause") == "unchecked_controls" && !text(f, "words").empty()) v.remarks.push_back(html_escape(text(f, "words")));
+    }
+  }
   if (flag(adjustment, "sigmas_scaled")) {
     v.remarks.push_back(fmt::format("the sigmas in trajectory.csv are scaled by &radic;s<sub>0</sub>&sup2; = {} (the a-posteriori "
                                     "variance factor {} over {} degrees of freedom)",
@@ -110,18 +117,29 @@ void adjustment_section(std::string& h, const json& report) {
   const json& controls = adjustment.contains("controls") ? adjustment["controls"] : json();
   if (controls.is_array() && !controls.empty()) {
     h += "<table><tr><th class=\"l\">control</th><th>chainage</th><th>along-track (mm)</th><th>lateral (mm)</th>"
-         "<th>vertical (mm)</th><th>normalised residual</th><th class=\"l\">status</th></tr>\n";
+         "<th>vertical (mm)</th><th>normalised residual</th><th>MDB along-track (mm)</th><th>MDB lateral (mm)</th>"
+         "<th>MDB vertical (mm)</th><th class=\"l\">status</th></tr>\n";
     for (const json& c : controls) {
       const double n = num(c, "normalised");
       const bool rejected = flag(c, "rejected");
-      h += fmt::format("<tr class=\"{}\"><td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td class=\"l\">{}</td></tr>\n",
+      // A control without the key (older report.json) counts as checked.
+      const bool unchecked = c.is_object() && c.contains("checked") && !flag(c, "checked");
+      h += fmt::format("<tr class=\"{}\"><td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>"
+                       "<td>{}</td><td>{}</td><td class=\"l\">{}</td></tr>\n",
                        rejected ? "rejected" : "", html_escape(text(c, "id")), chainage_text(num(c, "chainage_m")), mm(num(c, "along_m")),
-                       mm(num(c, "lateral_m")), mm(num(c, "vertical_m")), fixed(n, 2),
-                       rejected ? "rejected" : (std::isfinite(n) && n > 3.0 ? "used, large" : "used"));
+                       mm(num(c, "lateral_m")), mm(num(c, "vertical_m")), fixed(n, 2), mm(num(c, "mdb_along_m")),
+                       mm(num(c, "mdb_lateral_m")), mm(num(c, "mdb_vertical_m")),
+                       rejected ? "rejected"
+                       : std::isfinite(n) && n > 3.0 ? "used, large"
+                       : unchecked                   ? "used, unchecked"
+                                                     : "used");
     }
-    h += "</table>\n<p class=\"note\">Residual = surveyed &minus; predicted by the adjustment without that control, in the track "
-         "frame (lateral + left); normalised = &radic;(&chi;&sup2; / rows) with its covariance: about 1 is typical, above 3 is "
-         "suspect.</p>\n";
+    h += fmt::format("</table>\n<p class=\"note\">Residual = surveyed &minus; predicted by the adjustment without that control, in "
+                     "the track frame (lateral + left); normalised = &radic;(&chi;&sup2; / rows) with its covariance: about 1 is "
+                     "typical, above 3 is suspect. MDB = minimal detectable bias: the smallest error of that control's "
+                     "coordinates that its test finds with {} % probability; unchecked = an MDB above {} mm, an error of that "
+                     "control up to its MDB would go unnoticed.</p>\n",
+                     fixed(100.0 * num(adjustment, "detection_power"), 0), mm(num(adjustment, "mdb_limit_m")));
   }
 
   const json& cal = adjustment.contains("calibration") ? adjustment["calibration"] : json();
