@@ -369,7 +369,11 @@ TEST(Solver, SeveralRejectedControlsMakeTheVerdictNotGood) {
   if (r.rejected_controls.size() > 1) {
     EXPECT_FALSE(r.statistics.good());
     ASSERT_FALSE(r.statistics.findings.empty());
-    EXPECT_TRUE(r.statistics.findings.back().bad);
+    // The model's finding is bad (an unchecked section, named after it, is not).
+    const auto bad = std::find_if(r.statistics.findings.begin(), r.statistics.findings.end(),
+                                  [](const Finding& f) { return f.bad; });
+    ASSERT_NE(bad, r.statistics.findings.end());
+    EXPECT_NE(bad->cause, FindingCause::UncheckedControls);
   }
   // Either way the variance factor shows the wrong model.
   EXPECT_FALSE(r.statistics.good());
