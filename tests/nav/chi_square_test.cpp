@@ -35,6 +35,9 @@ TEST(ChiSquare, NoncentralityIsBaardasLambda0) {
   const double lambda3 = chi_square_noncentrality(3, critical_3, 0.8);
   EXPECT_GT(lambda3, lambda1 + 3.0);
   EXPECT_NEAR(1.0 - noncentral_chi_square_cdf(3, lambda3, critical_3), 0.8, 1e-6);
+  // The leave-one-out test's own: three rows, its Wilson-Hilferty bound at 0.999
+  // (docs/estimator.md section 10: MDB = 4.68 sigma).
+  EXPECT_NEAR(chi_square_noncentrality(3, chi_square_quantile(3, 0.999), 0.8), 21.9, 0.05);
 }
 
 }  // namespace
