@@ -425,7 +425,9 @@ TEST(AccuracySlow, RealisticTrolleyTypoInAControlIsRejected) {
     EXPECT_TRUE(section) << id;
     // The middle controls check each other.
     for (const ControlResidual& x : r.statistics.controls) {
-      if (x.id == data.targets[middle].id) EXPECT_TRUE(x.checked) << x.id;
+      if (x.id == data.targets[middle].id) {
+        EXPECT_TRUE(x.checked) << x.id;
+      }
     }
   }
 }
