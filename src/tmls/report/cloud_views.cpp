@@ -3,9 +3,11 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -458,7 +460,9 @@ namespace {
 
 constexpr int kViewsFormat = 1;
 
-nlohmann::json raster_json(const Raster& r) {
+// A raster's header, its values left to raster_values_text: `values` holds the
+// stand-in number `values_mark` until the document is dumped.
+nlohmann::json raster_json(const Raster& r, std::int64_t values_mark) {
   nlohmann::json j;
   j["width"] = r.width;
   j["height"] = r.height;
@@ -466,18 +470,29 @@ nlohmann::json raster_json(const Raster& r) {
   j["dx"] = r.dx;
   j["y0"] = r.y0;
   j["dy"] = r.dy;
-  // Whole intensity units (0..65535), row-major, row j = y; null = no point.
-  nlohmann::json values = nlohmann::json::array();
-  values.get_ref<nlohmann::json::array_t&>().reserve(r.value.size());
+  j["values"] = values_mark;
+  return j;
+}
+
+// The values as nlohmann's dump writes an array of integers and nulls: whole
+// intensity units (0..65535), row-major, row j = y; null = no point. Written
+// directly, a few MB of them without a JSON node each.
+void append_raster_values(std::string& out, const Raster& r) {
+  out += '[';
+  bool first = true;
   for (float v : r.value) {
+    if (!first) out += ',';
+    first = false;
     if (std::isnan(v)) {
-      values.push_back(nullptr);
+      out += "null";
     } else {
-      values.push_back(static_cast<std::int64_t>(std::lround(v)));
+      const std::int64_t n = static_cast<std::int64_t>(std::lround(v));
+      char digits[24];
+      const auto end = std::to_chars(digits, digits + sizeof digits, n).ptr;
+      out.append(digits, end);
     }
   }
-  j["values"] = std::move(values);
-  return j;
+  out += ']';
 }
 
 Raster raster_from_json(const nlohmann::json& j, const std::string& file, const std::string& what) {
@@ -505,6 +520,14 @@ Raster raster_from_json(const nlohmann::json& j, const std::string& file, const 
 }  // namespace
 
 void write_cloud_views_json(const std::filesystem::path& path, const CloudViews& views) {
+  // Each raster's values stand as a number no raster holds ("values":-1000000000000000000-k,
+  // a key and number no string can show unescaped), replaced after the dump by the
+  // values' own text: the bytes of the whole document dumped with the values in it.
+  std::vector<const Raster*> rasters;
+  auto mark = [&](const Raster& r) {
+    rasters.push_back(&r);
+    return -1000000000000000000 - static_cast<std::int64_t>(rasters.size() - 1);
+  };
   nlohmann::json j;
   j["format"] = kViewsFormat;
   j["available"] = views.available;
@@ -513,14 +536,14 @@ void write_cloud_views_json(const std::filesystem::path& path, const CloudViews&
   j["tiles"] = views.tiles_read;
   j["chainage_from_points"] = views.chainage_from_tiles;
   j["notes"] = views.notes;
-  j["overview"] = views.overview.empty() ? nlohmann::json() : raster_json(views.overview);
-  j["zoom"] = views.zoom.empty() ? nlohmann::json() : raster_json(views.zoom);
+  j["overview"] = views.overview.empty() ? nlohmann::json() : raster_json(views.overview, mark(views.overview));
+  j["zoom"] = views.zoom.empty() ? nlohmann::json() : raster_json(views.zoom, mark(views.zoom));
   j["sections"] = nlohmann::json::array();
   for (const CrossSection& s : views.sections) {
     j["sections"].push_back({{"chainage_m", s.chainage_m},
                              {"thickness_m", s.thickness_m},
                              {"points", s.points},
-                             {"image", raster_json(s.image)}});
+                             {"image", raster_json(s.image, mark(s.image))}});
   }
   j["marks"] = nlohmann::json::array();
   for (const TargetMark& m : views.marks) {
@@ -531,7 +554,30 @@ void write_cloud_views_json(const std::filesystem::path& path, const CloudViews&
                           {"angle_deg", m.angle_deg},
                           {"distance_m", m.distance_m}});
   }
-  write_file_atomically(path, j.dump() + "\n");
+  const std::string skeleton = j.dump();
+  std::size_t values_chars = 0;
+  for (const Raster* r : rasters) values_chars += 6 * r->value.size() + 2;
+  std::string text;
+  text.reserve(skeleton.size() + values_chars + 1);
+  // The marks in the order the dump placed them (its keys sorted).
+  std::vector<std::pair<std::size_t, std::size_t>> places;  // (where, which raster)
+  for (std::size_t k = 0; k < rasters.size(); ++k) {
+    const std::string key = "\"values\":" + std::to_string(-1000000000000000000 - static_cast<std::int64_t>(k));
+    const std::size_t at = skeleton.find(key);
+    if (at == std::string::npos) throw std::logic_error("write_cloud_views_json: a raster's values mark is missing");
+    places.emplace_back(at, k);
+  }
+  std::sort(places.begin(), places.end());
+  std::size_t from = 0;
+  for (const auto& [at, k] : places) {
+    constexpr std::size_t kKeyChars = 9;  // "values":
+    text.append(skeleton, from, at + kKeyChars - from);
+    append_raster_values(text, *rasters[k]);
+    from = skeleton.find_first_of(",}", at + kKeyChars);
+  }
+  text.append(skeleton, from, std::string::npos);
+  text += '\n';
+  write_file_atomically(path, text);
 }
 
 CloudViews as_stored(CloudViews views) {
