@@ -45,12 +45,19 @@ Trajectory coarse_of(const SyntheticTunnel& t) {
 
 class ExtractionWindows : public ::testing::Test {
  protected:
+  // ctest runs each test in a process of its own: each scan is written when a test
+  // first asks for it (plain_scan(), sign_scan()), not both for every test.
   static void SetUpTestSuite() {
     dir_ = new std::filesystem::path(testing::test_dir("extraction-windows"));
     plain_ = new SyntheticTunnel(long_tunnel(false));
     signed_ = new SyntheticTunnel(long_tunnel(true));
-    plain_->write_scan(*dir_ / "scan.las");
-    signed_->write_scan(*dir_ / "sign.las");
+  }
+  static std::filesystem::path plain_scan() { return written(*plain_, "scan.las"); }
+  static std::filesystem::path sign_scan() { return written(*signed_, "sign.las"); }
+  static std::filesystem::path written(const SyntheticTunnel& t, const char* name) {
+    const std::filesystem::path path = *dir_ / name;
+    if (!std::filesystem::exists(path)) t.write_scan(path);
+    return path;
   }
   static void TearDownTestSuite() {
     std::filesystem::remove_all(*dir_);
@@ -99,8 +106,8 @@ void expect_same_targets(const ExtractionResult& a, const ExtractionResult& b) {
 }
 
 TEST_F(ExtractionWindows, SameResultAsTheWholeScanFromAFractionOfIt) {
-  const ExtractionResult whole = extract(*plain_, *dir_ / "scan.las", false);
-  const ExtractionResult windows = extract(*plain_, *dir_ / "scan.las", true);
+  const ExtractionResult whole = extract(*plain_, plain_scan(), false);
+  const ExtractionResult windows = extract(*plain_, plain_scan(), true);
   ASSERT_EQ(whole.found.size(), 6u);
   EXPECT_EQ(whole.windows, 0);
   EXPECT_EQ(whole.points_read, whole.scan_points);
@@ -119,8 +126,8 @@ TEST_F(ExtractionWindows, SameResultAsTheWholeScanFromAFractionOfIt) {
 
 TEST_F(ExtractionWindows, BrightThingsAwayFromTheTargetsAreNotRead) {
   // docs/pointcloud.md: unmatched clusters are found only where the extraction read.
-  const ExtractionResult whole = extract(*signed_, *dir_ / "sign.las", false);
-  const ExtractionResult windows = extract(*signed_, *dir_ / "sign.las", true);
+  const ExtractionResult whole = extract(*signed_, sign_scan(), false);
+  const ExtractionResult windows = extract(*signed_, sign_scan(), true);
   expect_same_targets(windows, whole);
   EXPECT_EQ(whole.unmatched.size(), 1u);
   EXPECT_TRUE(windows.unmatched.empty());
@@ -130,15 +137,15 @@ TEST_F(ExtractionWindows, BrightThingsAwayFromTheTargetsAreNotRead) {
 TEST_F(ExtractionWindows, OutOfTimeOrderTheWholeScanStillFindsTheTargets) {
   // Blocks of whole profiles written back to front over two files, as a tile-wise
   // export: no time order to search, so the whole scan is read and sorted.
-  const std::vector<LasPoint> all = testing::read_scan(*dir_ / "scan.las");
+  const std::vector<LasPoint> all = testing::read_scan(plain_scan());
   const std::size_t block = 40 * static_cast<std::size_t>(plain_->points_per_profile);
   const std::filesystem::path a = *dir_ / "odd.las", b = *dir_ / "even.las";
   testing::write_blocks_back_to_front(all, block, a, b);
-  SurveyConfig config = plain_->config(*dir_ / "scan.las");
+  SurveyConfig config = plain_->config(plain_scan());
   config.files.scan = {a, b};
   ExtractionOptions options;
   const ExtractionResult shuffled = extract_targets(config, data(*plain_), coarse_of(*plain_), options);
-  const ExtractionResult windows = extract(*plain_, *dir_ / "scan.las", true);
+  const ExtractionResult windows = extract(*plain_, plain_scan(), true);
   EXPECT_EQ(shuffled.windows, 0);
   EXPECT_GE(shuffled.points_read, all.size());
   ASSERT_EQ(shuffled.found.size(), 6u);
