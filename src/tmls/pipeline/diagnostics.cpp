@@ -22,14 +22,24 @@ void write_deviations_csv(const std::filesystem::path& path, const Evaluation& e
   for (const nav::DeviationSample& a : e.after) {
     while (j < e.before.size() && e.before[j].time_s < a.time_s - 1e-9) ++j;
     const bool has_before = j < e.before.size() && std::fabs(e.before[j].time_s - a.time_s) < 1e-9;
+    // "{:.4f}" and "{:.5f}" by append_fixed (io/fixed_text.hpp: the same characters).
+    append_fixed(out, a.time_s, 4);
+    out += ',';
+    append_fixed(out, a.chainage_m, 4);
     if (has_before) {
       const nav::DeviationSample& b = e.before[j];
-      out += fmt::format("{:.4f},{:.4f},{:.5f},{:.5f},{:.5f},{:.5f},{:.5f},{:.5f}\n", a.time_s, a.chainage_m,
-                         b.lateral_m, b.vertical_m, b.along_m, a.lateral_m, a.vertical_m, a.along_m);
+      for (double v : {b.lateral_m, b.vertical_m, b.along_m}) {
+        out += ',';
+        append_fixed(out, v, 5);
+      }
     } else {
-      out += fmt::format("{:.4f},{:.4f},,,,{:.5f},{:.5f},{:.5f}\n", a.time_s, a.chainage_m, a.lateral_m,
-                         a.vertical_m, a.along_m);
+      out += ",,,";
     }
+    for (double v : {a.lateral_m, a.vertical_m, a.along_m}) {
+      out += ',';
+      append_fixed(out, v, 5);
+    }
+    out += '\n';
   }
   write_file_atomically(path, out);
 }
