@@ -18,6 +18,7 @@
 #include "tmls/core/error.hpp"
 #include "tmls/io/atomic_file.hpp"
 #include "tmls/io/byte_order.hpp"
+#include "tmls/io/las_record.hpp"
 #include "tmls/io/laz/laszip_vlr.hpp"
 #include "tmls/io/laz/laz_point_reader.hpp"
 #include "tmls/io/laz/laz_point_writer.hpp"
@@ -25,19 +26,12 @@
 namespace tmls {
 namespace {
 
-constexpr double kScanAngleUnitDeg = 0.006;  // format 6-10 scan angle unit
-constexpr std::size_t kFormat6Length = 30;
+using las_record::kFormat6Length;
+using las_record::kScanAngleUnitDeg;
+using las_record::round_even;
 
 using bytes::get;
 using bytes::put;
-
-// Round half to even without a libm call (nearbyint is a call at the x86-64 baseline,
-// which has no roundsd). Exact for |v| < 2^51; larger values stay out of the int32
-// range and NaN stays NaN, so the range check after it still catches them.
-inline double round_even(double v) {
-  constexpr double kMagic = 6755399441055744.0;  // 1.5 * 2^52
-  return (v + kMagic) - kMagic;
-}
 
 // The header's creation day and year (docs/formats.md#las): from SOURCE_DATE_EPOCH
 // (seconds since 1970, the reproducible-builds convention) when it is set, else 0 and 0
@@ -177,24 +171,7 @@ void LasWriter::write(std::span<const LasPoint> points) {
       lo0 = std::min(lo0, ix), hi0 = std::max(hi0, ix);
       lo1 = std::min(lo1, iy), hi1 = std::max(hi1, iy);
       lo2 = std::min(lo2, iz), hi2 = std::max(hi2, iz);
-      const unsigned rn = std::clamp<unsigned>(p.return_number, 1, 15);
-      const unsigned nr = std::clamp<unsigned>(p.number_of_returns, 1, 15);
-      ++m.by_return[rn - 1];
-      const double angle = std::clamp(round_even(static_cast<double>(p.scan_angle_deg) * (1.0 / kScanAngleUnitDeg)),
-                                      -30000.0, 30000.0);
-      // Point data record format 6 (R15 table 13).
-      put<std::int32_t>(out + 0, ix);
-      put<std::int32_t>(out + 4, iy);
-      put<std::int32_t>(out + 8, iz);
-      put<std::uint16_t>(out + 12, p.intensity);
-      out[14] = static_cast<std::uint8_t>(rn | (nr << 4));
-      out[15] = 0;  // classification flags, scanner channel, scan direction, edge
-      out[16] = p.classification;
-      out[17] = p.user_data;
-      put<std::int16_t>(out + 18, static_cast<std::int16_t>(angle));
-      put<std::uint16_t>(out + 20, p.point_source_id);
-      put<double>(out + 22, p.gps_time);
-      if (rl > kFormat6Length) put<double>(out + kFormat6Length, p.chainage_m);
+      ++m.by_return[las_record::pack_format6(p, ix, iy, iz, rl, out) - 1];
     }
     m.lo = {lo0, lo1, lo2};
     m.hi = {hi0, hi1, hi2};

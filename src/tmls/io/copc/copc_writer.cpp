@@ -18,6 +18,7 @@
 #include "tmls/io/copc/copc_records.hpp"
 #include "tmls/io/copc/record_spill.hpp"
 #include "tmls/io/las.hpp"
+#include "tmls/io/las_record.hpp"
 #include "tmls/io/laz/chunk_encoder.hpp"
 #include "tmls/io/laz/chunk_table.hpp"
 #include "tmls/io/laz/laszip_vlr.hpp"
@@ -29,8 +30,7 @@ namespace fs = std::filesystem;
 using bytes::get;
 using bytes::put;
 
-constexpr std::size_t kFormat6Size = 30;          // R15 table 13
-constexpr double kScanAngleUnit = 0.006;          // deg, formats 6-10
+using las_record::kFormat6Length;
 constexpr double kLasIntLimit = 2147483647.0;
 
 // What the tiles say about the cloud as a whole (their headers only).
@@ -103,12 +103,12 @@ class Builder {
  public:
   Builder(const TileSet& tiles, const fs::path& out, const CopcOptions& options, Feedback& feedback)
       : tiles_(tiles), out_(out), options_(options), feedback_(feedback), file_(out) {
-    record_length_ = kFormat6Size + (tiles.chainage ? sizeof(double) : 0);
+    record_length_ = kFormat6Length + (tiles.chainage ? sizeof(double) : 0);
     scale_ = tiles.scale;
     cube_ = OctreeCube::around(tiles.lo, tiles.hi, scale_.minCoeff());
     // Whole kilometres near the centre, as the tiles' offsets (docs/formats.md#las).
     for (int k = 0; k < 3; ++k) offset_[k] = std::round(cube_.center[k] / 1000.0) * 1000.0;
-    laszip_ = laz::LaszipVlr::for_format(6, static_cast<std::uint16_t>(record_length_ - kFormat6Size));
+    laszip_ = laz::LaszipVlr::for_format(6, static_cast<std::uint16_t>(record_length_ - kFormat6Length));
     laszip_.chunk_size = laz::kVariableChunkSize;  // COPC: one chunk per node, of any size
     encoder_ = laz::make_chunk_encoder(laszip_);
   }
@@ -204,7 +204,8 @@ class Builder {
     }
   }
 
-  // Point data record format 6 (R15 table 13) and the chainage double after it.
+  // Point data record format 6 (R15 table 13, io/las_record.hpp) and the chainage
+  // double after it; the coordinates quantised here, within the int32 range.
   void encode(const LasPoint& p, const Vec3& inv_scale, const fs::path& path, std::uint64_t index, std::uint8_t* r) {
     const double v[3] = {p.x, p.y, p.z};
     std::int32_t q[3];
@@ -219,21 +220,9 @@ class Builder {
       totals_.lo[k] = std::min(totals_.lo[k], q[k]);
       totals_.hi[k] = std::max(totals_.hi[k], q[k]);
     }
-    put<std::int32_t>(r + 0, q[0]);
-    put<std::int32_t>(r + 4, q[1]);
-    put<std::int32_t>(r + 8, q[2]);
-    put<std::uint16_t>(r + 12, p.intensity);
-    r[14] = static_cast<std::uint8_t>((p.return_number & 0x0F) | (p.number_of_returns << 4));
-    r[15] = 0;
-    r[16] = p.classification;
-    r[17] = p.user_data;
-    const double angle = std::clamp(std::nearbyint(static_cast<double>(p.scan_angle_deg) / kScanAngleUnit), -30000.0, 30000.0);
-    put<std::int16_t>(r + 18, static_cast<std::int16_t>(angle));
-    put<std::uint16_t>(r + 20, p.point_source_id);
-    put<double>(r + 22, p.gps_time);
-    if (record_length_ > kFormat6Size) put<double>(r + kFormat6Size, p.chainage_m);
+    const unsigned return_number = las_record::pack_format6(p, q[0], q[1], q[2], record_length_, r);
     ++totals_.count;
-    if (p.return_number >= 1 && p.return_number <= 15) ++totals_.by_return[p.return_number - 1];
+    ++totals_.by_return[return_number - 1];
     totals_.gps_min = std::min(totals_.gps_min, p.gps_time);
     totals_.gps_max = std::max(totals_.gps_max, p.gps_time);
   }
@@ -447,7 +436,7 @@ class Builder {
   CopcOptions options_;
   Feedback& feedback_;
   AtomicFile file_;
-  std::size_t record_length_ = kFormat6Size;
+  std::size_t record_length_ = kFormat6Length;
   Vec3 scale_ = Vec3::Constant(0.0001);
   Vec3 offset_ = Vec3::Zero();
   OctreeCube cube_;
