@@ -179,6 +179,54 @@ TEST_P(ScanTimeRangeTest, DisorderIsSeen) {
   EXPECT_FALSE(range.disorder().empty());
 }
 
+// A chunk larger than the pieces the reading hands over (io/scan_time_range.cpp): the
+// points read count it whole when the sink ends the span in its first piece, the sink
+// is called no more, and a record back in time later in that chunk is still seen, as
+// when the chunk was read whole; one in the next chunk is not.
+TEST_P(ScanTimeRangeTest, SinkEndingASpanCountsItsChunkWholeAndChecksItToTheEnd) {
+  test::ScratchDir dir;
+  const bool laz = GetParam();
+  constexpr std::size_t kChunk = 100'000;
+  for (const std::size_t swapped_at : {std::size_t{90'000}, std::size_t{110'000}}) {
+    auto points = timed_points(160'000, 100.0);
+    std::swap(points[swapped_at], points[swapped_at + 6]);
+    const fs::path path = write_scan(dir / (laz ? "swap.laz" : "swap.las"), points, laz);
+    ScanTimeRange range({path}, 2);
+    ASSERT_TRUE(range.ordered());
+    int calls = 0;
+    std::size_t given = 0;
+    const bool ok = range.read_span(-std::numeric_limits<double>::infinity(), 1e9, kChunk,
+                                    [&](std::span<const LasPoint> pts) {
+                                      ++calls;
+                                      given += pts.size();
+                                      return false;
+                                    });
+    EXPECT_EQ(calls, 1);
+    EXPECT_LT(given, kChunk);
+    EXPECT_EQ(range.points_read(), kChunk);
+    EXPECT_EQ(ok, swapped_at >= kChunk) << swapped_at;
+    EXPECT_EQ(range.ordered(), swapped_at >= kChunk) << swapped_at;
+  }
+}
+
+// LasReader::read_raw then decode gives what read gives.
+TEST_P(ScanTimeRangeTest, RawReadThenDecodeIsARead) {
+  test::ScratchDir dir;
+  const bool laz = GetParam();
+  const fs::path path = write_scan(dir / (laz ? "scan.laz" : "scan.las"), timed_points(70'001, 100.0), laz);
+  const auto all = read_all(path);
+  LasReader reader(path);
+  reader.seek(12'345);
+  std::vector<std::uint8_t> bytes;
+  std::vector<LasPoint> got, piece;
+  while (reader.read_raw(bytes, 20'000) > 0) {
+    reader.decode(bytes, piece);
+    got.insert(got.end(), piece.begin(), piece.end());
+  }
+  EXPECT_EQ(reader.points_read(), all.size());
+  expect_same(got, std::vector<LasPoint>(all.begin() + 12'345, all.end()));
+}
+
 // A LAZ of variable chunks (chunk size 0xFFFFFFFF, the table with point counts) with
 // empty chunks at the start, between two chunks and at the end, as a writer that
 // closes a chunk on demand may leave them: the same records as the file without them.

@@ -452,6 +452,30 @@ void LasReader::seek(std::uint64_t point_index) {
   m.read_count = point_index;
 }
 
+namespace {
+// Records as stored to points, one loop per layout, so that the per-point work has no
+// format branches.
+void decode_layout(const LasHeaderInfo& info, std::ptrdiff_t chainage_at, const std::uint8_t* r,
+                   std::span<LasPoint> block) {
+  const std::size_t rl = info.point_record_length;
+  const bool modern = info.point_format >= 6;
+  const unsigned f = info.point_format;
+  const bool has_time = f == 1 || f >= 3;
+  const bool chainage = chainage_at >= 0;
+  const std::ptrdiff_t at = chainage_at;
+  if (modern) {
+    if (chainage) decode_points<true, true, true>(r, rl, at, info, block);
+    else decode_points<true, true, false>(r, rl, 0, info, block);
+  } else if (has_time) {
+    if (chainage) decode_points<false, true, true>(r, rl, at, info, block);
+    else decode_points<false, true, false>(r, rl, 0, info, block);
+  } else {
+    if (chainage) decode_points<false, false, true>(r, rl, at, info, block);
+    else decode_points<false, false, false>(r, rl, 0, info, block);
+  }
+}
+}  // namespace
+
 std::size_t LasReader::read(std::vector<LasPoint>& out, std::size_t max_points) {
   Impl& m = *impl_;
   const LasHeaderInfo& info = m.info;
@@ -460,11 +484,6 @@ std::size_t LasReader::read(std::vector<LasPoint>& out, std::size_t max_points) 
   out.resize(n);
   if (n == 0) return 0;
   const std::size_t rl = info.point_record_length;
-  const bool modern = info.point_format >= 6;
-  const unsigned f = info.point_format;
-  const bool has_time = f == 1 || f >= 3;
-  const bool chainage = m.chainage_at >= 0;
-  const std::ptrdiff_t at = m.chainage_at;
   // The records are read and decoded a block at a time: the block's bytes are still in
   // the cache when decoded, and a large read does not touch (and fault in) a raw buffer
   // of its whole size.
@@ -478,23 +497,36 @@ std::size_t LasReader::read(std::vector<LasPoint>& out, std::size_t max_points) 
       m.fail(fmt::format("truncated point data: point {} of {} cannot be read (the file changed while read?)",
                          m.read_count + done + got / rl + 1, info.point_count));
     }
-    const std::uint8_t* r = m.buffer.data();
-    const std::span<LasPoint> block(out.data() + done, k);
-    // One loop per layout, so that the per-point work has no format branches.
-    if (modern) {
-      if (chainage) decode_points<true, true, true>(r, rl, at, info, block);
-      else decode_points<true, true, false>(r, rl, 0, info, block);
-    } else if (has_time) {
-      if (chainage) decode_points<false, true, true>(r, rl, at, info, block);
-      else decode_points<false, true, false>(r, rl, 0, info, block);
-    } else {
-      if (chainage) decode_points<false, false, true>(r, rl, at, info, block);
-      else decode_points<false, false, false>(r, rl, 0, info, block);
-    }
+    decode_layout(info, m.chainage_at, m.buffer.data(), std::span<LasPoint>(out.data() + done, k));
     done += k;
   }
   m.read_count += n;
   return n;
+}
+
+std::size_t LasReader::read_raw(std::vector<std::uint8_t>& bytes, std::size_t max_points) {
+  Impl& m = *impl_;
+  const LasHeaderInfo& info = m.info;
+  const std::size_t n = static_cast<std::size_t>(
+      std::min<std::uint64_t>(std::max<std::size_t>(max_points, 1), info.point_count - m.read_count));
+  const std::size_t rl = info.point_record_length;
+  bytes.resize(n * rl);
+  if (n == 0) return 0;
+  const std::size_t got =
+      m.laz_points ? (m.laz_points->read(bytes.data(), n), n * rl) : std::fread(bytes.data(), 1, n * rl, m.fp);
+  if (got != n * rl) {
+    m.fail(fmt::format("truncated point data: point {} of {} cannot be read (the file changed while read?)",
+                       m.read_count + got / rl + 1, info.point_count));
+  }
+  m.read_count += n;
+  return n;
+}
+
+void LasReader::decode(std::span<const std::uint8_t> bytes, std::vector<LasPoint>& out) const {
+  const Impl& m = *impl_;
+  const std::size_t n = bytes.size() / m.info.point_record_length;
+  out.resize(n);
+  decode_layout(m.info, m.chainage_at, bytes.data(), std::span<LasPoint>(out.data(), n));
 }
 
 }  // namespace tmls

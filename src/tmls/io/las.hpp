@@ -91,6 +91,12 @@ class LasReader {
   const std::filesystem::path& path() const;
   // Replaces `out` with up to `max_points` next points; returns how many (0 at the end).
   std::size_t read(std::vector<LasPoint>& out, std::size_t max_points = 1 << 20);
+  // read() in two steps, so that the decode can run elsewhere (on other threads):
+  // read_raw replaces `bytes` with up to `max_points` next records as stored (LAZ
+  // decompressed), returns how many; decode turns such records into points, the
+  // same as read() gives, and touches nothing of the read.
+  std::size_t read_raw(std::vector<std::uint8_t>& bytes, std::size_t max_points);
+  void decode(std::span<const std::uint8_t> bytes, std::vector<LasPoint>& out) const;
   // Index of the next record read() returns (the count read since the last rewind or
   // seek, from where that put it).
   std::uint64_t points_read() const;

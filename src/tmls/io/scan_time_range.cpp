@@ -2,15 +2,25 @@
 #include "tmls/io/scan_time_range.hpp"
 
 #include <fmt/format.h>
+#include <tbb/parallel_pipeline.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <exception>
 #include <limits>
 
 namespace tmls {
 
 namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// A span's records go through a pipeline in pieces of at most this many, up to
+// kLivePieces of them at once: read (serial), decoded (in parallel), checked and given
+// to the sink (serial, in file order). Small enough to stay in the cache from the
+// decode to the sink.
+constexpr std::size_t kPiecePoints = std::size_t{1} << 14;
+constexpr std::size_t kLivePieces = 4;
 }  // namespace
 
 ScanTimeRange::ScanTimeRange(const std::vector<std::filesystem::path>& files, std::size_t order_samples) {
@@ -125,17 +135,65 @@ bool ScanTimeRange::read_span(double t_begin, double t_end, std::size_t chunk_po
       if (!first_entry(file, t_end, true, &k)) return false;
       stop = k < r.entry_count() ? r.entry_point(k) : n;
     }
+    // Chunks as before (their sizes are what points_read counts), each in pieces that
+    // are read, decoded on both cores and checked in turn (kPiecePoints). Once the sink
+    // has ended the span, the rest of its chunk is still checked for time order up to
+    // t_end, as when the chunk was read and checked whole. A read's exception (a
+    // truncated file) is thrown where its piece comes in turn, so a span that ends
+    // before it never sees it.
+    pieces_.resize(kLivePieces + 1);
     r.seek(point);
-    while (point < stop && r.read(chunk_, std::min<std::uint64_t>(chunk_points, stop - point)) > 0) {
-      point += chunk_.size();
-      points_read_ += chunk_.size();
-      std::size_t begin = 0, end = chunk_.size();
+    const std::uint64_t from = point;
+    std::uint64_t at = point, issued = 0;          // the read's
+    std::uint64_t chunk_end = point;               // the check's, with `point`
+    bool ended = false, read_failed = false;
+    std::atomic<bool> finished = false;  // the span is decided: the rest is not looked at
+    bool answer = true;
+    auto read = [&](tbb::flow_control& control) -> Piece* {
+      if (at >= stop || read_failed || finished.load(std::memory_order_relaxed)) {
+        control.stop();
+        return nullptr;
+      }
+      Piece* piece = &pieces_[issued++ % pieces_.size()];
+      piece->error = nullptr;
+      const std::uint64_t piece_chunk_end = std::min(stop, from + ((at - from) / chunk_points + 1) * chunk_points);
+      try {
+        if (r.read_raw(piece->bytes, static_cast<std::size_t>(std::min<std::uint64_t>(kPiecePoints,
+                                                                                      piece_chunk_end - at))) == 0) {
+          control.stop();
+          return nullptr;
+        }
+        at += piece->bytes.size() / r.header().point_record_length;
+      } catch (...) {
+        piece->error = std::current_exception();
+        read_failed = true;
+      }
+      return piece;
+    };
+    auto decode = [&](Piece* piece) {
+      if (!piece->error && !finished.load(std::memory_order_relaxed)) r.decode(piece->bytes, piece->points);
+      return piece;
+    };
+    auto check = [&](Piece* p) {
+      if (finished.load(std::memory_order_relaxed)) return;
+      if (p->error) std::rethrow_exception(p->error);
+      const std::span<const LasPoint> piece(p->points);
+      auto decided = [&](bool a) {
+        answer = a;
+        finished.store(true, std::memory_order_relaxed);
+      };
+      if (point == chunk_end) {
+        chunk_end = point + std::min<std::uint64_t>(chunk_points, stop - point);
+        points_read_ += chunk_end - point;
+      }
+      point += piece.size();
+      std::size_t begin = 0, end = piece.size();
       bool past_end = false;
-      for (std::size_t i = 0; i < chunk_.size(); ++i) {
-        const double t = chunk_[i].gps_time;
+      for (std::size_t i = 0; i < piece.size(); ++i) {
+        const double t = piece[i].gps_time;
         if (!(t >= previous)) {
-          return fail(fmt::format("{}: record {} goes back in time ({:.6f} s after {:.6f} s)", r.path().string(),
-                                  point - chunk_.size() + i + 1, t, previous));
+          return decided(fail(fmt::format("{}: record {} goes back in time ({:.6f} s after {:.6f} s)",
+                                          r.path().string(), point - piece.size() + i + 1, t, previous)));
         }
         previous = t;
         if (t < t_begin) {
@@ -146,9 +204,13 @@ bool ScanTimeRange::read_span(double t_begin, double t_end, std::size_t chunk_po
           break;
         }
       }
-      if (end > begin && !sink(std::span<const LasPoint>(chunk_.data() + begin, end - begin))) return true;
-      if (past_end) return true;
-    }
+      if (!ended && end > begin && !sink(piece.subspan(begin, end - begin))) ended = true;
+      if (past_end || (ended && point == chunk_end)) decided(true);
+    };
+    tbb::parallel_pipeline(kLivePieces, tbb::make_filter<void, Piece*>(tbb::filter_mode::serial_in_order, read) &
+                                            tbb::make_filter<Piece*, Piece*>(tbb::filter_mode::parallel, decode) &
+                                            tbb::make_filter<Piece*, void>(tbb::filter_mode::serial_in_order, check));
+    if (finished.load()) return answer;
     if (stop < n) return true;
   }
   return true;

@@ -12,6 +12,7 @@
 // time makes ordered() false for good, and the caller reads the scan in full instead
 // (a tile-wise export is not in time order and is accepted that way).
 #include <cstdint>
+#include <exception>
 #include <filesystem>
 #include <functional>
 #include <memory>
@@ -49,8 +50,10 @@ class ScanTimeRange {
   const LasReader& reader(std::size_t k) const { return *readers_[k]; }
   std::size_t file_count() const { return readers_.size(); }
 
-  // A sink takes the records of a span in file order, a chunk at a time, and returns
-  // false to end the span there.
+  // A sink takes the records of a span in file order, a piece of a chunk at a time,
+  // and returns false to end the span there. It is called for one piece at a time, in
+  // order, but not always on the calling thread: the next pieces are read and decoded
+  // on both cores meanwhile.
   using Sink = std::function<bool(std::span<const LasPoint>)>;
 
   // The records with t_begin <= GPS time <= t_end (seconds, the files' own time), in
@@ -69,7 +72,13 @@ class ScanTimeRange {
   std::uint64_t points_read_ = 0;
   bool ordered_ = true;
   std::string disorder_;
-  std::vector<LasPoint> chunk_;
+  // A piece of a span on its way: records as stored, then decoded (reused by every span).
+  struct Piece {
+    std::vector<std::uint8_t> bytes;
+    std::vector<LasPoint> points;
+    std::exception_ptr error;  // of the read
+  };
+  std::vector<Piece> pieces_;
 };
 
 }  // namespace tmls
