@@ -284,6 +284,17 @@ struct LasReader::Impl {
     }
   }
 
+  // The next k records as stored (LAZ decompressed) into `to`; the first of them is
+  // point `first` (0-based) of the file, named when the file ends early.
+  void read_records(std::uint8_t* to, std::size_t k, std::uint64_t first) {
+    const std::size_t rl = info.point_record_length;
+    const std::size_t got = laz_points ? (laz_points->read(to, k), k * rl) : std::fread(to, 1, k * rl, fp);
+    if (got != k * rl) {
+      fail(fmt::format("truncated point data: point {} of {} cannot be read (the file changed while read?)",
+                       first + got / rl + 1, info.point_count));
+    }
+  }
+
   void parse_record(const LasRecordHeader& record, const std::vector<std::uint8_t>& payload) {
     if (record.is(kLasProjectionUserId, kLasWktRecordId)) {
       info.wkt.assign(payload.begin(), std::find(payload.begin(), payload.end(), std::uint8_t{0}));
@@ -491,12 +502,7 @@ std::size_t LasReader::read(std::vector<LasPoint>& out, std::size_t max_points) 
   if (m.buffer.size() < std::min(n, kBlock) * rl) m.buffer.resize(std::min(n, kBlock) * rl);
   for (std::size_t done = 0; done < n;) {
     const std::size_t k = std::min(kBlock, n - done);
-    const std::size_t got = m.laz_points ? (m.laz_points->read(m.buffer.data(), k), k * rl)
-                                         : std::fread(m.buffer.data(), 1, k * rl, m.fp);
-    if (got != k * rl) {
-      m.fail(fmt::format("truncated point data: point {} of {} cannot be read (the file changed while read?)",
-                         m.read_count + done + got / rl + 1, info.point_count));
-    }
+    m.read_records(m.buffer.data(), k, m.read_count + done);
     decode_layout(info, m.chainage_at, m.buffer.data(), std::span<LasPoint>(out.data() + done, k));
     done += k;
   }
@@ -512,12 +518,7 @@ std::size_t LasReader::read_raw(std::vector<std::uint8_t>& bytes, std::size_t ma
   const std::size_t rl = info.point_record_length;
   bytes.resize(n * rl);
   if (n == 0) return 0;
-  const std::size_t got =
-      m.laz_points ? (m.laz_points->read(bytes.data(), n), n * rl) : std::fread(bytes.data(), 1, n * rl, m.fp);
-  if (got != n * rl) {
-    m.fail(fmt::format("truncated point data: point {} of {} cannot be read (the file changed while read?)",
-                       m.read_count + got / rl + 1, info.point_count));
-  }
+  m.read_records(bytes.data(), n, m.read_count);
   m.read_count += n;
   return n;
 }
