@@ -45,15 +45,34 @@ struct Accumulator {
     sum.assign(static_cast<std::size_t>(r.width) * r.height, 0.0);
     count.assign(sum.size(), 0);
   }
-  void add(double x, double y, double v) {
-    if (r.empty()) return;
-    const double fi = (x - r.x0) * inv_dx;
-    const double fj = (y - r.y0) * inv_dy;
-    // Also false for NaN; truncation is floor for the non-negative values left.
-    if (!(fi >= 0 && fi < r.width && fj >= 0 && fj < r.height)) return;
-    const std::size_t k = static_cast<std::size_t>(fi) * r.height + static_cast<std::size_t>(fj);
-    sum[k] += v;
-    ++count[k];
+  // The grid as the per-point loop uses it, copied out of the accumulator: a sum or
+  // count written per point could alias the accumulator's own fields (a double, an
+  // int), which the compiler would then reload for every point.
+  struct Cells {
+    double x0, inv_dx, y0, inv_dy, width, height;
+    std::size_t rows;
+    double* sum;
+    std::uint32_t* count;
+    // The cell row of y (the angle), or -1 outside the grid.
+    double row(double y) const {
+      const double fj = (y - y0) * inv_dy;
+      return fj >= 0 && fj < height ? fj : -1.0;  // also -1 for NaN
+    }
+    // Adds v at (x, the row `fj` from row()).
+    void add(double x, double fj, double v) const {
+      const double fi = (x - x0) * inv_dx;
+      // Also false for NaN; truncation is floor for the non-negative values left.
+      if (!(fi >= 0 && fi < width && fj >= 0)) return;
+      const std::size_t k = static_cast<std::size_t>(fi) * rows + static_cast<std::size_t>(fj);
+      sum[k] += v;
+      ++count[k];
+    }
+  };
+  // None when the raster is empty (every point misses it).
+  Cells cells() {
+    if (r.empty()) return {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0, nullptr, nullptr};
+    return {r.x0, inv_dx, r.y0, inv_dy, static_cast<double>(r.width), static_cast<double>(r.height),
+            static_cast<std::size_t>(r.height), sum.data(), count.data()};
   }
   // Mean per cell; an empty cell takes the nearest filled one within `fill` cells
   // along x in its row (profiles sparser than the cells leave regular gaps).
@@ -327,6 +346,12 @@ void CloudViewBuilder::add(std::span<const LasPoint> points) {
   const CloudViewRequest& req = st.req;
   const TrackLine& track = req.track;
   const double half_thickness = 0.5 * req.section_thickness_m;
+  const Accumulator::Cells overview = st.overview.cells();
+  const Accumulator::Cells zoom =
+      st.want_zoom ? st.zoom.cells() : Accumulator::Cells{0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0, nullptr, nullptr};
+  // The zoom shares the overview's rows (the same angles and step): one row for both.
+  const bool same_rows = zoom.y0 == overview.y0 && zoom.inv_dy == overview.inv_dy && zoom.height == overview.height;
+  std::uint64_t used = 0;
   for (const LasPoint& p : points) {
     if (st.stride > 1 && (st.index++ % st.stride) != 0) continue;
     double c = p.chainage_m;
@@ -341,10 +366,15 @@ void CloudViewBuilder::add(std::span<const LasPoint> points) {
       const double f = std::clamp(t1 > t0 ? (p.gps_time - t0) / (t1 - t0) : 0.0, 0.0, 1.0);
       c = track.chainage_m[hint] + f * (track.chainage_m[hint + 1] - track.chainage_m[hint]);
     }
-    ++st.views.points_used;
+    ++used;
     const double angle = unrolled_angle_deg(p.scan_angle_deg);
-    st.overview.add(c, angle, p.intensity);
-    if (st.want_zoom) st.zoom.add(c, angle, p.intensity);
+    const double value = p.intensity;
+    const double row = overview.row(angle);
+    if (row >= 0) overview.add(c, row, value);
+    if (zoom.sum) {
+      const double zoom_row = same_rows ? row : zoom.row(angle);
+      if (zoom_row >= 0) zoom.add(c, zoom_row, value);
+    }
     const std::uint8_t near = st.all_near ? State::kNearSection | State::kNearMark : st.near_at(c);
     if (!near) continue;
     for (auto& s : st.sections) {
@@ -372,6 +402,7 @@ void CloudViewBuilder::add(std::span<const LasPoint> points) {
       }
     }
   }
+  st.views.points_used += used;
   st.views.points_read += points.size();
 }
 
