@@ -220,6 +220,50 @@ TEST(Solver, OutputRateDecimatesTheTrajectory) {
   EXPECT_LT(after(r, s).lateral.mean_abs, 0.002);
 }
 
+// The epochs streamed to sinks (nav::SolverSinks) are those collected without them,
+// the dead reckoning without the anchor, at every epoch and decimated, corrected or not.
+TEST(Solver, SinksTakeTheEpochsTheResultWouldHold) {
+  const SyntheticSurvey s = make_synthetic_survey(fast());
+  for (double rate : {0.0, 12.5})
+    for (std::size_t controls : {s.observations.size(), std::size_t{1}}) {
+      SCOPED_TRACE(::testing::Message() << "rate " << rate << " controls " << controls);
+      SolverOptions opt;
+      opt.output_rate_hz = rate;
+      const std::vector<TargetObservation> obs(s.observations.begin(), s.observations.begin() + controls);
+      const SolverResult whole = solve_trajectory(s.config, s.data, obs, opt);
+      Trajectory trajectory, dead_reckoning;
+      TrajectoryCollector to_trajectory(trajectory), to_dead_reckoning(dead_reckoning);
+      const SolverResult streamed =
+          solve_trajectory(s.config, s.data, obs, opt, null_feedback(), SolverSinks{&to_trajectory, &to_dead_reckoning});
+      EXPECT_TRUE(streamed.trajectory.empty());
+      EXPECT_TRUE(streamed.dead_reckoning.empty());
+      ASSERT_GT(trajectory.size(), 100u);
+      EXPECT_EQ(trajectory.has_sigma(), controls > 1);
+      EXPECT_EQ(trajectory.time_s, whole.trajectory.time_s);
+      EXPECT_EQ(trajectory.chainage_m, whole.trajectory.chainage_m);
+      EXPECT_EQ(trajectory.position_nav, whole.trajectory.position_nav);
+      EXPECT_EQ(trajectory.sigma_nav, whole.trajectory.sigma_nav);
+      ASSERT_EQ(trajectory.attitude.size(), whole.trajectory.attitude.size());
+      for (std::size_t k = 0; k < trajectory.size(); ++k) {
+        ASSERT_EQ(trajectory.attitude[k].heading, whole.trajectory.attitude[k].heading) << k;
+        ASSERT_EQ(trajectory.attitude[k].roll, whole.trajectory.attitude[k].roll) << k;
+      }
+      EXPECT_EQ(dead_reckoning.time_s, whole.dead_reckoning.time_s);
+      ASSERT_EQ(dead_reckoning.size(), whole.dead_reckoning.size());
+      for (std::size_t k = 0; k < dead_reckoning.size(); ++k) {
+        Vec3 p = dead_reckoning.position_nav[k];
+        p += streamed.anchor_nav;
+        ASSERT_EQ(p, whole.dead_reckoning.position_nav[k]) << k;
+      }
+      EXPECT_EQ(streamed.roll.imu_roll_rad, whole.roll.imu_roll_rad);
+      // The roll taken as the first pass goes by is interpolate_pose's on the whole dead reckoning.
+      ASSERT_GT(whole.roll.time_s.size(), 10u);
+      for (std::size_t k = 0; k < whole.roll.time_s.size(); ++k)
+        ASSERT_EQ(whole.roll.imu_roll_rad[k], interpolate_pose(whole.dead_reckoning, whole.roll.time_s[k]).attitude.roll) << k;
+      EXPECT_EQ(streamed.attitude_smoothing.time_s, whole.attitude_smoothing.time_s);
+    }
+}
+
 TEST(Solver, PositionFixesActLikeControls) {
   SyntheticOptions o = fast();
   o.control_at_m = {};

@@ -44,4 +44,11 @@ Attitude interpolate_attitude(const Attitude& a0, const Attitude& a1, double w);
 // 0/360 wrap). Outside the span the end epoch is returned. Requires size() >= 1.
 Pose interpolate_pose(const Trajectory& trajectory, double t, std::size_t* hint = nullptr);
 
+// The two forms interpolate_pose takes, for the streamed forms (core/pose_cursor.hpp):
+// the pose of one epoch at time t, and the pose at t a fraction (t - t0) / (t1 - t0)
+// of the way from the epoch at t0 to the one at t1. The chainage is NaN without it.
+Pose pose_at_epoch(double t, double chainage_m, const Vec3& position_nav, const Attitude& attitude, bool has_chainage);
+Pose pose_between(double t, double t0, double t1, double chainage0_m, double chainage1_m, const Vec3& position0_nav,
+                  const Vec3& position1_nav, const Attitude& attitude0, const Attitude& attitude1, bool has_chainage);
+
 }  // namespace tmls

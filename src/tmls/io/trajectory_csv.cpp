@@ -33,18 +33,14 @@ constexpr std::size_t kMaxBlocksInFlight = 4;
 }  // namespace
 
 void write_trajectory_csv(const std::filesystem::path& path, const Trajectory& trajectory, std::size_t decimation) {
-  const std::size_t n = trajectory.size();
-  const bool chainage = trajectory.has_chainage();
-  const bool sigma = trajectory.has_sigma();
-  if (trajectory.position_nav.size() != n || trajectory.attitude.size() != n ||
-      (chainage && trajectory.chainage_m.size() != n) || (sigma && trajectory.sigma_nav.size() != n)) {
-    throw std::invalid_argument("write_trajectory_csv: trajectory arrays of different lengths");
-  }
-  if (decimation == 0) decimation = 1;
+  TrajectoryView view(trajectory, decimation);
+  write_trajectory_csv(path, view);
+}
 
-  // Rows to write: every decimation-th epoch, and always the last one.
-  const std::size_t rows = n == 0 ? 0 : (n - 1) / decimation + 1 + ((n - 1) % decimation != 0 ? 1 : 0);
-  auto epoch_of_row = [&](std::size_t r) { return std::min(r * decimation, n - 1); };
+void write_trajectory_csv(const std::filesystem::path& path, TrajectorySource& source) {
+  const TrajectoryLayout layout = source.layout();
+  const bool chainage = layout.chainage;
+  const bool sigma = layout.sigma;
 
   AtomicFile file(path);
   std::string header = fmt::format("time_s,{}east_m,north_m,height_m,heading_deg,pitch_deg,roll_deg{}\n",
@@ -54,13 +50,13 @@ void write_trajectory_csv(const std::filesystem::path& path, const Trajectory& t
   // same characters as "{:.Nf}" at a fraction of the cost (io/fixed_text.hpp).
   // At most 11 numbers and their separators a row.
   constexpr std::size_t kMaxRowChars = 11 * (kMaxFixedChars + 1);
-  auto format_row = [&](char* out, std::size_t i) {
-    const Vec3& p = trajectory.position_nav[i];
-    const Attitude& a = trajectory.attitude[i];
-    out = put_fixed<6>(out, trajectory.time_s[i]);
+  auto format_row = [&](char* out, const TrajectoryEpoch& e) {
+    const Vec3& p = e.position_nav;
+    const Attitude& a = e.attitude;
+    out = put_fixed<6>(out, e.time_s);
     *out++ = ',';
     if (chainage) {
-      out = put_fixed<4>(out, trajectory.chainage_m[i]);
+      out = put_fixed<4>(out, e.chainage_m);
       *out++ = ',';
     }
     for (int k = 0; k < 3; ++k) {
@@ -73,7 +69,7 @@ void write_trajectory_csv(const std::filesystem::path& path, const Trajectory& t
     *out++ = ',';
     out = put_fixed<7>(out, rad_to_deg(a.roll));
     if (sigma) {
-      const Vec3& sg = trajectory.sigma_nav[i];
+      const Vec3& sg = e.sigma_nav;
       for (int k = 0; k < 3; ++k) {
         *out++ = ',';
         out = put_fixed<5>(out, sg[k]);
@@ -82,60 +78,64 @@ void write_trajectory_csv(const std::filesystem::path& path, const Trajectory& t
     *out++ = '\n';
     return out;
   };
-  // Blocks of rows are formatted side by side and written in their order, so the
-  // formatting of one block overlaps the write of the one before; the bytes are those
-  // of a row-by-row loop.
+  // Blocks of rows are read in order, formatted side by side and written in their
+  // order, so the formatting of one block overlaps the write of the one before; the
+  // bytes are those of a row-by-row loop.
   constexpr std::size_t kRowsPerBlock = 8192;
-  const std::size_t blocks = (rows + kRowsPerBlock - 1) / kRowsPerBlock;
-  std::size_t next_block = 0;
-  // A block's text buffer, reused: a fresh 1.2 MB string per block would be zeroed and
-  // faulted in each time.
-  struct BlockText {
-    std::size_t block = 0;
+  // A block's epochs and text buffer, reused: a fresh 1.2 MB string per block would be
+  // zeroed and faulted in each time.
+  struct Block {
+    std::vector<TrajectoryEpoch> epochs;
+    std::size_t rows = 0;
     std::string text;
     std::size_t used = 0;
   };
-  std::vector<std::unique_ptr<BlockText>> texts;
-  std::vector<BlockText*> free_texts;
-  std::mutex texts_mutex;
+  std::vector<std::unique_ptr<Block>> blocks;
+  std::vector<Block*> free_blocks;
+  std::mutex blocks_mutex;
   tbb::parallel_pipeline(
       kMaxBlocksInFlight,
-      tbb::make_filter<void, BlockText*>(tbb::filter_mode::serial_in_order,
-                                         [&](tbb::flow_control& fc) -> BlockText* {
-                                           if (next_block == blocks) {
-                                             fc.stop();
-                                             return nullptr;
-                                           }
-                                           std::lock_guard lock(texts_mutex);
-                                           if (free_texts.empty()) {
-                                             texts.push_back(std::make_unique<BlockText>());
-                                             texts.back()->text.resize(kRowsPerBlock * 144 + kMaxRowChars);
-                                             free_texts.push_back(texts.back().get());
-                                           }
-                                           BlockText* t = free_texts.back();
-                                           free_texts.pop_back();
-                                           t->block = next_block++;
-                                           return t;
-                                         }) &
-          tbb::make_filter<BlockText*, BlockText*>(tbb::filter_mode::parallel,
-                                                   [&](BlockText* t) {
-                                                     // Rows written in place; room for a longest
-                                                     // row is kept ahead of each.
-                                                     std::string& text = t->text;
-                                                     std::size_t used = 0;
-                                                     const std::size_t end = std::min(rows, (t->block + 1) * kRowsPerBlock);
-                                                     for (std::size_t r = t->block * kRowsPerBlock; r < end; ++r) {
-                                                       if (text.size() - used < kMaxRowChars) text.resize(2 * text.size());
-                                                       used = static_cast<std::size_t>(
-                                                           format_row(text.data() + used, epoch_of_row(r)) - text.data());
-                                                     }
-                                                     t->used = used;
-                                                     return t;
-                                                   }) &
-          tbb::make_filter<BlockText*, void>(tbb::filter_mode::serial_in_order, [&](BlockText* t) {
+      tbb::make_filter<void, Block*>(tbb::filter_mode::serial_in_order,
+                                     [&](tbb::flow_control& fc) -> Block* {
+                                       Block* t = nullptr;
+                                       {
+                                         std::lock_guard lock(blocks_mutex);
+                                         if (free_blocks.empty()) {
+                                           blocks.push_back(std::make_unique<Block>());
+                                           blocks.back()->epochs.resize(kRowsPerBlock);
+                                           blocks.back()->text.resize(kRowsPerBlock * 144 + kMaxRowChars);
+                                           free_blocks.push_back(blocks.back().get());
+                                         }
+                                         t = free_blocks.back();
+                                         free_blocks.pop_back();
+                                       }
+                                       t->rows = source.read(t->epochs.data(), kRowsPerBlock);
+                                       if (t->rows == 0) {
+                                         std::lock_guard lock(blocks_mutex);
+                                         free_blocks.push_back(t);
+                                         fc.stop();
+                                         return nullptr;
+                                       }
+                                       return t;
+                                     }) &
+          tbb::make_filter<Block*, Block*>(tbb::filter_mode::parallel,
+                                           [&](Block* t) {
+                                             // Rows written in place; room for a longest
+                                             // row is kept ahead of each.
+                                             std::string& text = t->text;
+                                             std::size_t used = 0;
+                                             for (std::size_t r = 0; r < t->rows; ++r) {
+                                               if (text.size() - used < kMaxRowChars) text.resize(2 * text.size());
+                                               used = static_cast<std::size_t>(format_row(text.data() + used, t->epochs[r]) -
+                                                                               text.data());
+                                             }
+                                             t->used = used;
+                                             return t;
+                                           }) &
+          tbb::make_filter<Block*, void>(tbb::filter_mode::serial_in_order, [&](Block* t) {
             file.write(t->text.data(), t->used);
-            std::lock_guard lock(texts_mutex);
-            free_texts.push_back(t);
+            std::lock_guard lock(blocks_mutex);
+            free_blocks.push_back(t);
           }));
   file.commit();
 }

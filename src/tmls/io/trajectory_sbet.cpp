@@ -4,6 +4,7 @@
 #include <bit>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <vector>
 
 #include "tmls/core/angles.hpp"
@@ -23,32 +24,42 @@ Vec3 small_rotation(const Mat3& R) {
 
 }  // namespace
 
-void write_trajectory_sbet(const std::filesystem::path& path, const Trajectory& tr, const Crs& crs) {
+void write_trajectory_sbet(const std::filesystem::path& path, const Trajectory& trajectory, const Crs& crs) {
+  TrajectoryView view(trajectory);
+  write_trajectory_sbet(path, view, crs);
+}
+
+void write_trajectory_sbet(const std::filesystem::path& path, TrajectorySource& source, const Crs& crs) {
   AtomicFile file(path);
-  const std::size_t n = tr.size();
   // Body (x forward, y left, z up; SPEC 1) into SBET body axes (x forward, y right, z down).
   const Vec3 flip(1.0, -1.0, -1.0);
   GridFactors factors;
   Vec3 factors_at = Vec3::Constant(std::numeric_limits<double>::infinity());
   std::vector<double> buffer;
   buffer.reserve(kSbetFields * 4096);
-  auto R_of = [&](std::size_t k) { return R_nav_from_attitude(tr.attitude[k]); };
-  for (std::size_t k = 0; k < n; ++k) {
-    const Vec3& p = tr.position_nav[k];
+  // Epochs k-1, k and k+1 (the one-sided neighbour at the ends is k itself).
+  TrajectoryEpoch before, here, after;
+  bool has_here = source.next(here), has_before = false;
+  while (has_here) {
+    const bool has_after = source.next(after);
+    const TrajectoryEpoch& ea = has_before ? before : here;
+    const TrajectoryEpoch& eb = has_after ? after : here;
+    const Vec3& p = here.position_nav;
     if ((p - factors_at).head<2>().norm() > kRefreshFactorsM) {
       factors = crs.factors_at(p.x(), p.y());
       factors_at = p;
     }
-    // Neighbours for the central differences (one-sided at the ends).
-    const std::size_t a = k > 0 ? k - 1 : k, b = k + 1 < n ? k + 1 : k;
+    // Central differences (one-sided at the ends).
     Vec3 v_grid = Vec3::Zero(), accel_nav = Vec3::Zero(), rate_body = Vec3::Zero();
-    if (b > a) {
-      const double dt = tr.time_s[b] - tr.time_s[a];
-      v_grid = (tr.position_nav[b] - tr.position_nav[a]) / dt;
-      rate_body = small_rotation(R_of(k).transpose() * R_of(b) * (R_of(k).transpose() * R_of(a)).transpose()) / dt;
-      if (k > 0 && k + 1 < n) {
-        const double h0 = tr.time_s[k] - tr.time_s[a], h1 = tr.time_s[b] - tr.time_s[k];
-        accel_nav = 2.0 * ((tr.position_nav[b] - p) / h1 - (p - tr.position_nav[a]) / h0) / (h0 + h1);
+    const Mat3 R_k = R_nav_from_attitude(here.attitude);
+    if (has_before || has_after) {
+      const double dt = eb.time_s - ea.time_s;
+      v_grid = (eb.position_nav - ea.position_nav) / dt;
+      const Mat3 R_a = R_nav_from_attitude(ea.attitude), R_b = R_nav_from_attitude(eb.attitude);
+      rate_body = small_rotation(R_k.transpose() * R_b * (R_k.transpose() * R_a).transpose()) / dt;
+      if (has_before && has_after) {
+        const double h0 = here.time_s - ea.time_s, h1 = eb.time_s - here.time_s;
+        accel_nav = 2.0 * ((eb.position_nav - p) / h1 - (p - ea.position_nav) / h0) / (h0 + h1);
       }
     }
     // Grid into true (local level): turned by the convergence, horizontal lengths
@@ -56,13 +67,13 @@ void write_trajectory_sbet(const std::filesystem::path& path, const Trajectory& 
     const Mat3 R_true_grid = rot_z(-factors.convergence_rad);  // clockwise by gamma seen from Up
     const Vec3 unscale(1.0 / factors.scale_factor, 1.0 / factors.scale_factor, 1.0);
     const Vec3 v_true = R_true_grid * v_grid.cwiseProduct(unscale);
-    const Mat3 R_body_nav = R_of(k).transpose();
+    const Mat3 R_body_nav = R_k.transpose();
     // The body axes are in the grid frame: their accelerations need the scale only.
     const Vec3 accel_body = R_body_nav * accel_nav.cwiseProduct(unscale);
     const GeographicPoint g = crs.to_geographic(p.x(), p.y());
-    const Attitude& att = tr.attitude[k];
+    const Attitude& att = here.attitude;
     std::array<double, kSbetFields> r{};
-    r[sbet::kTime] = tr.time_s[k];
+    r[sbet::kTime] = here.time_s;
     r[sbet::kLatitude] = g.latitude_rad;
     r[sbet::kLongitude] = g.longitude_rad;
     r[sbet::kAltitude] = p.z();
@@ -82,6 +93,10 @@ void write_trajectory_sbet(const std::filesystem::path& path, const Trajectory& 
       file.write(buffer.data(), buffer.size() * sizeof(double));
       buffer.clear();
     }
+    before = here;
+    has_before = true;
+    here = after;
+    has_here = has_after;
   }
   if (!buffer.empty()) file.write(buffer.data(), buffer.size() * sizeof(double));
   file.commit();

@@ -20,6 +20,7 @@
 #include <filesystem>
 
 #include "tmls/core/trajectory.hpp"
+#include "tmls/core/trajectory_stream.hpp"
 #include "tmls/io/crs.hpp"
 
 namespace tmls {
@@ -36,5 +37,7 @@ constexpr std::size_t kTime = 0, kLatitude = 1, kLongitude = 2, kAltitude = 3, k
 
 // Written atomically. The convergence and scale are PROJ's, recomputed every 10 m.
 void write_trajectory_sbet(const std::filesystem::path& path, const Trajectory& trajectory, const Crs& crs);
+// The same from a stream, read once (three epochs held for the differences).
+void write_trajectory_sbet(const std::filesystem::path& path, TrajectorySource& trajectory, const Crs& crs);
 
 }  // namespace tmls

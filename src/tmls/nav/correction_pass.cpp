@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <deque>
+#include <stdexcept>
 
 #include "tmls/core/angles.hpp"
 #include "tmls/nav/dead_reckoning.hpp"
@@ -14,8 +16,8 @@ void correction_pass(const SurveyConfig& config, const SurveyData& data, const O
                      const SolverOptions& options,
                      const std::vector<Node>& nodes, const NodeStates& states, const Vec3& anchor,
                      const PiecewiseLinear& roll_fix, const OutputGrid& grid,
-                     const std::vector<HeadingCorrection>& heading_corrections, SolverResult& result,
-                     Feedback& feedback) {
+                     const std::vector<HeadingCorrection>& heading_corrections, TrajectorySink& out,
+                     SolverResult& result, Feedback& feedback) {
   const ImuSeries& imu = data.imu;
   const std::size_t n_epochs = imu.size();
   const double t_first = imu.time_s.front(), t_last = imu.time_s.back();
@@ -43,10 +45,10 @@ void correction_pass(const SurveyConfig& config, const SurveyData& data, const O
   win_begin = std::clamp(win_begin, t_first, std::max(t_first, t_last - kSmoothingDiagnosticsWindowS));
   const double win_end = win_begin + kSmoothingDiagnosticsWindowS;
 
-  Trajectory& tr = result.trajectory;
-  const std::size_t n_out = grid.size();
-  tr.reserve(n_out);
-  tr.sigma_nav.reserve(n_out);
+  out.start(TrajectoryLayout{true, corrected}, grid.size());
+  // Output epochs waiting for their smoothed attitude: the moving average gives an
+  // epoch's attitude up to half its window later, in epoch order.
+  std::deque<TrajectoryEpoch> waiting;
   ProgressScope progress(feedback, "trajectory correction", n_epochs);
   DeadReckoningStream dr(imu, odometer, R_parent_from_mounting(config.calibration.imu_mounting),
                          config.survey.grid_scale_factor, config.calibration.odometer_lever_arm_body,
@@ -66,10 +68,13 @@ void correction_pass(const SurveyConfig& config, const SurveyData& data, const O
   double chainage_distance = 0.0;
   auto emit = [&](std::size_t c, const double* sm_vals, const double* raw_vals) {
     if (grid.is_output(c)) {
-      Attitude& a = tr.attitude[grid.slot(c)];
+      if (waiting.empty()) throw std::logic_error("correction_pass: a smoothed attitude without its epoch");
+      Attitude& a = waiting.front().attitude;
       a.heading = wrap_two_pi(sm_vals[0]);
       a.pitch = sm_vals[1];
       a.roll = wrap_pi(sm_vals[2]);
+      out.push(waiting.front());
+      waiting.pop_front();
     }
     const double t = imu.time_s[c];
     if (t >= win_begin && t <= win_end) {
@@ -117,24 +122,23 @@ void correction_pass(const SurveyConfig& config, const SurveyData& data, const O
                             e.attitude.pitch - x(idx(ErrorState::pitch)) - x(idx(ErrorState::pitch_wander)),
                             e.attitude.roll + roll_fix.at(e.time_s)};
     if (grid.is_output(j)) {
-      tr.time_s.push_back(e.time_s);
-      tr.chainage_m.push_back(config.survey.start_chainage_m + dir * chainage_distance);
-      tr.position_nav.push_back(e.position_nav + anchor - x.head<3>());
-      tr.attitude.push_back(Attitude{});  // the smoothed attitude, set when the moving average emits it
-      Vec3 sig = Vec3::Zero();
+      TrajectoryEpoch& o = waiting.emplace_back();
+      o.time_s = e.time_s;
+      o.chainage_m = config.survey.start_chainage_m + dir * chainage_distance;
+      o.position_nav = e.position_nav + anchor - x.head<3>();
+      // o.attitude: the smoothed attitude, set when the moving average emits it.
       if (corrected) {
         const std::size_t k1 = std::min(node_k + 1, nodes.size() - 1);
         const double w = (j == nodes[node_k].epoch) ? 0.0 : frac;
-        sig = ((1.0 - w) * node_sigma[node_k] + w * node_sigma[k1]) * result.statistics.sigma_scale;
+        o.sigma_nav = ((1.0 - w) * node_sigma[node_k] + w * node_sigma[k1]) * result.statistics.sigma_scale;
       }
-      tr.sigma_nav.push_back(sig);
     }
     smoother.push(vals);
     while (smoother.pop(c_idx, sm_vals, raw_vals)) emit(c_idx, sm_vals, raw_vals);
     if ((j & 0xffff) == 0) progress.update(j);
   }
   while (smoother.pop(c_idx, sm_vals, raw_vals)) emit(c_idx, sm_vals, raw_vals);
-  if (!corrected) tr.sigma_nav.clear();
+  if (!waiting.empty()) throw std::logic_error("correction_pass: epochs left without a smoothed attitude");
 }
 
 }  // namespace tmls::nav

@@ -36,11 +36,13 @@ struct NodeStates {
 
 // odometer: the one the first pass read (wheel slips removed, odometer_slips.hpp);
 // heading_corrections: the INS heading steps the first pass removed (the same).
+// The corrected epochs go to `out` in time order (started with sigmas when corrected);
+// result takes the smoothing window and its diagnostics.
 void correction_pass(const SurveyConfig& config, const SurveyData& data, const OdometerSeries& odometer,
                      const SolverOptions& options,
                      const std::vector<Node>& nodes, const NodeStates& states, const Vec3& anchor,
                      const PiecewiseLinear& roll_fix, const OutputGrid& grid,
-                     const std::vector<HeadingCorrection>& heading_corrections, SolverResult& result,
-                     Feedback& feedback);
+                     const std::vector<HeadingCorrection>& heading_corrections, TrajectorySink& out,
+                     SolverResult& result, Feedback& feedback);
 
 }  // namespace tmls::nav

@@ -3,18 +3,26 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
+
+#include "tmls/core/pose_cursor.hpp"
 
 namespace tmls::nav {
 
 std::vector<DeviationSample> compute_deviations(const Trajectory& estimate, const Trajectory& reference) {
+  TrajectoryView view(estimate);
+  return compute_deviations(view, reference);
+}
+
+std::vector<DeviationSample> compute_deviations(TrajectorySource& estimate, const Trajectory& reference) {
   std::vector<DeviationSample> out;
-  if (estimate.empty() || reference.empty()) return out;
-  const double t0 = estimate.time_s.front(), t1 = estimate.time_s.back();
-  std::size_t hint = 0;
+  if (estimate.size() == 0 || reference.empty()) return out;
+  const bool has_chainage = estimate.layout().chainage;
+  PoseCursor cursor(estimate);
   for (std::size_t i = 0; i < reference.size(); ++i) {
     const double t = reference.time_s[i];
-    if (t < t0 || t > t1) continue;
-    const Pose p = interpolate_pose(estimate, t, &hint);
+    if (!cursor.within(t)) continue;
+    const Pose p = cursor.at(t);
     const Vec3 d = p.position_nav - reference.position_nav[i];
     // SPEC 1: the reference's horizontal axes, from its heading (clockwise from North).
     const double h = reference.attitude[i].heading;
@@ -22,7 +30,7 @@ std::vector<DeviationSample> compute_deviations(const Trajectory& estimate, cons
     const Vec3 left_h(-std::cos(h), std::sin(h), 0.0);
     DeviationSample s;
     s.time_s = t;
-    s.chainage_m = estimate.has_chainage() ? p.chainage_m : std::numeric_limits<double>::quiet_NaN();
+    s.chainage_m = has_chainage ? p.chainage_m : std::numeric_limits<double>::quiet_NaN();
     s.lateral_m = d.dot(left_h);
     s.vertical_m = d.z();
     s.along_m = d.dot(forward_h);
@@ -85,6 +93,14 @@ std::vector<DeviationSample> every_chainage_step(const std::vector<DeviationSamp
 namespace tmls::nav {
 
 Evaluation evaluate_trajectory(const Trajectory& corrected, const Trajectory* dead_reckoning,
+                               const Trajectory& reference, double step_m) {
+  TrajectoryView corrected_view(corrected);
+  std::optional<TrajectoryView> dead_reckoning_view;
+  if (dead_reckoning) dead_reckoning_view.emplace(*dead_reckoning);
+  return evaluate_trajectory(corrected_view, dead_reckoning_view ? &*dead_reckoning_view : nullptr, reference, step_m);
+}
+
+Evaluation evaluate_trajectory(TrajectorySource& corrected, TrajectorySource* dead_reckoning,
                                const Trajectory& reference, double step_m) {
   Evaluation ev;
   ev.after = compute_deviations(corrected, reference);

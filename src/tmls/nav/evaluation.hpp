@@ -10,6 +10,7 @@
 #include <Eigen/Dense>
 
 #include "tmls/core/trajectory.hpp"
+#include "tmls/core/trajectory_stream.hpp"
 
 namespace tmls::nav {
 
@@ -32,6 +33,8 @@ struct DeviationStats {
 
 // At the reference epochs inside the estimate's time span.
 std::vector<DeviationSample> compute_deviations(const Trajectory& estimate, const Trajectory& reference);
+// The same with the estimate read once from a stream.
+std::vector<DeviationSample> compute_deviations(TrajectorySource& estimate, const Trajectory& reference);
 
 DeviationStats summarize(const std::vector<DeviationSample>& samples);
 
@@ -56,6 +59,9 @@ struct Evaluation {
 };
 
 Evaluation evaluate_trajectory(const Trajectory& corrected, const Trajectory* dead_reckoning,
+                               const Trajectory& reference, double step_m = 25.0);
+// The same with the trajectories read once from streams.
+Evaluation evaluate_trajectory(TrajectorySource& corrected, TrajectorySource* dead_reckoning,
                                const Trajectory& reference, double step_m = 25.0);
 
 // The printed form: the table in millimetres, then mean |.|, max |.| and RMS.

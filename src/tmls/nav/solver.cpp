@@ -102,6 +102,52 @@ const std::vector<StateOutput>& state_outputs() {
   return outs;
 }
 
+// The dead reckoning's roll at the inclinometer epochs of diagnostics/roll.csv (thinned
+// to kRollDiagnosticsMaxRows), taken as the first pass's output epochs go by: the
+// roll of interpolate_pose on the whole dead reckoning (the first epoch at or before
+// its time, the last at or after its time, else between its two epochs).
+class RollProbe {
+ public:
+  explicit RollProbe(const SurveyData& data) {
+    if (!data.inclinometer) return;
+    const double t_first = data.imu.time_s.front(), t_last = data.imu.time_s.back();
+    const InclinometerSeries& inc = *data.inclinometer;
+    const std::size_t stride = std::max<std::size_t>(1, inc.size() / kRollDiagnosticsMaxRows + 1);
+    for (std::size_t i = 0; i < inc.size(); i += stride) {
+      const double t = inc.time_s[i];
+      if (t < t_first || t > t_last) continue;
+      index_.push_back(i);
+    }
+    roll_.assign(index_.size(), 0.0);
+    time_ = &inc.time_s;
+  }
+  void push(const TrajectoryEpoch& e) {
+    if (epochs_ == 0) first_ = e;
+    else
+      for (; next_ < index_.size() && t(next_) < e.time_s; ++next_)
+        roll_[next_] = t(next_) <= first_.time_s
+                           ? first_.attitude.roll
+                           : interpolate_attitude(previous_.attitude, e.attitude,
+                                                  (t(next_) - previous_.time_s) / (e.time_s - previous_.time_s))
+                                 .roll;
+    previous_ = e;
+    ++epochs_;
+  }
+  void finish() {
+    for (; next_ < index_.size(); ++next_) roll_[next_] = previous_.attitude.roll;
+  }
+  const std::vector<std::size_t>& inclinometer_index() const { return index_; }
+  const std::vector<double>& roll_rad() const { return roll_; }
+
+ private:
+  double t(std::size_t k) const { return (*time_)[index_[k]]; }
+  const std::vector<double>* time_ = nullptr;
+  std::vector<std::size_t> index_;  // inclinometer epochs, in time order
+  std::vector<double> roll_;
+  std::size_t next_ = 0, epochs_ = 0;
+  TrajectoryEpoch first_, previous_;
+};
+
 // What the first pass leaves.
 struct FirstPass {
   std::vector<Node> nodes;
@@ -117,8 +163,8 @@ struct FirstPass {
 // are modelled); the slips' dead-reckoning distances are recorded at their survey time.
 FirstPass first_pass(const SurveyConfig& config, const SurveyData& data, const OdometerSeries& odometer,
                      const SolverOptions& options, const OutputGrid& grid, const std::vector<HeadingStep>& steps,
-                     bool modelled, const std::vector<OdometerSlip>& slips, ObservationSites& obs, Trajectory& dr_out,
-                     Feedback& feedback) {
+                     bool modelled, const std::vector<OdometerSlip>& slips, ObservationSites& obs,
+                     TrajectorySink& dr_out, RollProbe& roll_probe, Feedback& feedback) {
   const ImuSeries& imu = data.imu;
   const std::size_t n_epochs = imu.size();
   const double imu_rate = static_cast<double>(n_epochs - 1) / (imu.time_s.back() - imu.time_s.front());
@@ -145,7 +191,7 @@ FirstPass first_pass(const SurveyConfig& config, const SurveyData& data, const O
   fp.step_distance_m.assign(steps.size(), 0.0);
   fp.slip_distance_m.assign(slips.size(), 0.0);
   const double odometer_offset_s = config.calibration.odometer_time_offset_s;
-  dr_out.reserve(grid.size());
+  dr_out.start(TrajectoryLayout{true, false}, grid.size());
   ProgressScope progress(feedback, "dead reckoning", n_epochs);
   DeadReckoningStream dr(imu, odometer, R_parent_from_mounting(config.calibration.imu_mounting),
                          config.survey.grid_scale_factor, config.calibration.odometer_lever_arm_body,
@@ -192,14 +238,18 @@ FirstPass first_pass(const SurveyConfig& config, const SurveyData& data, const O
       ++moving[moving_k].imu_samples;
     }
     if (grid.is_output(j)) {
-      dr_out.time_s.push_back(e.time_s);
-      dr_out.chainage_m.push_back(config.survey.start_chainage_m + dir * e.distance_m);
-      dr_out.position_nav.push_back(e.position_nav);
-      dr_out.attitude.push_back(e.attitude);
+      TrajectoryEpoch out;
+      out.time_s = e.time_s;
+      out.chainage_m = config.survey.start_chainage_m + dir * e.distance_m;
+      out.position_nav = e.position_nav;
+      out.attitude = e.attitude;
+      dr_out.push(out);
+      roll_probe.push(out);
     }
     if ((j & 0xffff) == 0) progress.update(j);
   }
   while (next_slip < slips.size()) fp.slip_distance_m[next_slip++] = dr.current().distance_m;
+  roll_probe.finish();
   // Site node index (nodes sit at every site epoch).
   for (Site& s : obs.sites)
     s.node = static_cast<std::size_t>(
@@ -233,22 +283,19 @@ PiecewiseLinear roll_stage(const SurveyData& data, const SolverOptions& options,
   return roll_fix;
 }
 
-// diagnostics/roll.csv at the inclinometer epochs (thinned to kRollDiagnosticsMaxRows).
+// diagnostics/roll.csv at the inclinometer epochs of the probe.
 void roll_diagnostics(const SurveyConfig& config, const SurveyData& data, const std::vector<StaticTilt>& tilts,
-                      const PiecewiseLinear& roll_fix, SolverResult& result) {
+                      const PiecewiseLinear& roll_fix, const RollProbe& probe, SolverResult& result) {
   if (!data.inclinometer) return;
-  const double t_first = data.imu.time_s.front(), t_last = data.imu.time_s.back();
   const InclinometerSeries& inc = *data.inclinometer;
-  const std::size_t stride = std::max<std::size_t>(1, inc.size() / kRollDiagnosticsMaxRows + 1);
-  std::size_t hint = 0;
-  for (std::size_t i = 0; i < inc.size(); i += stride) {
+  for (std::size_t k = 0; k < probe.inclinometer_index().size(); ++k) {
+    const std::size_t i = probe.inclinometer_index()[k];
     const double t = inc.time_s[i];
-    if (t < t_first || t > t_last) continue;
-    const Pose p = interpolate_pose(result.dead_reckoning, t, &hint);
+    const double imu_roll = probe.roll_rad()[k];
     result.roll.time_s.push_back(t);
-    result.roll.imu_roll_rad.push_back(p.attitude.roll);
+    result.roll.imu_roll_rad.push_back(imu_roll);
     result.roll.inclinometer_roll_rad.push_back(inc.roll_rad[i] - config.calibration.inclinometer_zero_roll_rad);
-    result.roll.corrected_roll_rad.push_back(p.attitude.roll + roll_fix.at(t));
+    result.roll.corrected_roll_rad.push_back(imu_roll + roll_fix.at(t));
     result.roll.is_static.push_back(
         std::any_of(tilts.begin(), tilts.end(), [&](const StaticTilt& s) { return s.span.contains(t); }) ? 1 : 0);
   }
@@ -354,7 +401,7 @@ int scale_moving_pitch_sigmas(ChainAdjustment& adj, std::vector<Site>& sites, co
 
 SolverResult solve_trajectory(const SurveyConfig& config, const SurveyData& data,
                               const std::vector<TargetObservation>& observations, const SolverOptions& options,
-                              Feedback& feedback) {
+                              Feedback& feedback, const SolverSinks& sinks) {
   std::string err;
   if (!options.validate(&err)) throw std::invalid_argument("SolverOptions: " + err);
   if (data.imu.size() < 2) throw InputError(config.files.imu.string(), 0, "", "fewer than 2 IMU epochs");
@@ -397,8 +444,10 @@ SolverResult solve_trajectory(const SurveyConfig& config, const SurveyData& data
   motion.enabled = motion.enabled && model_steps;
   ObservationSites obs =
       collect_sites(config, data, odometer, observations, options.target_pick_sigma_m, motion, warn);
+  TrajectoryCollector dr_collector(result.dead_reckoning);
+  RollProbe roll_probe(data);
   const FirstPass fp = first_pass(config, data, odometer, options, grid, heading_steps, model_steps, odometer_slips, obs,
-                                  result.dead_reckoning, feedback);
+                                  sinks.dead_reckoning ? *sinks.dead_reckoning : dr_collector, roll_probe, feedback);
   std::vector<DetectedStep> named_steps = name_heading_steps(config, heading_steps, fp.step_distance_m, model_steps, warn);
   {
     const std::vector<DetectedStep> slips = name_odometer_slips(config, odometer_slips, fp.slip_distance_m, model_steps, warn);
@@ -550,9 +599,11 @@ SolverResult solve_trajectory(const SurveyConfig& config, const SurveyData& data
   // The sensor time offsets, reported beside the adjustment's calibration (docs/estimator.md section 14).
   report_time_offsets(config, data, options.time_offsets, result.statistics, warn);
 
+  TrajectoryCollector collector(result.trajectory);
   correction_pass(config, data, odometer, options, nodes, states, adj.anchor(), roll_fix, grid,
-                  model_steps ? heading_corrections(heading_steps) : std::vector<HeadingCorrection>{}, result, feedback);
-  roll_diagnostics(config, data, obs.tilts, roll_fix, result);
+                  model_steps ? heading_corrections(heading_steps) : std::vector<HeadingCorrection>{},
+                  sinks.trajectory ? *sinks.trajectory : collector, result, feedback);
+  roll_diagnostics(config, data, obs.tilts, roll_fix, roll_probe, result);
   return result;
 }
 

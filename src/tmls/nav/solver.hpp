@@ -8,6 +8,7 @@
 
 #include "tmls/core/feedback.hpp"
 #include "tmls/core/trajectory.hpp"
+#include "tmls/core/trajectory_stream.hpp"
 #include "tmls/io/survey.hpp"
 #include "tmls/nav/adjustment_statistics.hpp"
 #include "tmls/nav/heading_steps.hpp"
@@ -95,7 +96,7 @@ struct SmoothingWindow {
 
 struct SolverResult {
   Trajectory trajectory;              // corrected, at IMU epochs (or the chosen rate), sigma filled
-  Trajectory dead_reckoning;          // the same epochs before any correction
+  Trajectory dead_reckoning;          // the same epochs before any correction (anchor_nav added)
   std::vector<std::string> used_controls;
   std::vector<RejectedControl> rejected_controls;
   std::vector<double> state_time_s;   // epochs of the error-state series
@@ -112,10 +113,21 @@ struct SolverResult {
 
 const char* to_string(Method method);
 
+// Where the epochs of the trajectory and the dead reckoning go as the passes produce
+// them, in time order (core/trajectory_stream.hpp); without a sink they are collected
+// into SolverResult::trajectory and SolverResult::dead_reckoning.
+struct SolverSinks {
+  TrajectorySink* trajectory = nullptr;
+  // Pushed by the first pass, before the anchor is known: the positions are from the
+  // dead reckoning's origin, SolverResult::anchor_nav is to be added to each.
+  TrajectorySink* dead_reckoning = nullptr;
+};
+
 // observations: control-target centres in the scanner frame (scanner time), from
 // target_observations.csv or from the scan's target extraction.
 SolverResult solve_trajectory(const SurveyConfig& config, const SurveyData& data,
                               const std::vector<TargetObservation>& observations,
-                              const SolverOptions& options, Feedback& feedback = null_feedback());
+                              const SolverOptions& options, Feedback& feedback = null_feedback(),
+                              const SolverSinks& sinks = {});
 
 }  // namespace tmls::nav

@@ -6,8 +6,10 @@
 #include <algorithm>
 #include <cmath>
 #include <iterator>
+#include <optional>
 
 #include "tmls/core/angles.hpp"
+#include "tmls/core/pose_cursor.hpp"
 #include "tmls/io/atomic_file.hpp"
 #include "tmls/io/fixed_text.hpp"
 #include "tmls/io/trajectory_csv.hpp"
@@ -46,20 +48,19 @@ void write_deviations_csv(const std::filesystem::path& path, const Evaluation& e
 
 namespace {
 
-void write_error_states(const std::filesystem::path& path, const nav::SolverResult& r) {
+void write_error_states(const std::filesystem::path& path, const nav::SolverResult& r, TrajectorySource& trajectory) {
   std::string out = "time_s,chainage_m";
   for (const nav::NamedSeries& s : r.states) {
     out += "," + s.name;
     if (!s.sigma.empty()) out += ",sigma_" + s.name;
   }
   out += "\n";
-  std::size_t hint = 0;
+  std::optional<PoseCursor> cursor;
+  if (trajectory.layout().chainage && trajectory.size() > 0) cursor.emplace(trajectory);
   for (std::size_t k = 0; k < r.state_time_s.size(); ++k) {
     const double t = r.state_time_s[k];
     double chainage = std::nan("");
-    if (r.trajectory.has_chainage() && !r.trajectory.empty()) {
-      chainage = interpolate_pose(r.trajectory, t, &hint).chainage_m;
-    }
+    if (cursor) chainage = cursor->at(t).chainage_m;
     append_fixed(out, t, 4);
     out += ',';
     append_fixed(out, chainage, 4);
@@ -112,15 +113,17 @@ void write_smoothing(const std::filesystem::path& path, const nav::SmoothingWind
 
 }  // namespace
 
-void write_diagnostics(const std::filesystem::path& folder, const nav::SolverResult& result) {
+void write_diagnostics(const std::filesystem::path& folder, const nav::SolverResult& result,
+                       const SpilledTrajectories& trajectories) {
   std::filesystem::create_directories(folder);
   // Four independent files, written side by side.
   tbb::parallel_invoke(
       [&] {
-        if (!result.dead_reckoning.empty()) write_trajectory_csv(folder / "dead_reckoning.csv", result.dead_reckoning);
+        if (trajectories.dead_reckoning.size() > 0)
+          write_trajectory_csv(folder / "dead_reckoning.csv", *trajectories.open_dead_reckoning());
       },
       [&] {
-        if (!result.states.empty()) write_error_states(folder / "error_states.csv", result);
+        if (!result.states.empty()) write_error_states(folder / "error_states.csv", result, *trajectories.open_trajectory());
       },
       [&] {
         write_roll(folder / "roll.csv", result.roll);

@@ -155,22 +155,24 @@ class ViewObserver : public scan::PointObserver {
   report::CloudViewBuilder builder_;
 };
 
-// At most ~20000 epochs of the trajectory, as the report reads trajectory.csv.
-report::TrackLine track_line(const Trajectory& t) {
+// At most ~20000 epochs of the trajectory, as the report reads trajectory.csv: every
+// stride-th and the last, from one pass.
+report::TrackLine track_line(TrajectorySource& t) {
   report::TrackLine line;
-  if (!t.has_chainage()) return line;
   const std::size_t n = t.size();
+  if (!t.layout().chainage || n == 0) return line;
   const std::size_t stride = std::max<std::size_t>(1, n / 20000);
-  auto add = [&](std::size_t i) {
-    line.time_s.push_back(t.time_s[i]);
-    line.chainage_m.push_back(t.chainage_m[i]);
-    line.east_m.push_back(t.position_nav[i].x());
-    line.north_m.push_back(t.position_nav[i].y());
-    line.height_m.push_back(t.position_nav[i].z());
-    line.heading_deg.push_back(rad_to_deg(wrap_two_pi(t.attitude[i].heading)));
+  auto add = [&](const TrajectoryEpoch& e) {
+    line.time_s.push_back(e.time_s);
+    line.chainage_m.push_back(e.chainage_m);
+    line.east_m.push_back(e.position_nav.x());
+    line.north_m.push_back(e.position_nav.y());
+    line.height_m.push_back(e.position_nav.z());
+    line.heading_deg.push_back(rad_to_deg(wrap_two_pi(e.attitude.heading)));
   };
-  for (std::size_t i = 0; i < n; i += stride) add(i);
-  if (n > 0 && (n - 1) % stride != 0) add(n - 1);
+  TrajectoryEpoch e;
+  for (std::size_t i = 0; t.next(e); ++i)
+    if (i % stride == 0 || i + 1 == n) add(e);
   return line;
 }
 
@@ -178,6 +180,19 @@ std::uint64_t scan_point_count(const SurveyConfig& config) {
   std::uint64_t total = 0;
   for (const auto& path : config.files.scan) total += LasReader(path).header().point_count;
   return total;
+}
+
+// The trajectory the point stage looks each point's pose up in: the whole of it; for a
+// scan without points (tmls simulate --no-scan) its first and last epoch, of which the
+// point stage uses the span only (points outside it are dropped).
+Trajectory point_stage_trajectory(const TrajectorySpill& trajectory, std::uint64_t points) {
+  if (points > 0) return collect(*trajectory.open());
+  Trajectory ends;
+  TrajectoryCollector sink(ends);
+  sink.start(trajectory.ends().layout, 2);
+  sink.push(trajectory.ends().first);
+  if (trajectory.size() > 1) sink.push(trajectory.ends().last);
+  return ends;
 }
 
 }  // namespace
@@ -233,12 +248,20 @@ ProcessSummary run_process(const ProcessOptions& options, Feedback& outer_feedba
     }
 
     // 4. The estimator: filter, smoother, secondary filtering, roll, smoothing.
+    // The trajectory and the dead reckoning, one epoch per INS epoch at most, are not
+    // held: they stream into spill files that each consumer below reads in turn
+    // (docs/architecture.md "Memory").
     StageClock nav_clock(stages, "trajectory estimation");
-    const nav::SolverResult nav_result = nav::solve_trajectory(
-        config, data, control_observations(data.targets, observations), options.solver, feedback);
-    nav_clock.done(static_cast<double>(nav_result.trajectory.size()));
-    const Trajectory& trajectory = nav_result.trajectory;
-    if (trajectory.empty()) throw InputError(config.files.imu.string(), 0, "", "no trajectory could be computed");
+    SpilledTrajectories spilled;
+    const nav::SolverResult nav_result =
+        nav::solve_trajectory(config, data, control_observations(data.targets, observations), options.solver,
+                              feedback, nav::SolverSinks{&spilled.trajectory, &spilled.dead_reckoning});
+    spilled.trajectory.finish();
+    spilled.dead_reckoning.finish();
+    spilled.anchor_nav = nav_result.anchor_nav;
+    const TrajectoryEnds& trajectory = spilled.trajectory.ends();
+    nav_clock.done(static_cast<double>(trajectory.size));
+    if (trajectory.size == 0) throw InputError(config.files.imu.string(), 0, "", "no trajectory could be computed");
     if (nav_result.used_controls.size() < 2) {
       const std::string why = unusable_controls_message(data.targets, observations, nav_result);
       if (!options.unreferenced) throw InputError(config.files.targets.string(), 0, "", why);
@@ -248,15 +271,15 @@ ProcessSummary run_process(const ProcessOptions& options, Feedback& outer_feedba
 
     summary.controls_used = nav_result.used_controls;
     summary.controls_rejected = nav_result.rejected_controls;
-    summary.duration_s = trajectory.time_s.back() - trajectory.time_s.front();
-    if (trajectory.has_chainage()) {
-      summary.length_m = std::fabs(trajectory.chainage_m.back() - trajectory.chainage_m.front());
+    summary.duration_s = trajectory.last.time_s - trajectory.first.time_s;
+    if (trajectory.layout.chainage) {
+      summary.length_m = std::fabs(trajectory.last.chainage_m - trajectory.first.chainage_m);
     }
 
     // 5. Targets found in the cloud against their surveyed coordinates (SPEC 3).
     StageClock tg_clock(stages, "target check");
     const TargetTable targets =
-        build_target_table(config, data, observations, extraction, nav_result, trajectory);
+        build_target_table(config, data, observations, extraction, nav_result, *spilled.open_trajectory());
     write_targets_csv(out / "targets.csv", targets);
     summary.checks_found = targets.checks_found;
     summary.checks_total = targets.checks_total;
@@ -272,17 +295,19 @@ ProcessSummary run_process(const ProcessOptions& options, Feedback& outer_feedba
     if (!config.survey.crs.empty()) sbet_crs.emplace(Crs::resolve(config.survey.crs, config.toml_path.string()));
     tbb::parallel_invoke(
         [&] {
-          write_trajectory_csv(out / "trajectory.csv", trajectory);
-          if (sbet_crs) write_trajectory_sbet(out / "trajectory.sbet", trajectory, *sbet_crs);  // docs/formats.md#trajectory-sbet
+          write_trajectory_csv(out / "trajectory.csv", *spilled.open_trajectory());
+          if (sbet_crs)  // docs/formats.md#trajectory-sbet
+            write_trajectory_sbet(out / "trajectory.sbet", *spilled.open_trajectory(), *sbet_crs);
         },
-        [&] { write_diagnostics(out / "diagnostics", nav_result); });
-    wr_clock.done(static_cast<double>(trajectory.size()));
+        [&] { write_diagnostics(out / "diagnostics", nav_result, spilled); });
+    wr_clock.done(static_cast<double>(trajectory.size));
 
     // 6. Evaluation against the reference trajectory (SPEC 2 `reference`).
     Evaluation evaluation;
     if (data.reference && !data.reference->empty()) {
       StageClock ev_clock(stages, "evaluation");
-      evaluation = nav::evaluate_trajectory(trajectory, &nav_result.dead_reckoning, *data.reference, kEvaluationStepM);
+      evaluation = nav::evaluate_trajectory(*spilled.open_trajectory(), spilled.open_dead_reckoning().get(),
+                                            *data.reference, kEvaluationStepM);
       write_deviations_csv(out / "diagnostics" / "deviations.csv", evaluation);
       summary.has_reference = true;
       summary.lateral_mean_abs_m = evaluation.after_stats.lateral.mean_abs;
@@ -301,6 +326,7 @@ ProcessSummary run_process(const ProcessOptions& options, Feedback& outer_feedba
     std::future<void> views_written;  // diagnostics/cloud_views.json
     if (options.write_cloud && !config.files.scan.empty()) {
       StageClock cl_clock(stages, "point cloud");
+      const std::uint64_t points = scan_point_count(config);
       scan::CloudOptions cloud_options;
       cloud_options.out_dir = out;
       cloud_options.drop_outside_trajectory = true;  // counted under "outside_trajectory", never placed
@@ -310,14 +336,14 @@ ProcessSummary run_process(const ProcessOptions& options, Feedback& outer_feedba
       cloud_options.point_source_id = options.survey_number;
       std::unique_ptr<ViewObserver> views;
       if (options.write_html) {
-        report::TrackLine track = track_line(trajectory);
+        report::TrackLine track = track_line(*spilled.open_trajectory());
         std::vector<report::TargetRow> rows = report::read_targets_csv(out / "targets.csv");
         for (auto& row : rows) row.chainage_m = report::interpolate(track.time_s, track.chainage_m, row.time_s);
-        views = std::make_unique<ViewObserver>(report::plan_cloud_views(std::move(track), rows),
-                                               scan_point_count(config));
+        views = std::make_unique<ViewObserver>(report::plan_cloud_views(std::move(track), rows), points);
         cloud_options.observer = views.get();
       }
-      cloud = scan::write_point_cloud(config, trajectory, cloud_options, feedback);
+      cloud = scan::write_point_cloud(config, point_stage_trajectory(spilled.trajectory, points), cloud_options,
+                                      feedback);
       if (views) {
         report::CloudViews gathered = views->finish();
         gathered.tiles_read = cloud.tiles.size();
@@ -339,7 +365,7 @@ ProcessSummary run_process(const ProcessOptions& options, Feedback& outer_feedba
     }
 
     // 8. report.json, then report.html from the folder.
-    ReportInputs inputs{config, data, nav_result, targets, extraction, cloud, evaluation, summary};
+    ReportInputs inputs{config, data, nav_result, trajectory, targets, extraction, cloud, evaluation, summary};
     write_report_json(out / "report.json", inputs, options);
     if (options.write_html) {
       const auto t0 = Clock::now();

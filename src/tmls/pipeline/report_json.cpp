@@ -183,7 +183,8 @@ json adjustment_json(const nav::AdjustmentStatistics& st) {
 }  // namespace
 
 void write_report_json(const std::filesystem::path& path, const ReportInputs& in, const ProcessOptions& options) {
-  const Trajectory& tr = in.nav.trajectory;
+  const TrajectoryEnds& tr = in.trajectory;
+  const bool empty = tr.size == 0;
   json j;
   j["tmls_version"] = "0.1.0";
   j["survey"] = {{"name", in.config.survey.name},
@@ -194,11 +195,11 @@ void write_report_json(const std::filesystem::path& path, const ReportInputs& in
                  {"grid_scale_factor", in.config.survey.grid_scale_factor},
                  {"length_m", in.summary.length_m},
                  {"duration_s", in.summary.duration_s},
-                 {"start_time_s", tr.empty() ? json(nullptr) : json(tr.time_s.front())},
-                 {"end_time_s", tr.empty() ? json(nullptr) : json(tr.time_s.back())},
-                 {"start_chainage_m", tr.has_chainage() ? json(tr.chainage_m.front()) : json(nullptr)},
-                 {"end_chainage_m", tr.has_chainage() ? json(tr.chainage_m.back()) : json(nullptr)},
-                 {"epochs", tr.size()}};
+                 {"start_time_s", empty ? json(nullptr) : json(tr.first.time_s)},
+                 {"end_time_s", empty ? json(nullptr) : json(tr.last.time_s)},
+                 {"start_chainage_m", !empty && tr.layout.chainage ? json(tr.first.chainage_m) : json(nullptr)},
+                 {"end_chainage_m", !empty && tr.layout.chainage ? json(tr.last.chainage_m) : json(nullptr)},
+                 {"epochs", tr.size}};
   j["method"] = options.solver.method == nav::Method::Paper ? "paper" : "default";
   j["iterations"] = in.nav.iterations;
   j["trajectory"] = trajectory_json(in.evaluation);

@@ -17,6 +17,7 @@ struct ReportInputs {
   const SurveyConfig& config;
   const SurveyData& data;
   const nav::SolverResult& nav;
+  const TrajectoryEnds& trajectory;   // of the estimated trajectory (nav::SolverSinks)
   const TargetTable& targets;
   const scan::ExtractionResult& extraction;
   const scan::CloudResult& cloud;

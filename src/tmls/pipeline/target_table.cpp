@@ -7,6 +7,7 @@
 #include <map>
 #include <set>
 
+#include "tmls/core/pose_cursor.hpp"
 #include "tmls/io/atomic_file.hpp"
 #include "tmls/scan/cloud.hpp"
 
@@ -28,7 +29,7 @@ std::vector<TargetObservation> control_observations(const std::vector<Target>& t
 TargetTable build_target_table(const SurveyConfig& config, const SurveyData& data,
                                const std::vector<TargetObservation>& observations,
                                const scan::ExtractionResult& extraction,
-                               const nav::SolverResult& nav_result, const Trajectory& trajectory) {
+                               const nav::SolverResult& nav_result, TrajectorySource& trajectory) {
   std::map<std::string, std::vector<const TargetObservation*>> by_id;
   for (const TargetObservation& o : observations) by_id[o.id].push_back(&o);
   std::map<std::string, const scan::ExtractedTarget*> fits;
@@ -36,6 +37,15 @@ TargetTable build_target_table(const SurveyConfig& config, const SurveyData& dat
   std::set<std::string> used(nav_result.used_controls.begin(), nav_result.used_controls.end());
   std::map<std::string, std::string> rejected;
   for (const nav::RejectedControl& r : nav_result.rejected_controls) rejected[r.id] = r.reason;
+
+  // The trajectory's poses at every observation, from one pass over it, in the order
+  // of the loop below.
+  std::vector<double> pose_times;
+  for (const Target& target : data.targets)
+    if (auto it = by_id.find(target.id); it != by_id.end())
+      for (const TargetObservation* o : it->second) pose_times.push_back(o->time_s + config.calibration.scanner_time_offset_s);
+  const std::vector<Pose> poses = trajectory.size() > 0 ? poses_at(trajectory, pose_times) : std::vector<Pose>{};
+  std::size_t next_pose = 0;
 
   TargetTable table;
   double ch_sum = 0, cv_sum = 0, uh_sum = 0, uv_sum = 0;
@@ -51,7 +61,7 @@ TargetTable build_target_table(const SurveyConfig& config, const SurveyData& dat
       Vec3 sum = Vec3::Zero();
       double t_sum = 0.0;
       for (const TargetObservation* o : it->second) {
-        sum += scan::georeference_point(trajectory, config.calibration, o->time_s, o->position_scanner);
+        sum += scan::georeference_point(poses.at(next_pose++), config.calibration, o->position_scanner);
         t_sum += o->time_s + config.calibration.scanner_time_offset_s;
       }
       const double n = static_cast<double>(it->second.size());

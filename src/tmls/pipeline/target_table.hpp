@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "tmls/core/trajectory.hpp"
+#include "tmls/core/trajectory_stream.hpp"
 #include "tmls/io/survey.hpp"
 #include "tmls/nav/solver.hpp"
 #include "tmls/scan/targets.hpp"
@@ -44,7 +45,7 @@ struct TargetTable {
 TargetTable build_target_table(const SurveyConfig& config, const SurveyData& data,
                                const std::vector<TargetObservation>& observations,
                                const scan::ExtractionResult& extraction,
-                               const nav::SolverResult& nav_result, const Trajectory& trajectory);
+                               const nav::SolverResult& nav_result, TrajectorySource& trajectory);
 
 void write_targets_csv(const std::filesystem::path& path, const TargetTable& table);
 

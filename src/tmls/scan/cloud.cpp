@@ -20,7 +20,11 @@ Vec3 georeference_point(const Trajectory& trajectory, const Calibration& calibra
                         const Vec3& position_scanner) {
   // The reference form, straight from SPEC 1 with interpolate_pose (angle by angle);
   // the streaming kernel (Georeferencer) is tested against it.
-  const Pose pose = interpolate_pose(trajectory, scanner_time_s + calibration.scanner_time_offset_s);
+  return georeference_point(interpolate_pose(trajectory, scanner_time_s + calibration.scanner_time_offset_s),
+                            calibration, position_scanner);
+}
+
+Vec3 georeference_point(const Pose& pose, const Calibration& calibration, const Vec3& position_scanner) {
   const Mat3 R_body_scanner = R_parent_from_mounting(calibration.scanner_boresight);
   return pose.position_nav +
          pose.R_nav_body * (calibration.scanner_lever_arm_body + R_body_scanner * position_scanner);

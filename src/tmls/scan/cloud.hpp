@@ -19,6 +19,8 @@ namespace tmls::scan {
 // p_n = r_n(t) + C_b^n(t) (l_b + C_s^b p_s), t = scanner time + offset (SPEC 1, Han 2022 eq. 33).
 Vec3 georeference_point(const Trajectory& trajectory, const Calibration& calibration,
                         double scanner_time_s, const Vec3& position_scanner);
+// The same with the pose at the point's survey time already found.
+Vec3 georeference_point(const Pose& pose, const Calibration& calibration, const Vec3& position_scanner);
 
 // Sees every georeferenced point once, during the point stage's single pass, in scan
 // order (n frame, survey time, chainage_m set; filtered points left out): what else
