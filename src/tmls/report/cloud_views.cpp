@@ -235,12 +235,22 @@ struct CloudViewBuilder::State {
   double near_c0 = 0.0;
   std::vector<std::uint8_t> near;
   bool all_near = false;
-  std::uint8_t near_at(double c) const {
-    const double k = std::floor((c - near_c0) * (1.0 / kNearCell_m));
-    // Also false for NaN: such a point goes through the loops, as before.
-    if (k >= 0.0 && k < static_cast<double>(near.size())) return near[static_cast<std::size_t>(k)];
-    return std::isnan(k) ? kNearSection | kNearMark : 0;
-  }
+  // The near map as the point loop reads it (locals, not reloaded after each store).
+  struct NearMap {
+    const std::uint8_t* cells;
+    double c0, size;
+    bool all;
+    std::uint8_t at(double c) const {
+      if (all) return kNearSection | kNearMark;
+      // Cell floor(k); for k >= 0 (the only cells there are) that is its truncation,
+      // and floor(k) lies in [0, size) exactly when k does.
+      const double k = (c - c0) * (1.0 / kNearCell_m);
+      // Also false for NaN: such a point goes through the loops, as before.
+      if (k >= 0.0 && k < size) return cells[static_cast<std::size_t>(k)];
+      return std::isnan(k) ? kNearSection | kNearMark : 0;
+    }
+  };
+  NearMap near_map() const { return {near.data(), near_c0, static_cast<double>(near.size()), all_near}; }
   static constexpr double kNearCell_m = 0.5;
   static constexpr std::uint8_t kNearSection = 1, kNearMark = 2;
   static constexpr double kSectionReach_m = 3.0, kMarkReach_m = 1.0;  // as in add()
@@ -351,11 +361,14 @@ void CloudViewBuilder::add(std::span<const LasPoint> points) {
       st.want_zoom ? st.zoom.cells() : Accumulator::Cells{0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0, nullptr, nullptr};
   // The zoom shares the overview's rows (the same angles and step): one row for both.
   const bool same_rows = zoom.y0 == overview.y0 && zoom.inv_dy == overview.inv_dy && zoom.height == overview.height;
+  const State::NearMap near_map = st.near_map();
+  const std::uint64_t stride = st.stride;
+  const bool all_chainage = st.all_chainage;
   std::uint64_t used = 0;
   for (const LasPoint& p : points) {
-    if (st.stride > 1 && (st.index++ % st.stride) != 0) continue;
+    if (stride > 1 && (st.index++ % stride) != 0) continue;
     double c = p.chainage_m;
-    if (!st.all_chainage || !std::isfinite(c)) {
+    if (!all_chainage || !std::isfinite(c)) {
       if (!st.have_track) continue;
       // Points are in time order: walk the trajectory with a hint.
       const auto& ts = track.time_s;
@@ -375,7 +388,7 @@ void CloudViewBuilder::add(std::span<const LasPoint> points) {
       const double zoom_row = same_rows ? row : zoom.row(angle);
       if (zoom_row >= 0) zoom.add(c, zoom_row, value);
     }
-    const std::uint8_t near = st.all_near ? State::kNearSection | State::kNearMark : st.near_at(c);
+    const std::uint8_t near = near_map.at(c);
     if (!near) continue;
     for (auto& s : st.sections) {
       if (!(near & State::kNearSection)) break;  // none near this point
