@@ -17,6 +17,8 @@
 namespace tmls::pipeline {
 
 void write_deviations_csv(const std::filesystem::path& path, const Evaluation& e) {
+  // Written a megabyte at a time: a row per reference epoch, 1 M rows at 100 Hz over 3 h.
+  AtomicFile file(path);
   std::string out =
       "time_s,chainage_m,lateral_before_m,vertical_before_m,along_before_m,lateral_m,vertical_m,along_m\n";
   // Both series are at the reference epochs inside each trajectory's span; pair by time.
@@ -42,8 +44,13 @@ void write_deviations_csv(const std::filesystem::path& path, const Evaluation& e
       append_fixed(out, v, 5);
     }
     out += '\n';
+    if (out.size() >= (1u << 20)) {
+      file.write(out);
+      out.clear();
+    }
   }
-  write_file_atomically(path, out);
+  file.write(out);
+  file.commit();
 }
 
 namespace {

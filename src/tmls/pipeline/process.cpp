@@ -209,7 +209,7 @@ ProcessSummary run_process(const ProcessOptions& options, Feedback& outer_feedba
   // 1. The survey (SPEC 2).
   StageClock read_clock(stages, "read survey");
   const SurveyConfig config = read_survey_config(options.survey, feedback);
-  const SurveyData data = read_survey_data(config, feedback);
+  SurveyData data = read_survey_data(config, feedback);
   check_scan_files(config, data);
   read_clock.done(static_cast<double>(data.imu.size() + data.odometer.size()));
 
@@ -259,6 +259,11 @@ ProcessSummary run_process(const ProcessOptions& options, Feedback& outer_feedba
     spilled.trajectory.finish();
     spilled.dead_reckoning.finish();
     spilled.anchor_nav = nav_result.anchor_nav;
+    // The sensor series are done with (the stages below take the trajectory, the
+    // targets and the reference): the INS alone is 20 bytes an epoch.
+    data.imu = ImuSeries{};
+    data.odometer = OdometerSeries{};
+    data.inclinometer.reset();
     const TrajectoryEnds& trajectory = spilled.trajectory.ends();
     nav_clock.done(static_cast<double>(trajectory.size));
     if (trajectory.size == 0) throw InputError(config.files.imu.string(), 0, "", "no trajectory could be computed");
