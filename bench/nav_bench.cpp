@@ -1,8 +1,11 @@
 // Speed and memory of the trajectory estimator.
 //
 //   nav_bench --benchmark_filter=Solve2km200Hz          2 km at 200 Hz, target < 0.5 s
-//   /usr/bin/time -v nav_bench --benchmark_filter=Solve10km2000Hz
+//   /usr/bin/time -v nav_bench --benchmark_filter=Solve10km2000Hz/
 //                                                       20 M epochs, target < 1 GB peak RSS
+//   /usr/bin/time -v nav_bench --benchmark_filter=Solve10km2000HzEveryEpoch
+//                                                       the same, the trajectory at every epoch
+//                                                       streamed to spill files as tmls process does
 //
 // The survey is the in-memory synthetic one (tmls/nav/synthetic.hpp): an arc, a
 // grade, control pairs every 150 m, the [sensors] error levels; no file reading.
@@ -11,6 +14,7 @@
 #include <vector>
 
 #include "tmls/core/angles.hpp"
+#include "tmls/io/trajectory_spill.hpp"
 #include "tmls/nav/solver.hpp"
 #include "tmls/nav/synthetic.hpp"
 
@@ -76,6 +80,25 @@ void Solve10km2000Hz(benchmark::State& state) {
   state.counters["epochs"] = static_cast<double>(s.data.imu.size());
 }
 BENCHMARK(Solve10km2000Hz)->Unit(benchmark::kSecond)->Iterations(1);
+
+// The same survey with the trajectory and the dead reckoning at every IMU epoch, pushed
+// to spill files in $TMPDIR (nav::SolverSinks, io/trajectory_spill.hpp) instead of held.
+void Solve10km2000HzEveryEpoch(benchmark::State& state) {
+  SyntheticOptions opt = long_survey(10000.0, 2000.0);
+  opt.speed_m_s = 1.0;
+  const SyntheticSurvey s = make_synthetic_survey(opt);
+  for (auto _ : state) {
+    TrajectorySpill trajectory, dead_reckoning;
+    SolverResult r = solve_trajectory(s.config, s.data, s.observations, SolverOptions{}, null_feedback(),
+                                      SolverSinks{&trajectory, &dead_reckoning});
+    trajectory.finish();
+    dead_reckoning.finish();
+    benchmark::DoNotOptimize(trajectory.size());
+    state.counters["trajectory_epochs"] = static_cast<double>(trajectory.size());
+  }
+  state.counters["epochs"] = static_cast<double>(s.data.imu.size());
+}
+BENCHMARK(Solve10km2000HzEveryEpoch)->Unit(benchmark::kSecond)->Iterations(1);
 
 }  // namespace
 
