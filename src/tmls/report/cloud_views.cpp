@@ -63,7 +63,10 @@ struct Accumulator {
       const double fi = (x - x0) * inv_dx;
       // Also false for NaN; truncation is floor for the non-negative values left.
       if (!(fi >= 0 && fi < width && fj >= 0)) return;
-      const std::size_t k = static_cast<std::size_t>(fi) * rows + static_cast<std::size_t>(fj);
+      // Through a signed integer: the cells are far below 2^63, and the signed
+      // conversion is one instruction (the unsigned one tests for 2^63 first).
+      const auto k = static_cast<std::size_t>(static_cast<std::int64_t>(fi)) * rows +
+                     static_cast<std::size_t>(static_cast<std::int64_t>(fj));
       sum[k] += v;
       ++count[k];
     }
@@ -246,7 +249,7 @@ struct CloudViewBuilder::State {
       // and floor(k) lies in [0, size) exactly when k does.
       const double k = (c - c0) * (1.0 / kNearCell_m);
       // Also false for NaN: such a point goes through the loops, as before.
-      if (k >= 0.0 && k < size) return cells[static_cast<std::size_t>(k)];
+      if (k >= 0.0 && k < size) return cells[static_cast<std::int64_t>(k)];
       return std::isnan(k) ? kNearSection | kNearMark : 0;
     }
   };
