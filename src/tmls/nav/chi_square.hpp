@@ -7,8 +7,10 @@ namespace tmls::nav {
 // with one Newton step, relative error below 1e-9).
 double normal_quantile(double p);
 
-// Chi-square quantile with dof degrees of freedom: P(X <= x) = p (Wilson-Hilferty;
-// within 1% of the exact value for dof >= 2 and p in [0.001, 0.999]).
+// Chi-square quantile with dof degrees of freedom: P(X <= x) = p, in both tails. Up to
+// 1000 degrees of freedom it inverts chi_square_cdf (Newton's method from the
+// Wilson-Hilferty value; relative error below 1e-12); above, Wilson-Hilferty itself
+// (below 1e-4 there). 0 for p <= 0, infinity for p >= 1.
 double chi_square_quantile(int dof, double p);
 
 // Chi-square distribution function with dof degrees of freedom, P(X <= x): the
