@@ -125,12 +125,7 @@ TEST(SiteSmoother, FoldedWindowsGiveTheStatesAndInnovationsOfTheFullGrid) {
   EXPECT_EQ(folded, 66u);
   EXPECT_GT(most, static_cast<std::size_t>(m.size()));  // one step's more than the states
   // The folded chain's steps: its transitions with their offsets.
-  const auto chain_step = [&c](std::size_t t, MatX& F, MatX* Q, VecX* b) {
-    F = c.F[t];
-    if (Q) *Q = c.Q[t];
-    if (b) *b = c.b[t];
-  };
-  const SmoothedSites chain = smooth_sites(m, c.node, chain_step, sites, active, lin, Vec3::Zero(), &c, true);
+  const SmoothedSites chain = smooth_sites(m, c.node, c.transition(), sites, active, lin, Vec3::Zero(), &c, true);
 
   ASSERT_EQ(chain.x.size(), c.node.size());
   for (std::size_t t = 0; t < c.node.size(); ++t) {
@@ -157,7 +152,7 @@ TEST(SiteSmoother, FoldedWindowsGiveTheStatesAndInnovationsOfTheFullGrid) {
   EXPECT_EQ(windows, 66);
 
   // Without the windows' innovations (a leave-one-out): the same states, none for them.
-  const SmoothedSites quick = smooth_sites(m, c.node, chain_step, sites, active, lin, Vec3::Zero(), &c, false);
+  const SmoothedSites quick = smooth_sites(m, c.node, c.transition(), sites, active, lin, Vec3::Zero(), &c, false);
   for (std::size_t t = 0; t < c.node.size(); ++t) EXPECT_LT((quick.x[t] - chain.x[t]).norm(), 1e-15 + 1e-12 * chain.x[t].norm());
   for (std::size_t i = 0; i < sites.size(); ++i)
     if (sites[i].kind == SiteKind::MovingPitch) {

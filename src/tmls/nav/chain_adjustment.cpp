@@ -43,14 +43,7 @@ std::vector<SmoothedSites> ChainAdjustment::run(const std::vector<char>& active,
   std::vector<SmoothedSites> out;
   for (std::size_t mi = 0; mi < models_.size(); ++mi) {
     const CompositeChain& c = chains_[mi];
-    out.push_back(smooth_sites(
-        models_[mi], c.node,
-        [&c](std::size_t t, MatX& F, MatX* Q, VecX* b) {
-          F = c.F[t];
-          if (Q) *Q = c.Q[t];
-          if (b) *b = c.b[t];
-        },
-        sites_, active, lin_, anchor_, &c, window_nis));
+    out.push_back(smooth_sites(models_[mi], c.node, c.transition(), sites_, active, lin_, anchor_, &c, window_nis));
   }
   return out;
 }

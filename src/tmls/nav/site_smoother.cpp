@@ -12,6 +12,14 @@ std::size_t CompositeChain::step_of_node(std::size_t grid_node) const {
   return static_cast<std::size_t>(std::lower_bound(node.begin(), node.end(), grid_node) - node.begin());
 }
 
+TransitionFn CompositeChain::transition() const {
+  return [this](std::size_t t, MatX& F_t, MatX* Q_t, VecX* b_t) {
+    F_t = F[t];
+    if (Q_t) *Q_t = Q[t];
+    if (b_t) *b_t = b[t];
+  };
+}
+
 namespace {
 
 // The observation row of a window of steady travel in model m (empty: not observed).

@@ -30,6 +30,10 @@ struct FoldedWindow {
   double y = 0.0, S = 0.0;
 };
 
+// Transition (unscaled) into step t of a run; b: offset (size 0: none). Q and b are
+// null where only F is needed (the smoother's backward pass).
+using TransitionFn = std::function<void(std::size_t t, MatX& F, MatX* Q, VecX* b)>;
+
 // Node 0 and the nodes with sites other than windows of steady travel, with the blocks
 // between them composed exactly (F = F_k ... F_1, Q accumulated), in the model's unscaled
 // units. The windows the model observes are folded into the step before them: the
@@ -47,14 +51,13 @@ struct CompositeChain {
   std::vector<char> folded;        // per site: a window folded into a step
   // Chain step of a grid node that has sites (not folded windows).
   std::size_t step_of_node(std::size_t grid_node) const;
+  // The chain's steps as smooth_sites takes them: F, Q and b into step t. The chain
+  // must outlive the function.
+  TransitionFn transition() const;
 };
 
 CompositeChain build_chain(const FilterModel& m, const std::vector<Node>& nodes, const std::vector<Site>& sites,
                            const NoiseDensities& q);
-
-// Transition (unscaled) into step t of a run; b: offset (size 0: none). Q and b are
-// null where only F is needed (the smoother's backward pass).
-using TransitionFn = std::function<void(std::size_t t, MatX& F, MatX* Q, VecX* b)>;
 
 struct SmoothedSites {
   std::vector<VecX> x;             // per step, unscaled

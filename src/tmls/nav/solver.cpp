@@ -567,15 +567,15 @@ SolverResult solve_trajectory(const SurveyConfig& config, const SurveyData& data
     for (Mat3& P : result.position_covariance_nav) P *= s2;
     // A constant state's estimate from the smoothed grid's first node: the declared value
     // less the error (sign -1), or the state itself (sign +1, nothing declared).
-    auto constant_state = [&](ErrorState state, double declared, double sign, EstimatedQuantity& q) {
-      q.declared = declared;
-      q.value = declared;
+    auto constant_state = [&](ErrorState state, double declared, double sign, EstimatedQuantity& estimate) {
+      estimate.declared = declared;
+      estimate.value = declared;
       for (std::size_t mi = 0; mi < models.size(); ++mi) {
         const int c = models[mi].col(state);
         if (c < 0) continue;
-        q.estimated = true;
-        q.value = declared + sign * grid_x[mi][0](c);
-        q.sigma = std::sqrt(std::max(grid_P[mi][0](c, c), 0.0));
+        estimate.estimated = true;
+        estimate.value = declared + sign * grid_x[mi][0](c);
+        estimate.sigma = std::sqrt(std::max(grid_P[mi][0](c, c), 0.0));
       }
     };
     EstimatedQuantity& lever = result.statistics.odometer_lever_arm_y_m;
