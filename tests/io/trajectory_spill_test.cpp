@@ -95,17 +95,18 @@ TEST(TrajectorySpill, OffsetIsAddedToEveryPosition) {
   EXPECT_FALSE(std::signbit(back.position_nav[0].z()));  // -0.0 + 0.0
 }
 
-TEST(TrajectorySpill, FileLivesInTheGivenFolderUntilTheSpillGoes) {
+TEST(TrajectorySpill, LeavesNoFileInItsFolderWhileItLivesOrAfter) {
   ScratchDir dir;
-  fs::path path;
+  const Trajectory t = curve(10, true);
   {
     TrajectorySpill spill(dir.path());
-    path = spill.path();
-    EXPECT_EQ(path.parent_path(), dir.path());
-    spill_all(curve(10, true), spill);
-    EXPECT_TRUE(fs::exists(path));
+    EXPECT_EQ(spill.path().parent_path(), dir.path());
+    spill_all(t, spill);
+    EXPECT_TRUE(fs::is_empty(dir.path()));  // unlinked at once: a killed run leaves nothing
+    EXPECT_EQ(fs::file_size(spill.open_path()), 32u + 88u * t.size());
+    EXPECT_EQ(collect(*spill.open()).time_s, t.time_s);
   }
-  EXPECT_FALSE(fs::exists(path));
+  EXPECT_TRUE(fs::is_empty(dir.path()));
 }
 
 TEST(TrajectorySpill, WritersGiveTheBytesOfTheWholeTrajectory) {
@@ -128,7 +129,7 @@ TEST(TrajectorySpill, ACutShortFileIsAnOutputError) {
   const Trajectory t = curve(9000, false);
   TrajectorySpill spill;
   spill_all(t, spill);
-  fs::resize_file(spill.path(), fs::file_size(spill.path()) - 88 * 10);
+  fs::resize_file(spill.open_path(), fs::file_size(spill.open_path()) - 88 * 10);
   auto reader = spill.open();
   std::vector<TrajectoryEpoch> epochs(t.size());
   try {
@@ -149,7 +150,7 @@ TEST(TrajectorySpill, AFileThatCannotBeMadeOrFinishedIsAnOutputError) {
   TrajectorySpill spill;
   spill_all(curve(10, false), spill);
   {
-    std::fstream f(spill.path(), std::ios::in | std::ios::out | std::ios::binary);
+    std::fstream f(spill.open_path(), std::ios::in | std::ios::out | std::ios::binary);
     f.write("XXXXXXXX", 8);
   }
   EXPECT_THROW(spill.open(), OutputError);

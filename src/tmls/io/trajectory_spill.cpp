@@ -37,25 +37,35 @@ TrajectorySpill::TrajectorySpill(const std::filesystem::path& folder) {
   std::error_code ec;
   const std::filesystem::path dir = folder.empty() ? std::filesystem::temp_directory_path(ec) : folder;
   std::string name = (dir / "tmls-trajectory-XXXXXX").string();
-  const int fd = ::mkstemp(name.data());
-  if (fd < 0) throw OutputError(name, fmt::format("cannot make the trajectory's spill file: {}", std::strerror(errno)));
+  fd_ = ::mkstemp(name.data());
+  if (fd_ < 0) throw OutputError(name, fmt::format("cannot make the trajectory's spill file: {}", std::strerror(errno)));
   path_ = name;
-  file_ = ::fdopen(fd, "wb");
+  // Its name goes at once: the open descriptor keeps the file, and nothing is left in
+  // the folder however the process ends.
+  ::unlink(name.c_str());
+  const int writer = ::dup(fd_);
+  file_ = writer >= 0 ? ::fdopen(writer, "wb") : nullptr;
   if (!file_) {
-    ::close(fd);
-    std::filesystem::remove(path_, ec);
-    throw OutputError(path_.string(), std::strerror(errno));
+    const std::string why = std::strerror(errno);
+    if (writer >= 0) ::close(writer);
+    ::close(fd_);
+    throw OutputError(path_.string(), why);
   }
   block_.reserve(kBlockEpochs * kFields);
   const Header blank{};
-  if (std::fwrite(&blank, sizeof blank, 1, file_) != 1) throw OutputError(path_.string(), errno_text());
+  if (std::fwrite(&blank, sizeof blank, 1, file_) != 1) {
+    std::fclose(file_);
+    ::close(fd_);
+    throw OutputError(path_.string(), errno_text());
+  }
 }
 
 TrajectorySpill::~TrajectorySpill() {
   if (file_) std::fclose(file_);
-  std::error_code ec;
-  std::filesystem::remove(path_, ec);
+  if (fd_ >= 0) ::close(fd_);
 }
+
+std::filesystem::path TrajectorySpill::open_path() const { return fmt::format("/proc/self/fd/{}", fd_); }
 
 void TrajectorySpill::start(const TrajectoryLayout& layout, std::size_t) { ends_.layout = layout; }
 
@@ -97,7 +107,7 @@ void TrajectorySpill::finish() {
 
 std::unique_ptr<TrajectorySpillReader> TrajectorySpill::open() const {
   if (!finished_) throw std::logic_error("TrajectorySpill::open before finish");
-  return std::make_unique<TrajectorySpillReader>(path_, ends_.size);
+  return std::make_unique<TrajectorySpillReader>(fd_, path_, ends_.size);
 }
 
 std::unique_ptr<TrajectorySpillReader> TrajectorySpill::open(const Vec3& position_offset_nav) const {
@@ -106,17 +116,28 @@ std::unique_ptr<TrajectorySpillReader> TrajectorySpill::open(const Vec3& positio
   return reader;
 }
 
-TrajectorySpillReader::TrajectorySpillReader(const std::filesystem::path& path, std::size_t expected_size)
-    : path_(path) {
-  file_ = std::fopen(path_.c_str(), "rb");
-  if (!file_) throw OutputError(path_.string(), fmt::format("cannot read the trajectory's spill file: {}", std::strerror(errno)));
+TrajectorySpillReader::TrajectorySpillReader(int fd, const std::filesystem::path& shown_path, std::size_t expected_size)
+    : fd_(fd), path_(shown_path) {
   Header h{};
-  if (std::fread(&h, sizeof h, 1, file_) != 1 || std::memcmp(h.magic, kMagic, sizeof kMagic) != 0 ||
-      h.epochs != expected_size)
+  if (!read_at(&h, sizeof h) || std::memcmp(h.magic, kMagic, sizeof kMagic) != 0 || h.epochs != expected_size)
     throw OutputError(path_.string(), fmt::format("the trajectory's spill file is not the {} epochs written", expected_size));
   size_ = static_cast<std::size_t>(h.epochs);
   layout_ = TrajectoryLayout{h.chainage != 0, h.sigma != 0};
   block_.resize(kBlockEpochs * kFields);
+}
+
+bool TrajectorySpillReader::read_at(void* out, std::size_t bytes) {
+  auto* p = static_cast<char*>(out);
+  while (bytes > 0) {
+    const ssize_t got = ::pread(fd_, p, bytes, static_cast<off_t>(file_offset_));
+    if (got < 0 && errno == EINTR) continue;
+    if (got < 0) throw OutputError(path_.string(), fmt::format("cannot read the trajectory's spill file: {}", std::strerror(errno)));
+    if (got == 0) return false;
+    p += got;
+    file_offset_ += static_cast<std::uint64_t>(got);
+    bytes -= static_cast<std::size_t>(got);
+  }
+  return true;
 }
 
 void TrajectorySpillReader::add_position_offset(const Vec3& offset_nav) {
@@ -124,17 +145,15 @@ void TrajectorySpillReader::add_position_offset(const Vec3& offset_nav) {
   offset_ = offset_nav;
 }
 
-TrajectorySpillReader::~TrajectorySpillReader() {
-  if (file_) std::fclose(file_);
-}
-
 bool TrajectorySpillReader::fill_block() {
   const std::size_t want = std::min(kBlockEpochs, size_ - read_);
   if (want == 0) return false;
-  const std::size_t got = std::fread(block_.data(), sizeof(double) * kFields, want, file_);
-  if (got != want)
+  const std::uint64_t start = file_offset_;
+  if (!read_at(block_.data(), want * kFields * sizeof(double))) {
+    const std::size_t got = static_cast<std::size_t>((file_offset_ - start) / (kFields * sizeof(double)));
     throw OutputError(path_.string(), fmt::format("the trajectory's spill file ends after {} of its {} epochs",
                                                   read_ + got, size_));
+  }
   block_pos_ = 0;
   block_epochs_ = want;
   return true;
