@@ -153,7 +153,8 @@ TEST_F(Extraction, ScanTimesMissingTheInsNameBothSpansAndTheCause) {
   SurveyConfig config = tunnel_->config(*dir_ / "scan.las");
   config.calibration.scanner_time_offset_s += 86400.0;  // a day off
   SurveyData d = data();
-  d.imu.time_s = tunnel_->trajectory().time_s;
+  d.imu.time_s = DecimalColumn{};
+  for (double t : tunnel_->trajectory().time_s) d.imu.time_s.push_back(t);
   try {
     extract_targets(config, d, tunnel_->trajectory());
     ADD_FAILURE() << "no InputError";

@@ -15,25 +15,6 @@ void Trajectory::reserve(std::size_t n) {
   attitude.reserve(n);
 }
 
-std::size_t find_interval(const std::vector<double>& time_s, double t, std::size_t hint) {
-  const std::size_t n = time_s.size();
-  if (n < 2) return 0;
-  std::size_t i = std::min(hint, n - 2);
-  // Short forward walk first: queries come in time order.
-  for (int step = 0; step < 8; ++step) {
-    if (time_s[i] <= t && t < time_s[i + 1]) return i;
-    if (t >= time_s[i + 1] && i + 2 < n) {
-      ++i;
-    } else {
-      break;
-    }
-  }
-  if (t <= time_s.front()) return 0;
-  if (t >= time_s.back()) return n - 2;
-  auto it = std::upper_bound(time_s.begin(), time_s.end(), t);
-  return static_cast<std::size_t>(it - time_s.begin()) - 1;
-}
-
 Attitude interpolate_attitude(const Attitude& a0, const Attitude& a1, double w) {
   Attitude a;
   a.heading = wrap_two_pi(a0.heading + w * wrap_pi(a1.heading - a0.heading));

@@ -34,7 +34,37 @@ struct Pose {
 
 // Index i with time_s[i] <= t < time_s[i+1] (clamped to [0, size-2]); `hint` is the
 // index found last time, so that walking through time-ordered queries is O(1) each.
-std::size_t find_interval(const std::vector<double>& time_s, double t, std::size_t hint = 0);
+// Times: rising, any column with size(), front(), back() and operator[] (a
+// std::vector<double>, the INS's DecimalColumn).
+template <class Times>
+std::size_t find_interval(const Times& time_s, double t, std::size_t hint = 0) {
+  const std::size_t n = time_s.size();
+  if (n < 2) return 0;
+  std::size_t i = hint < n - 2 ? hint : n - 2;
+  // Short forward walk first: queries come in time order.
+  for (int step = 0; step < 8; ++step) {
+    if (time_s[i] <= t && t < time_s[i + 1]) return i;
+    if (t >= time_s[i + 1] && i + 2 < n) {
+      ++i;
+    } else {
+      break;
+    }
+  }
+  if (t <= time_s.front()) return 0;
+  if (t >= time_s.back()) return n - 2;
+  // The first time after t (as std::upper_bound halves), less one.
+  std::size_t first = 0, len = n;
+  while (len > 0) {
+    const std::size_t half = len / 2;
+    if (t < time_s[first + half]) {
+      len = half;
+    } else {
+      first += half + 1;
+      len -= half + 1;
+    }
+  }
+  return first - 1;
+}
 
 // Attitude a fraction w of the way from a0 to a1, angle by angle (heading across the
 // 0/360 wrap, roll across +-180).

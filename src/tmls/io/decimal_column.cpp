@@ -19,7 +19,7 @@ const double DecimalColumn::kPowersOfTen[kMaxDecimals + 1] = {1e0, 1e1, 1e2,  1e
 void DecimalColumn::reserve(std::size_t n) {
   // Address space only: a page is taken when a value is stored on it.
   blocks_.reserve(n / kBlock + 1);
-  differences_.reserve(n);
+  residuals_.reserve(n * kMaxWidth);
   plain_.reserve(n);
 }
 
@@ -65,19 +65,57 @@ void DecimalColumn::encode_pending() {
   } else {
     decimals_ = k;
     block.decimals = k;
-    block.offset = static_cast<std::uint32_t>(differences_.size());
-    std::size_t first = 0;
+    block.offset = residuals_.size();
+    // The step: from the first to the last exact value, or 0 if that leaves wider residuals.
+    std::size_t first = 0, last = kBlock;
     while (first < kBlock && !exact[first]) ++first;
-    block.base = first < kBlock ? m[first] : 0;
+    while (last > first + 1 && !exact[last - 1]) --last;
+    auto residual_range = [&](std::int64_t step, std::int64_t* lo, std::int64_t* hi) {
+      *lo = INT64_MAX;
+      *hi = INT64_MIN;
+      for (std::size_t i = first; i < kBlock; ++i) {
+        if (!exact[i]) continue;
+        const std::int64_t r = m[i] - m[first] - static_cast<std::int64_t>(i - first) * step;
+        *lo = std::min(*lo, r);
+        *hi = std::max(*hi, r);
+      }
+      return *hi - *lo;  // |m| < 4e15: no overflow
+    };
+    std::int64_t step = 0, lo = 0, hi = 0;
+    if (first < kBlock && last - 1 > first) {
+      const std::int64_t span = m[last - 1] - m[first], n = static_cast<std::int64_t>(last - 1 - first);
+      step = (span >= 0 ? span + n / 2 : span - n / 2) / n;  // rounded
+      if (step > INT32_MAX || step < INT32_MIN) step = 0;
+    }
+    std::int64_t lo0 = 0, hi0 = 0;
+    if (first < kBlock && residual_range(step, &lo, &hi) > residual_range(0, &lo0, &hi0)) {
+      step = 0;
+      lo = lo0;
+      hi = hi0;
+    }
+    // Residuals centred on 0; the width that holds them all (its lowest value marks a
+    // value kept as it is, so a block with such values has a width of 1 at least).
+    const std::int64_t centre = first < kBlock ? lo + (hi - lo) / 2 : 0;
+    block.step = static_cast<std::int32_t>(step);
+    block.base = first < kBlock ? m[first] - static_cast<std::int64_t>(first) * step + centre : 0;
+    const bool all_exact = std::all_of(exact, exact + kBlock, [](bool e) { return e; });
+    std::uint8_t width = 0;
+    if (!all_exact || hi != lo) {
+      const std::int64_t half_range = std::max(hi - centre, centre - lo);
+      width = 1;
+      while (width < kMaxWidth && half_range > kMaxResidual[width]) ++width;
+    }
+    block.width = width;
     const std::size_t index0 = blocks_.size() * kBlock;
     for (std::size_t i = 0; i < kBlock; ++i) {
-      const std::int64_t d = exact[i] ? m[i] - block.base : 0;
-      if (exact[i] && d > INT32_MIN && d <= INT32_MAX) {
-        differences_.push_back(static_cast<std::int32_t>(d));
-      } else {
-        differences_.push_back(kKeptAsIs);
-        as_is_.emplace_back(index0 + i, pending_[i]);
+      std::int64_t r = kKeptAsIs[width];
+      if (exact[i]) {
+        const std::int64_t d = m[i] - block.base - static_cast<std::int64_t>(i) * step;
+        if (d >= -kMaxResidual[width] && d <= kMaxResidual[width]) r = d;
       }
+      if (r == kKeptAsIs[width]) as_is_.emplace_back(index0 + i, pending_[i]);
+      for (std::uint8_t byte = 0; byte < width; ++byte)
+        residuals_.push_back(static_cast<unsigned char>(static_cast<std::uint64_t>(r) >> (8 * byte)));
     }
   }
   blocks_.push_back(block);
@@ -91,7 +129,7 @@ double DecimalColumn::kept_as_is(std::size_t j) const {
 }
 
 std::size_t DecimalColumn::bytes_used() const {
-  return blocks_.size() * sizeof(Block) + differences_.size() * sizeof(std::int32_t) + plain_.size() * sizeof(double) +
+  return blocks_.size() * sizeof(Block) + residuals_.size() + plain_.size() * sizeof(double) +
          as_is_.size() * sizeof(as_is_[0]) + sizeof(pending_);
 }
 

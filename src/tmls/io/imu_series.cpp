@@ -33,7 +33,7 @@ void ImuSeries::reserve(std::size_t n) {
 }
 
 std::size_t ImuSeries::bytes_used() const {
-  return time_s.size() * sizeof(double) + heading_.bytes_used() + pitch_.bytes_used() + roll_.bytes_used();
+  return time_s.bytes_used() + heading_.bytes_used() + pitch_.bytes_used() + roll_.bytes_used();
 }
 
 }  // namespace tmls

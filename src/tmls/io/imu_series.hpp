@@ -11,13 +11,13 @@
 namespace tmls {
 
 // INS attitude of the i frame in n (SPEC 2 `imu`), grid heading (grid_convergence
-// already subtracted). The angles are held as the file gives them, in degrees
-// (DecimalColumn: about 12 bytes an epoch instead of 24), and turned into radians when
-// read: attitude_nav_imu(j) is the same double the reader computed. Angles pushed in
-// radians (push_back) are given back as pushed.
+// already subtracted). Times and angles are held as the file gives them, the angles in
+// degrees (DecimalColumn: about 10 bytes an epoch instead of 32), and turned into radians
+// when read: attitude_nav_imu(j) is the same double the reader computed. Values that are
+// no short decimals (radians, computed times) are given back as pushed.
 class ImuSeries {
  public:
-  std::vector<double> time_s;
+  DecimalColumn time_s;  // s; about 1 byte an epoch at a fixed rate with jitter, 0 without
 
   // An epoch in radians, grid heading.
   void push_back(double time, const Attitude& attitude_nav_imu);

@@ -46,7 +46,8 @@ constexpr double kMaxSurveySpan_s = 7.0 * 86400.0;
 constexpr double kMinImuRate_hz = 5.0;
 
 // The median of the steps t[k] - t[k-1]: the one nth_element puts in the middle.
-double median_step_sorting(const std::vector<double>& t) {
+template <class Times>
+double median_step_sorting(const Times& t) {
   std::vector<double> dt(t.size() - 1);
   for (std::size_t k = 1; k < t.size(); ++k) dt[k - 1] = t[k] - t[k - 1];
   auto mid = dt.begin() + static_cast<std::ptrdiff_t>(dt.size() / 2);
@@ -57,7 +58,8 @@ double median_step_sorting(const std::vector<double>& t) {
 // The same median without holding the steps (20 M of them at 2000 Hz over 10 km):
 // non-negative doubles order as their bit patterns do, so the median's pattern is
 // found 16 bits a pass, from the top, counting the steps that share the bits found.
-double median_step(const std::vector<double>& t) {
+template <class Times>
+double median_step(const Times& t) {
   if (t.size() < 2) return 0.0;
   std::size_t rank = (t.size() - 1) / 2;  // of the median among the steps, from 0
   std::uint64_t found = 0;
@@ -78,7 +80,8 @@ double median_step(const std::vector<double>& t) {
   return std::bit_cast<double>(found);
 }
 
-void check_span(const fs::path& path, const std::vector<double>& t) {
+template <class Times>
+void check_span(const fs::path& path, const Times& t) {
   if (t.size() < 2) return;
   const double span = t.back() - t.front();
   if (span > kMaxSurveySpan_s) {
@@ -92,8 +95,8 @@ void check_span(const fs::path& path, const std::vector<double>& t) {
 // Two series of one survey share its time base (SPEC 2) and are logged over the same
 // survey: their overlap covers at least half of each (a file in ms beside one in s
 // spans 1000 times longer).
-void check_overlap(const fs::path& a_path, const std::vector<double>& a, const fs::path& b_path,
-                   const std::vector<double>& b) {
+template <class TimesA, class TimesB>
+void check_overlap(const fs::path& a_path, const TimesA& a, const fs::path& b_path, const TimesB& b) {
   if (a.size() < 2 || b.size() < 2) return;
   const double inside = std::min(a.back(), b.back()) - std::max(a.front(), b.front());
   const double longer = std::max(a.back() - a.front(), b.back() - b.front());

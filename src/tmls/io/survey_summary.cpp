@@ -89,7 +89,11 @@ SurveySummary summarize_survey(const SurveyConfig& config, Feedback& feedback) {
   SurveySummary s;
   s.config = config;
   const SurveyData data = read_survey_data(config, feedback);
-  s.imu = summarize_series(data.imu.time_s);
+  {
+    std::vector<double> imu_time_s(data.imu.time_s.size());  // the median interval sorts the steps anyway
+    for (std::size_t j = 0; j < imu_time_s.size(); ++j) imu_time_s[j] = data.imu.time_s[j];
+    s.imu = summarize_series(imu_time_s);
+  }
   s.odometer = summarize_series(data.odometer.time_s);
   const auto& d = data.odometer.distance_m;
   if (!d.empty()) {
