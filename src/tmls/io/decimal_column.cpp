@@ -107,6 +107,8 @@ void DecimalColumn::encode_pending() {
     }
     block.width = width;
     const std::size_t index0 = blocks_.size() * kBlock;
+    residuals_.resize(residuals_.size() + kBlock * width);
+    unsigned char* out = residuals_.data() + block.offset;
     for (std::size_t i = 0; i < kBlock; ++i) {
       std::int64_t r = kKeptAsIs[width];
       if (exact[i]) {
@@ -115,7 +117,7 @@ void DecimalColumn::encode_pending() {
       }
       if (r == kKeptAsIs[width]) as_is_.emplace_back(index0 + i, pending_[i]);
       for (std::uint8_t byte = 0; byte < width; ++byte)
-        residuals_.push_back(static_cast<unsigned char>(static_cast<std::uint64_t>(r) >> (8 * byte)));
+        *out++ = static_cast<unsigned char>(static_cast<std::uint64_t>(r) >> (8 * byte));
     }
   }
   blocks_.push_back(block);
