@@ -11,6 +11,7 @@
 #include "tmls/core/error.hpp"
 #include "tmls/io/csv.hpp"
 #include "tmls/io/survey.hpp"
+#include "tmls/io/time_steps.hpp"
 
 namespace tmls {
 namespace {
@@ -44,41 +45,6 @@ constexpr double kSpeedWindow_s = 0.1;
 constexpr double kMaxSurveySpan_s = 7.0 * 86400.0;
 // SPEC 2: an INS gives 100 to 2000 Hz; below 5 Hz the time column is not seconds.
 constexpr double kMinImuRate_hz = 5.0;
-
-// The median of the steps t[k] - t[k-1]: the one nth_element puts in the middle.
-template <class Times>
-double median_step_sorting(const Times& t) {
-  std::vector<double> dt(t.size() - 1);
-  for (std::size_t k = 1; k < t.size(); ++k) dt[k - 1] = t[k] - t[k - 1];
-  auto mid = dt.begin() + static_cast<std::ptrdiff_t>(dt.size() / 2);
-  std::nth_element(dt.begin(), mid, dt.end());
-  return *mid;
-}
-
-// The same median without holding the steps (20 M of them at 2000 Hz over 10 km):
-// non-negative doubles order as their bit patterns do, so the median's pattern is
-// found 16 bits a pass, from the top, counting the steps that share the bits found.
-template <class Times>
-double median_step(const Times& t) {
-  if (t.size() < 2) return 0.0;
-  std::size_t rank = (t.size() - 1) / 2;  // of the median among the steps, from 0
-  std::uint64_t found = 0;
-  std::vector<std::size_t> count(std::size_t{1} << 16);
-  for (int shift = 48; shift >= 0; shift -= 16) {
-    std::fill(count.begin(), count.end(), 0);
-    const std::uint64_t above = shift == 48 ? 0 : ~std::uint64_t{0} << (shift + 16);
-    for (std::size_t k = 1; k < t.size(); ++k) {
-      const double d = t[k] - t[k - 1];
-      if (!(d >= 0.0) || std::signbit(d)) return median_step_sorting(t);  // not rising
-      const auto bits = std::bit_cast<std::uint64_t>(d);
-      if ((bits & above) == found) ++count[(bits >> shift) & 0xffff];
-    }
-    std::size_t digit = 0;
-    while (rank >= count[digit]) rank -= count[digit++];
-    found |= static_cast<std::uint64_t>(digit) << shift;
-  }
-  return std::bit_cast<double>(found);
-}
 
 template <class Times>
 void check_span(const fs::path& path, const Times& t) {

@@ -10,34 +10,6 @@
 
 namespace tmls {
 
-double median_interval(const std::vector<double>& time_s) {
-  if (time_s.size() < 2) return std::numeric_limits<double>::quiet_NaN();
-  std::vector<double> d(time_s.size() - 1);
-  for (std::size_t i = 0; i + 1 < time_s.size(); ++i) d[i] = time_s[i + 1] - time_s[i];
-  auto mid = d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2);
-  std::nth_element(d.begin(), mid, d.end());
-  return *mid;
-}
-
-std::vector<TimeSpan> find_gaps(const std::vector<double>& time_s, double max_interval_s) {
-  std::vector<TimeSpan> gaps;
-  for (std::size_t i = 0; i + 1 < time_s.size(); ++i) {
-    if (time_s[i + 1] - time_s[i] > max_interval_s) gaps.push_back({time_s[i], time_s[i + 1]});
-  }
-  return gaps;
-}
-
-SeriesSummary summarize_series(const std::vector<double>& time_s, double gap_factor) {
-  SeriesSummary s;
-  s.samples = time_s.size();
-  if (time_s.empty()) return s;
-  s.begin_s = time_s.front();
-  s.end_s = time_s.back();
-  s.median_interval_s = median_interval(time_s);
-  if (s.median_interval_s > 0.0) s.gaps = find_gaps(time_s, gap_factor * s.median_interval_s);
-  return s;
-}
-
 void ScanProfileCounter::add(std::span<const LasPoint> points) {
   constexpr float kSmallStepDeg = 10.0f;
   for (const LasPoint& p : points) {
@@ -89,11 +61,7 @@ SurveySummary summarize_survey(const SurveyConfig& config, Feedback& feedback) {
   SurveySummary s;
   s.config = config;
   const SurveyData data = read_survey_data(config, feedback);
-  {
-    std::vector<double> imu_time_s(data.imu.time_s.size());  // the median interval sorts the steps anyway
-    for (std::size_t j = 0; j < imu_time_s.size(); ++j) imu_time_s[j] = data.imu.time_s[j];
-    s.imu = summarize_series(imu_time_s);
-  }
+  s.imu = summarize_series(data.imu.time_s);
   s.odometer = summarize_series(data.odometer.time_s);
   const auto& d = data.odometer.distance_m;
   if (!d.empty()) {

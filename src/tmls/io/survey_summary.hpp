@@ -13,6 +13,7 @@
 #include "tmls/io/las.hpp"
 #include "tmls/io/static_spans.hpp"
 #include "tmls/io/survey.hpp"
+#include "tmls/io/time_steps.hpp"
 
 namespace tmls {
 
@@ -28,13 +29,18 @@ struct SeriesSummary {
   std::vector<TimeSpan> gaps;  // from the sample before the gap to the one after it
 };
 
-// Median of the intervals of rising times (NaN for fewer than two samples).
-double median_interval(const std::vector<double>& time_s);
-
-// Intervals between consecutive samples longer than max_interval_s.
-std::vector<TimeSpan> find_gaps(const std::vector<double>& time_s, double max_interval_s);
-
-SeriesSummary summarize_series(const std::vector<double>& time_s, double gap_factor = 5.0);
+// Times: a std::vector<double> or the INS's DecimalColumn (io/time_steps.hpp).
+template <class Times = std::vector<double>>
+SeriesSummary summarize_series(const Times& time_s, double gap_factor = 5.0) {
+  SeriesSummary s;
+  s.samples = time_s.size();
+  if (s.samples == 0) return s;
+  s.begin_s = time_s[0];
+  s.end_s = time_s[s.samples - 1];
+  s.median_interval_s = median_interval(time_s);
+  if (s.median_interval_s > 0.0) s.gaps = find_gaps(time_s, gap_factor * s.median_interval_s);
+  return s;
+}
 
 // One scan file (scanner time, SPEC 2).
 struct ScanSummary {
