@@ -278,6 +278,140 @@ TEST(ScanTimeRangeLaz, EmptyChunksAreNoEntriesAndSpansReadAcrossThem) {
   }
 }
 
+// The narrow read (read_span with a RecordFilter): the same records as the decoded
+// read, piece by piece, each decoded by RecordPiece::point as read() decodes it, their
+// times and bisections on the stored records, the filter's marks rebased to the part of
+// the piece in the span; the fields the filter looks at raw are those decoded.
+std::vector<LasPoint> narrow_span(ScanTimeRange& range, double t0, double t1, std::vector<std::size_t>* marked,
+                                  std::size_t chunk = 4096) {
+  std::vector<LasPoint> got;
+  const ScanTimeRange::RecordFilter every_seventh = [](std::span<const std::uint8_t> records,
+                                                       const ScanTimeRange::RecordFields& f,
+                                                       std::vector<std::uint32_t>& marks) {
+    for (std::size_t i = 0; i * f.length < records.size(); ++i) {
+      if (f.intensity(records.data() + i * f.length) % 7 == 0) marks.push_back(static_cast<std::uint32_t>(i));
+    }
+  };
+  EXPECT_TRUE(range.read_span(t0, t1, chunk, every_seventh, [&](const ScanTimeRange::RecordPiece& piece) {
+    EXPECT_GT(piece.size(), 0u);
+    for (const std::uint32_t m : piece.marks()) {
+      EXPECT_LT(m, piece.size());
+      marked->push_back(got.size() + m);
+    }
+    for (std::size_t i = 0; i < piece.size(); ++i) {
+      got.push_back(piece.point(i));
+      EXPECT_EQ(piece.time_s(i), got.back().gps_time);
+    }
+    const double mid = piece.time_s(piece.size() / 2);
+    EXPECT_EQ(piece.time_s(piece.lower_bound(mid)), mid);
+    EXPECT_TRUE(piece.lower_bound(mid) == 0 || piece.time_s(piece.lower_bound(mid) - 1) < mid);
+    EXPECT_TRUE(piece.upper_bound(mid) == piece.size() || piece.time_s(piece.upper_bound(mid)) > mid);
+    EXPECT_EQ(piece.time_s(piece.upper_bound(mid) - 1), mid);
+    return true;
+  }));
+  return got;
+}
+
+TEST_P(ScanTimeRangeTest, NarrowReadHasTheRecordsOfTheDecodedOneAndTheMarksOfTheFilter) {
+  test::ScratchDir dir;
+  const bool laz = GetParam();
+  const auto points = timed_points(160'003, 100.0);
+  const fs::path path = write_scan(dir / (laz ? "scan.laz" : "scan.las"), points, laz);
+  const auto all = read_all(path);
+  ScanTimeRange range({path});
+  const double inf = std::numeric_limits<double>::infinity();
+  for (const auto& [t0, t1] : std::vector<std::pair<double, double>>{
+           {all[60'000].gps_time, all[90'001].gps_time}, {101.00005, 102.5}, {-inf, inf}, {200.0, 300.0}}) {
+    std::vector<std::size_t> marked;
+    const auto got = narrow_span(range, t0, t1, &marked);
+    const auto want = in_span(all, t0, t1);
+    expect_same(got, want);
+    std::vector<std::size_t> sevenths;
+    for (std::size_t i = 0; i < want.size(); ++i) {
+      if (want[i].intensity % 7 == 0) sevenths.push_back(i);
+    }
+    EXPECT_EQ(marked, sevenths) << t0;
+  }
+  EXPECT_TRUE(range.ordered());
+  // A record back in time is seen by the narrow read as by the decoded one.
+  auto swapped = points;
+  std::swap(swapped[100'020], swapped[100'026]);
+  const fs::path bad = write_scan(dir / (laz ? "swap.laz" : "swap.las"), swapped, laz);
+  ScanTimeRange disordered({bad}, 2);
+  ASSERT_TRUE(disordered.ordered());
+  EXPECT_FALSE(disordered.read_span(
+      -inf, inf, 4096, [](std::span<const std::uint8_t>, const ScanTimeRange::RecordFields&, std::vector<std::uint32_t>&) {},
+      [](const ScanTimeRange::RecordPiece&) { return true; }));
+  EXPECT_FALSE(disordered.ordered());
+}
+
+// A legacy LAS 1.2 record (R15 tables 8 and 10, formats 1 and 3): the GPS time at byte
+// 20, the scan angle a whole-degree int8 at byte 16.
+TEST(ScanTimeRangeFields, LegacyFormatsFieldsAreTheDecodedOnes) {
+  test::ScratchDir dir;
+  for (const int format : {1, 3}) {
+    const std::size_t header = 227, rl = format == 1 ? 28 : 34, n = 300;
+    std::vector<std::uint8_t> b(header + rl * n, 0);
+    std::memcpy(b.data(), "LASF", 4);
+    b[24] = 1;
+    b[25] = 2;
+    auto set16 = [&](std::size_t at, std::uint16_t v) { std::memcpy(b.data() + at, &v, 2); };
+    auto set32 = [&](std::size_t at, std::uint32_t v) { std::memcpy(b.data() + at, &v, 4); };
+    auto setd = [&](std::size_t at, double v) { std::memcpy(b.data() + at, &v, 8); };
+    set16(94, static_cast<std::uint16_t>(header));
+    set32(96, static_cast<std::uint32_t>(header));
+    b[104] = static_cast<std::uint8_t>(format);
+    set16(105, static_cast<std::uint16_t>(rl));
+    set32(107, static_cast<std::uint32_t>(n));
+    set32(111, static_cast<std::uint32_t>(n));
+    for (int k = 0; k < 3; ++k) setd(131 + 8 * static_cast<std::size_t>(k), 0.01);
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::size_t r = header + rl * i;
+      set32(r, static_cast<std::uint32_t>(i));
+      set16(r + 12, static_cast<std::uint16_t>(60'000 + i));
+      b[r + 14] = 1 | (1 << 3);
+      b[r + 16] = static_cast<std::uint8_t>(static_cast<std::int8_t>(static_cast<int>(i % 181) - 90));
+      setd(r + 20, 10.0 + 0.001 * static_cast<double>(i));
+    }
+    const fs::path path = dir / "legacy.las";
+    test::write_bytes(path, b);
+    const auto all = read_all(path);
+    ScanTimeRange range({path});
+    ASSERT_TRUE(range.ordered()) << range.disorder();
+    std::size_t seen = 0;
+    EXPECT_TRUE(range.read_span(
+        10.05, 10.2, 4096,
+        [](std::span<const std::uint8_t>, const ScanTimeRange::RecordFields&, std::vector<std::uint32_t>&) {},
+        [&](const ScanTimeRange::RecordPiece& piece) {
+          const ScanTimeRange::RecordFields f = ScanTimeRange::RecordFields::of(range.reader(0).header());
+          EXPECT_FALSE(f.angle_16bit);
+          for (std::size_t i = 0; i < piece.size(); ++i, ++seen) {
+            const LasPoint& want = all[50 + seen];
+            EXPECT_EQ(piece.point(i).x, want.x);
+            EXPECT_EQ(piece.time_s(i), want.gps_time);
+            const std::uint8_t* r = b.data() + header + rl * (50 + seen);
+            EXPECT_EQ(f.intensity(r), want.intensity);
+            EXPECT_EQ(static_cast<float>(f.angle_units<false>(r) * f.angle_unit_deg), want.scan_angle_deg);
+          }
+          return true;
+        }));
+    EXPECT_EQ(seen, in_span(all, 10.05, 10.2).size());
+  }
+  // Format 6: the 0.006 degree int16 at byte 18, as the decode scales it.
+  const auto points = timed_points(1000, 5.0);
+  const fs::path six = write_scan(dir / "six.las", points, false);
+  const auto all = read_all(six);
+  const auto b = test::read_bytes(six);
+  LasReader reader(six);
+  const ScanTimeRange::RecordFields f = ScanTimeRange::RecordFields::of(reader.header());
+  EXPECT_TRUE(f.angle_16bit);
+  for (std::size_t i = 0; i < all.size(); ++i) {
+    const std::uint8_t* r = b.data() + reader.header().offset_to_point_data + f.length * i;
+    EXPECT_EQ(f.intensity(r), all[i].intensity);
+    EXPECT_EQ(static_cast<float>(f.angle_units<true>(r) * f.angle_unit_deg), all[i].scan_angle_deg);
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(LasAndLaz, ScanTimeRangeTest, ::testing::Values(false, true),
                          [](const ::testing::TestParamInfo<bool>& p) { return p.param ? "Laz" : "Las"; });
 

@@ -124,6 +124,24 @@ TEST_F(ExtractionWindows, SameResultAsTheWholeScanFromAFractionOfIt) {
   EXPECT_GT(windows.points_read, 0.4 * static_cast<double>(whole.points_read));
 }
 
+TEST_F(ExtractionWindows, ThresholdOnTheTargetsIntensityAsTheWholeScan) {
+  // The reading near the targets looks at the stored intensity of every record and
+  // decodes the bright ones: a threshold at the targets' intensity (60000) itself, or
+  // just below it, takes the same points as the whole scan's decode does.
+  for (const double min_intensity : {60000.0, 59999.5, 60000.5}) {
+    SCOPED_TRACE(min_intensity);
+    SurveyConfig config = plain_->config(plain_scan());
+    config.targets.min_intensity = min_intensity;
+    ExtractionOptions whole_scan, near_targets;
+    whole_scan.windows.enabled = false;
+    const ExtractionResult whole = extract_targets(config, data(*plain_), coarse_of(*plain_), whole_scan);
+    const ExtractionResult windows = extract_targets(config, data(*plain_), coarse_of(*plain_), near_targets);
+    EXPECT_EQ(whole.found.size(), min_intensity <= 60000.0 ? 6u : 0u);
+    expect_same_targets(windows, whole);
+    EXPECT_EQ(windows.bright_points, min_intensity <= 60000.0 ? whole.bright_points : 0u);
+  }
+}
+
 TEST_F(ExtractionWindows, BrightThingsAwayFromTheTargetsAreNotRead) {
   // docs/pointcloud.md: unmatched clusters are found only where the extraction read.
   const ExtractionResult whole = extract(*signed_, sign_scan(), false);

@@ -10,6 +10,8 @@
 #include <exception>
 #include <limits>
 
+#include "tmls/io/byte_order.hpp"
+
 namespace tmls {
 
 namespace {
@@ -107,7 +109,72 @@ bool ScanTimeRange::first_entry(std::size_t f, double t, bool after, std::uint64
   return true;
 }
 
+ScanTimeRange::RecordFields ScanTimeRange::RecordFields::of(const LasHeader& header) {
+  RecordFields f;
+  f.length = header.point_record_length;
+  // R15 tables 7 to 17: the first 20 bytes of formats 0-5 and the first 30 of 6-10
+  // are the same in each group; the GPS time follows the 20 in formats 1, 3, 4 and 5.
+  const bool modern = header.point_format >= 6;
+  f.time_at = modern ? 22 : 20;
+  f.angle_at = modern ? 18 : 16;
+  f.angle_16bit = modern;
+  f.angle_unit_deg = modern ? 0.006 : 1.0;
+  return f;
+}
+
+LasPoint ScanTimeRange::RecordPiece::point(std::size_t i) const {
+  std::vector<LasPoint> one;
+  reader_.decode(bytes_.subspan(i * fields_.length, fields_.length), one);
+  return one.front();
+}
+
+double ScanTimeRange::RecordPiece::time_s(std::size_t i) const {
+  return bytes::get<double>(bytes_.data() + i * fields_.length + fields_.time_at);
+}
+
+std::size_t ScanTimeRange::RecordPiece::lower_bound(double t) const {
+  std::size_t lo = 0, hi = size();
+  while (lo < hi) {
+    const std::size_t mid = lo + (hi - lo) / 2;
+    if (time_s(mid) < t) lo = mid + 1;
+    else hi = mid;
+  }
+  return lo;
+}
+
+std::size_t ScanTimeRange::RecordPiece::upper_bound(double t) const {
+  std::size_t lo = 0, hi = size();
+  while (lo < hi) {
+    const std::size_t mid = lo + (hi - lo) / 2;
+    if (time_s(mid) <= t) lo = mid + 1;
+    else hi = mid;
+  }
+  return lo;
+}
+
+// What the pieces become on the way: decoded (a Sink) or marked (a RecordFilter), and
+// how the part in the span is given.
+struct ScanTimeRange::Mode {
+  const Sink* sink = nullptr;
+  const RecordFilter* filter = nullptr;
+  const RecordSink* records = nullptr;
+};
+
 bool ScanTimeRange::read_span(double t_begin, double t_end, std::size_t chunk_points, const Sink& sink) {
+  Mode mode;
+  mode.sink = &sink;
+  return read_span(t_begin, t_end, chunk_points, mode);
+}
+
+bool ScanTimeRange::read_span(double t_begin, double t_end, std::size_t chunk_points, const RecordFilter& filter,
+                              const RecordSink& sink) {
+  Mode mode;
+  mode.filter = &filter;
+  mode.records = &sink;
+  return read_span(t_begin, t_end, chunk_points, mode);
+}
+
+bool ScanTimeRange::read_span(double t_begin, double t_end, std::size_t chunk_points, const Mode& mode) {
   if (!ordered_) return false;
   // The last non-empty file that starts before t_begin: the files before it end by its
   // start, so they hold nothing of the span.
@@ -128,6 +195,7 @@ bool ScanTimeRange::read_span(double t_begin, double t_end, std::size_t chunk_po
     const std::uint64_t n = r.header().point_count;
     if (n == 0) continue;
     if (first_time_s_[file] > t_end) return true;
+    const RecordFields fields = RecordFields::of(r.header());
     // Reading stops at the first entry after t_end (nothing from there on is in the span).
     std::uint64_t stop = n;
     if (last_time_s_[file] > t_end) {
@@ -136,7 +204,8 @@ bool ScanTimeRange::read_span(double t_begin, double t_end, std::size_t chunk_po
       stop = k < r.entry_count() ? r.entry_point(k) : n;
     }
     // Chunks as before (their sizes are what points_read counts), each in pieces that
-    // are read, decoded on both cores and checked in turn (kPiecePoints). Once the sink
+    // are read, then on both cores checked for time order against the span's bounds
+    // and decoded (or marked), then handed over in turn (kPiecePoints). Once the sink
     // has ended the span, the rest of its chunk is still checked for time order up to
     // t_end, as when the chunk was read and checked whole. A read's exception (a
     // truncated file) is thrown where its piece comes in turn, so a span that ends
@@ -163,21 +232,65 @@ bool ScanTimeRange::read_span(double t_begin, double t_end, std::size_t chunk_po
           control.stop();
           return nullptr;
         }
-        at += piece->bytes.size() / r.header().point_record_length;
+        at += piece->bytes.size() / fields.length;
       } catch (...) {
         piece->error = std::current_exception();
         read_failed = true;
       }
       return piece;
     };
-    auto decode = [&](Piece* piece) {
-      if (!piece->error && !finished.load(std::memory_order_relaxed)) r.decode(piece->bytes, piece->points);
+    auto prepare = [&](Piece* piece) {
+      if (piece->error || finished.load(std::memory_order_relaxed)) return piece;
+      // Time order within the piece (its first record against the one before it is
+      // checked in turn): the records in order from the first, then the span's bounds
+      // among them by bisection. Past a record after t_end nothing is checked, as when
+      // the records were checked one by one up to there.
+      const std::uint8_t* times = piece->bytes.data() + fields.time_at;
+      const std::size_t size = piece->bytes.size() / fields.length;
+      auto time = [&](std::size_t i) { return bytes::get<double>(times + i * fields.length); };
+      std::size_t ordered = size;  // records [0, ordered) are in time order
+      if (size > 0) {
+        double before = time(0);
+        for (std::size_t i = 1; i < size; ++i) {
+          const double t = time(i);
+          if (!(t >= before)) {
+            ordered = i;
+            break;
+          }
+          before = t;
+        }
+      }
+      // The first record of the ordered ones for which `after(t)`, a predicate false then true.
+      auto first = [&](std::size_t lo, std::size_t hi, auto after) {
+        while (lo < hi) {
+          const std::size_t mid = lo + (hi - lo) / 2;
+          if (after(time(mid))) hi = mid;
+          else lo = mid + 1;
+        }
+        return lo;
+      };
+      const std::size_t end = first(0, ordered, [&](double t) { return t >= t_begin && t > t_end; });
+      const std::size_t begin = first(0, end, [&](double t) { return t >= t_begin; });
+      const bool past_end = end < ordered;
+      const std::size_t disorder = !past_end && ordered < size ? ordered : 0;
+      piece->begin = begin;
+      piece->end = std::max(begin, end);
+      piece->disorder = disorder;
+      piece->past_end = past_end;
+      if (disorder > 0) return piece;
+      if (mode.sink) {
+        r.decode(piece->bytes, piece->points);
+      } else {
+        piece->marks.clear();
+        (*mode.filter)(piece->bytes, fields, piece->marks);
+      }
       return piece;
     };
     auto check = [&](Piece* p) {
       if (finished.load(std::memory_order_relaxed)) return;
       if (p->error) std::rethrow_exception(p->error);
-      const std::span<const LasPoint> piece(p->points);
+      const std::size_t size = p->bytes.size() / fields.length;
+      auto time_of = [&](std::size_t i) { return bytes::get<double>(p->bytes.data() + i * fields.length + fields.time_at); };
       auto decided = [&](bool a) {
         answer = a;
         finished.store(true, std::memory_order_relaxed);
@@ -186,29 +299,38 @@ bool ScanTimeRange::read_span(double t_begin, double t_end, std::size_t chunk_po
         chunk_end = point + std::min<std::uint64_t>(chunk_points, stop - point);
         points_read_ += chunk_end - point;
       }
-      point += piece.size();
-      std::size_t begin = 0, end = piece.size();
-      bool past_end = false;
-      for (std::size_t i = 0; i < piece.size(); ++i) {
-        const double t = piece[i].gps_time;
-        if (!(t >= previous)) {
-          return decided(fail(fmt::format("{}: record {} goes back in time ({:.6f} s after {:.6f} s)",
-                                          r.path().string(), point - piece.size() + i + 1, t, previous)));
-        }
-        previous = t;
-        if (t < t_begin) {
-          begin = i + 1;
-        } else if (t > t_end) {
-          end = i;
-          past_end = true;
-          break;
-        }
+      point += size;
+      const std::uint64_t first_record = point - size + 1;  // 1-based, for the messages
+      if (size > 0 && !(time_of(0) >= previous)) {
+        return decided(fail(fmt::format("{}: record {} goes back in time ({:.6f} s after {:.6f} s)",
+                                        r.path().string(), first_record, time_of(0), previous)));
       }
-      if (!ended && end > begin && !sink(piece.subspan(begin, end - begin))) ended = true;
-      if (past_end || (ended && point == chunk_end)) decided(true);
+      if (p->disorder > 0) {
+        return decided(fail(fmt::format("{}: record {} goes back in time ({:.6f} s after {:.6f} s)",
+                                        r.path().string(), first_record + p->disorder, time_of(p->disorder),
+                                        time_of(p->disorder - 1))));
+      }
+      if (size > 0) previous = time_of(p->past_end ? p->end : size - 1);
+      const std::size_t begin = p->begin, end = p->end;
+      if (!ended && end > begin) {
+        bool more = true;
+        if (mode.sink) {
+          more = (*mode.sink)(std::span<const LasPoint>(p->points).subspan(begin, end - begin));
+        } else {
+          p->rebased.clear();
+          for (const std::uint32_t m : p->marks) {
+            if (m >= begin && m < end) p->rebased.push_back(static_cast<std::uint32_t>(m - begin));
+          }
+          const auto stored = std::span<const std::uint8_t>(p->bytes).subspan(begin * fields.length,
+                                                                             (end - begin) * fields.length);
+          more = (*mode.records)(RecordPiece(r, fields, stored, p->rebased));
+        }
+        if (!more) ended = true;
+      }
+      if (p->past_end || (ended && point == chunk_end)) decided(true);
     };
     tbb::parallel_pipeline(kLivePieces, tbb::make_filter<void, Piece*>(tbb::filter_mode::serial_in_order, read) &
-                                            tbb::make_filter<Piece*, Piece*>(tbb::filter_mode::parallel, decode) &
+                                            tbb::make_filter<Piece*, Piece*>(tbb::filter_mode::parallel, prepare) &
                                             tbb::make_filter<Piece*, void>(tbb::filter_mode::serial_in_order, check));
     if (finished.load()) return answer;
     if (stop < n) return true;

@@ -8,7 +8,7 @@
 // Time order is checked, never assumed: at construction the first and last record of
 // every file and up to `order_samples` entries spread over it, and the files one
 // after the other; every probe of a binary search against the bracket it narrows;
-// and every record a span read decodes against the one before. Any record back in
+// and every record a span read reads against the one before. Any record back in
 // time makes ordered() false for good, and the caller reads the scan in full instead
 // (a tile-wise export is not in time order and is accepted that way).
 #include <cstdint>
@@ -20,6 +20,7 @@
 #include <string>
 #include <vector>
 
+#include "tmls/io/byte_order.hpp"
 #include "tmls/io/las.hpp"
 
 namespace tmls {
@@ -61,10 +62,64 @@ class ScanTimeRange {
   // ordered() is or becomes false (then what the sink got is incomplete).
   bool read_span(double t_begin, double t_end, std::size_t chunk_points, const Sink& sink);
 
+  // A narrow read: the same records, as stored, with only those a filter marks decoded
+  // by the sink. Where a record's fields lie (R15 tables 7 to 17), for a filter that
+  // looks at a few of them without decoding the record.
+  struct RecordFields {
+    std::size_t length = 0;        // bytes a record
+    std::size_t time_at = 0;       // GPS time, double
+    std::size_t intensity_at = 12; // uint16
+    std::size_t angle_at = 0;      // formats 6-10: int16 in 0.006 degree units; 0-5: int8 whole degrees
+    bool angle_16bit = false;
+    double angle_unit_deg = 1.0;
+    static RecordFields of(const LasHeader& header);
+    std::uint16_t intensity(const std::uint8_t* r) const { return bytes::get<std::uint16_t>(r + intensity_at); }
+    // The scan angle in angle_unit_deg; Wide: angle_16bit.
+    template <bool Wide>
+    int angle_units(const std::uint8_t* r) const {
+      if constexpr (Wide) return bytes::get<std::int16_t>(r + angle_at);
+      return static_cast<std::int8_t>(r[angle_at]);
+    }
+  };
+  // Run on each piece of a span as read (`records`: all of the piece, before the span's
+  // bounds cut it), on both cores at once, so it must keep no state: appends to `marks`
+  // (empty on the call) the indices of the records the sink must see, ascending.
+  using RecordFilter = std::function<void(std::span<const std::uint8_t> records, const RecordFields& fields,
+                                          std::vector<std::uint32_t>& marks)>;
+  // A piece of a span: its records as stored, and the marked ones among them.
+  class RecordPiece {
+   public:
+    RecordPiece(const LasReader& reader, const RecordFields& fields, std::span<const std::uint8_t> bytes,
+                std::span<const std::uint32_t> marks)
+        : reader_(reader), fields_(fields), bytes_(bytes), marks_(marks) {}
+    std::size_t size() const { return bytes_.size() / fields_.length; }
+    std::span<const std::uint32_t> marks() const { return marks_; }  // indices into this piece
+    // Record i decoded as LasReader::read gives it.
+    LasPoint point(std::size_t i) const;
+    double time_s(std::size_t i) const;
+    // Index of the first record with GPS time >= t (the piece is in time order).
+    std::size_t lower_bound(double t) const;
+    std::size_t upper_bound(double t) const;  // ... > t
+
+   private:
+    const LasReader& reader_;
+    const RecordFields& fields_;
+    std::span<const std::uint8_t> bytes_;
+    std::span<const std::uint32_t> marks_;
+  };
+  using RecordSink = std::function<bool(const RecordPiece&)>;
+  // read_span with the pieces given as records: `filter` marks in each, `sink` takes
+  // them (the piece's part in the span, its marks rebased to it) and returns false to
+  // end the span there, as for read_span.
+  bool read_span(double t_begin, double t_end, std::size_t chunk_points, const RecordFilter& filter,
+                 const RecordSink& sink);
+
  private:
+  struct Mode;
   bool fail(std::string why);
   // The first entry of file f with GPS time >= t (`after`: > t), or the entry count.
   bool first_entry(std::size_t f, double t, bool after, std::uint64_t* entry);
+  bool read_span(double t_begin, double t_end, std::size_t chunk_points, const Mode& mode);
 
   std::vector<std::unique_ptr<LasReader>> readers_;
   std::vector<double> first_time_s_, last_time_s_;  // per file
@@ -75,8 +130,15 @@ class ScanTimeRange {
   // A piece of a span on its way: records as stored, then decoded (reused by every span).
   struct Piece {
     std::vector<std::uint8_t> bytes;
-    std::vector<LasPoint> points;
+    std::vector<LasPoint> points;        // read_span with a Sink
+    std::vector<std::uint32_t> marks;    // with a RecordFilter
+    std::vector<std::uint32_t> rebased;  // the marks in the span, from its first record
     std::exception_ptr error;  // of the read
+    // The time order and the span's bounds, found on the records as stored: records
+    // [begin, end) are in the span, and with past_end record `end` is after it;
+    // disorder > 0: record `disorder` is earlier than the one before it (0: none).
+    std::size_t begin = 0, end = 0, disorder = 0;
+    bool past_end = false;
   };
   std::vector<Piece> pieces_;
 };

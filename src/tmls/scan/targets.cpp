@@ -4,10 +4,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstdlib>
 #include <limits>
 #include <list>
 #include <memory>
+#include <span>
 #include <stdexcept>
+#include <vector>
 
 #include "tmls/core/error.hpp"
 #include "tmls/io/las.hpp"
@@ -123,6 +127,9 @@ class ClusterSet {
   // A run of points read on its own (the scan from its start, or a time span of it):
   // its first point begins no profile.
   void begin_run() { previous_angle_ = kNaN; }
+  // The angle of the point before the next one next_point sees (NaN: none in the run),
+  // when the points between were not given to it.
+  void set_previous_angle(double angle_deg) { previous_angle_ = angle_deg; }
 
   // The next point of a time-ordered run. SPEC 2: a profile begins where the scan
   // angle wraps round; the clusters left behind close then. Returns whether it began one.
@@ -237,6 +244,15 @@ struct ScanTimes {
     last = std::max(last, t);
     inside += (t >= inside_from && t <= inside_to) ? 1 : 0;
   }
+  // Records [0, count) of a piece in time order: as see() on each of them.
+  void see(const ScanTimeRange::RecordPiece& piece, std::size_t count) {
+    if (count == 0) return;
+    first = std::min(first, piece.time_s(0));
+    last = std::max(last, piece.time_s(count - 1));
+    const std::size_t from = std::min(piece.lower_bound(inside_from), count);
+    const std::size_t to = std::min(piece.upper_bound(inside_to), count);
+    inside += to > from ? to - from : 0;
+  }
 };
 
 void sort_by_time(std::vector<ExtractedTarget>& fitted) {
@@ -305,11 +321,6 @@ WindowedRead read_near_targets(ScanTimeRange& range, const SurveyConfig& config,
   std::size_t fitted_seen = 0;
   double lead_in_end = kInf;
   std::vector<std::size_t> which;
-  // A point of a run, once the profile it belongs to is known.
-  auto take = [&](const LasPoint& pt) {
-    times.see(pt.gps_time);
-    if (pt.intensity >= min_intensity) set.take_bright(pt.gps_time, Vec3(pt.x, pt.y, pt.z));
-  };
   auto plan = [&]() {
     fitted_seen = set.fitted().size();
     const MatchResult match = match_fitted(set.fitted(), data.targets, options.match, &which);
@@ -317,41 +328,91 @@ WindowedRead read_near_targets(ScanTimeRange& range, const SurveyConfig& config,
     windows = plan_target_windows(coarse, config.calibration.scanner_time_offset_s, data.targets,
                                   matched_targets(match, which, set.fitted()), match.seed, options.windows);
   };
-  auto lead_in = [&](std::span<const LasPoint> points) {
-    for (const LasPoint& pt : points) {
-      const bool profile_start = set.next_point(pt.gps_time, pt.scan_angle_deg, wrap_deg);
-      if (windows.empty() && set.fitted().size() != fitted_seen) plan();
-      // The lead-in ends at a profile start with no cluster open, outside every window:
-      // the clusters so far are those of a full read.
-      if (!windows.empty() && profile_start && set.none_open() && !inside_any(windows, pt.gps_time)) {
-        lead_in_end = pt.gps_time;
-        return false;
+  // The records read narrow (ScanTimeRange::RecordFilter): marked are those that may
+  // be bright or begin a profile, a superset (below), each tested again where it is
+  // decoded exactly as a full decode would be. Of the others, the clusters would note
+  // only the angle (no profile starts there: next_point does nothing else) and the
+  // time (ScanTimes, from the piece's times).
+  //   bright: intensity >= floor(min_intensity) (an integer field);
+  //   profile start: the angle steps by at least wrap_deg less two units of the field
+  //   (decoded, an angle is within 1e-5 degree of its units x unit).
+  const int bright_from = !(min_intensity > 0.0) ? (min_intensity <= 0.0 ? 0 : 65536)
+                          : min_intensity > 65535.0 ? 65536
+                                                    : static_cast<int>(std::floor(min_intensity));
+  const ScanTimeRange::RecordFilter filter = [bright_from, wrap_deg](std::span<const std::uint8_t> records,
+                                                                      const ScanTimeRange::RecordFields& f,
+                                                                      std::vector<std::uint32_t>& marks) {
+    const std::size_t n = records.size() / f.length;
+    if (n == 0) return;
+    const int wrap_from = static_cast<int>(std::floor(wrap_deg / f.angle_unit_deg)) - 1;
+    auto mark = [&]<bool Wide>() {
+      const std::uint8_t* r = records.data();
+      int previous = f.angle_units<Wide>(r);
+      for (std::size_t i = 0; i < n; ++i, r += f.length) {
+        const int angle = f.angle_units<Wide>(r);
+        const bool step = std::abs(angle - previous) >= wrap_from;
+        previous = angle;
+        if (step || f.intensity(r) >= bright_from) marks.push_back(static_cast<std::uint32_t>(i));
       }
-      take(pt);
+    };
+    if (f.angle_16bit) mark.template operator()<true>();
+    else mark.template operator()<false>();
+  };
+  double run_angle = kNaN;  // the angle of the run's last record so far (NaN: none yet)
+  // A piece of a run: its first record (against the run's last) and its marked ones go
+  // through the clusters, as every record would. `lead`: the lead-in's end is looked
+  // for. Returns false where the lead-in ends.
+  auto take_piece = [&](const ScanTimeRange::RecordPiece& piece, bool lead) {
+    const std::size_t n = piece.size();
+    auto visit = [&](std::size_t i, double previous_angle) {
+      const LasPoint pt = piece.point(i);
+      set.set_previous_angle(previous_angle);
+      const bool profile_start = set.next_point(pt.gps_time, pt.scan_angle_deg, wrap_deg);
+      if (lead) {
+        if (windows.empty() && set.fitted().size() != fitted_seen) plan();
+        // The lead-in ends at a profile start with no cluster open, outside every
+        // window: the clusters so far are those of a full read.
+        if (!windows.empty() && profile_start && set.none_open() && !inside_any(windows, pt.gps_time)) {
+          lead_in_end = pt.gps_time;
+          return false;
+        }
+      }
+      if (pt.intensity >= min_intensity) set.take_bright(pt.gps_time, Vec3(pt.x, pt.y, pt.z));
+      return true;
+    };
+    std::size_t taken = n;  // records [0, taken) went through the clusters
+    if (!visit(0, run_angle)) {
+      taken = 0;
+    } else {
+      for (const std::uint32_t i : piece.marks()) {
+        if (i > 0 && !visit(i, piece.point(i - 1).scan_angle_deg)) {
+          taken = i;
+          break;
+        }
+      }
     }
+    times.see(piece, taken);
+    if (taken < n) return false;
+    run_angle = piece.point(n - 1).scan_angle_deg;
     progress.update(range.points_read());
     return true;
   };
+  auto lead_in = [&](const ScanTimeRange::RecordPiece& piece) { return take_piece(piece, true); };
+  auto window = [&](const ScanTimeRange::RecordPiece& piece) { return take_piece(piece, false); };
   set.begin_run();
-  if (!range.read_span(-kInf, kInf, options.chunk_points, lead_in)) return disordered();
+  run_angle = kNaN;
+  if (!range.read_span(-kInf, kInf, options.chunk_points, filter, lead_in)) return disordered();
   out.used = true;
   if (lead_in_end == kInf) {
     out.whole_scan = true;
     return out;
   }
   out.spans_read.push_back({-kInf, lead_in_end});
-  auto window = [&](std::span<const LasPoint> points) {
-    for (const LasPoint& pt : points) {
-      set.next_point(pt.gps_time, pt.scan_angle_deg, wrap_deg);
-      take(pt);
-    }
-    progress.update(range.points_read());
-    return true;
-  };
   for (const TimeSpan& w : windows) {
     if (w.begin_s <= lead_in_end) continue;  // read by the lead-in (lead_in_end lies in no window)
     set.begin_run();
-    if (!range.read_span(w.begin_s, w.end_s, options.chunk_points, window)) return disordered();
+    run_angle = kNaN;
+    if (!range.read_span(w.begin_s, w.end_s, options.chunk_points, filter, window)) return disordered();
     // A window ends a run: what is still open is cut by its end.
     set.close_all();
     out.spans_read.push_back(w);
