@@ -238,6 +238,66 @@ TEST(LasWriter, GivenOffsetAndFarPointIsAnError) {
   EXPECT_INPUT_ERROR(writer.write(p), "not finite");
 }
 
+TEST(LasWriter, PointThatCannotBeStoredIsNamedInAnyChunk) {
+  // The writer packs 16 K records at a time and checks each chunk's bounds: the
+  // error still names the first point that cannot be stored, wherever it lies.
+  ScratchDir dir;
+  LasWriterOptions options;
+  options.offset_given = true;
+  for (const double bad : {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity(),
+                           -std::numeric_limits<double>::infinity(), -250000.0, 1e300}) {
+    LasWriter writer(dir / "bad.las", options);
+    auto points = make_points(40000, Vec3::Zero());
+    points[20001].z = bad;
+    points[30000].y = bad;
+    EXPECT_INPUT_ERROR(writer.write(points), "bad.las", "point 20001 at", "cannot be stored");
+  }
+}
+
+TEST(LasWriter, CoordinatesAtTheInt32EndsAreStored) {
+  // k = round_even((x - offset) / scale) from -2^31 to 2^31 - 1 is stored, with the
+  // header's bounds; one step of 0.1 mm beyond either end is an error.
+  ScratchDir dir;
+  LasWriterOptions options;
+  options.offset_given = true;
+  options.scale = Vec3::Constant(0.25);  // exact in binary: k * scale is exact
+  std::vector<LasPoint> points(3);
+  points[0].x = -2147483648.0 * 0.25;
+  points[0].y = 2147483647.0 * 0.25;
+  points[0].z = -0.125;                 // k = -0.5 rounds to even: 0
+  points[1].x = 2147483647.0 * 0.25;
+  points[1].y = -2147483648.0 * 0.25;
+  points[1].z = 0.375;                  // k = 1.5: 2
+  points[2].z = -0.375;                 // k = -1.5: -2
+  {
+    LasWriter writer(dir / "ends.las", options);
+    writer.write(points);
+    writer.close();
+  }
+  LasReader reader(dir / "ends.las");
+  EXPECT_EQ(reader.header().min.x(), -2147483648.0 * 0.25);
+  EXPECT_EQ(reader.header().max.x(), 2147483647.0 * 0.25);
+  EXPECT_EQ(reader.header().min.y(), -2147483648.0 * 0.25);
+  EXPECT_EQ(reader.header().max.y(), 2147483647.0 * 0.25);
+  EXPECT_EQ(reader.header().min.z(), -0.5);
+  EXPECT_EQ(reader.header().max.z(), 0.5);
+  std::vector<LasPoint> back;
+  ASSERT_EQ(reader.read(back), 3u);
+  EXPECT_EQ(back[0].x, points[0].x);
+  EXPECT_EQ(back[0].y, points[0].y);
+  EXPECT_EQ(back[0].z, 0.0);
+  EXPECT_EQ(back[1].x, points[1].x);
+  EXPECT_EQ(back[1].y, points[1].y);
+  EXPECT_EQ(back[1].z, 0.5);
+  EXPECT_EQ(back[2].z, -0.5);
+  for (const double beyond : {2147483647.5 * 0.25 + 0.0625, -2147483648.5 * 0.25 - 0.0625}) {
+    LasWriter writer(dir / "beyond.las", options);
+    LasPoint p;
+    p.y = beyond;
+    EXPECT_INPUT_ERROR(writer.write(p), "beyond.las", "point 0 at", "cannot be stored");
+  }
+}
+
 TEST(LasWriter, OptionsValidate) {
   LasWriterOptions options;
   EXPECT_TRUE(options.is_valid());

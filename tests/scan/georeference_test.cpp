@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -144,6 +145,74 @@ TEST(Georeference, BlockKernelGivesTheBitsOfThePoseExpression) {
     differing += same ? 0 : 1;
   }
   EXPECT_EQ(differing, 0);
+}
+
+TEST(Georeference, TileOfEachPointIsTheTileOfItsChainage) {
+  // transform() with tiles finds an interval's tile once when both its ends lie in one
+  // tile: every point must still get tile_index of its own chainage, the points the
+  // same bits as without tiles, across tile edges, backing up (chainage falling), at
+  // epoch times and outside the span.
+  Trajectory t = wiggly_trajectory();
+  for (std::size_t k = 0; k < t.size(); ++k) {
+    const double s = 0.012 * static_cast<double>(k);
+    t.chainage_m[k] = 500.0 + (k < 600 ? s : 2 * 0.012 * 600 - s);  // forward, then back
+  }
+  const Calibration c = test_calibration();
+  const Georeferencer geo(t, c);
+  std::vector<LasPoint> pts;
+  for (int k = 0; k < 30000; ++k) {
+    LasPoint p;
+    p.gps_time = k % 97 == 0 ? 100.0 + 0.01 * (k / 97) - c.scanner_time_offset_s  // on an epoch
+                             : 99.95 + 0.00037 * k;                               // past both ends
+    p.x = 0.1;
+    p.y = 1.0 + 0.001 * (k % 11);
+    p.z = -2.0;
+    pts.push_back(p);
+  }
+  std::sort(pts.begin(), pts.end(), [](const LasPoint& a, const LasPoint& b) { return a.gps_time < b.gps_time; });
+  for (const double length : {0.05, 1.0, 50.0}) {
+    std::vector<LasPoint> with = pts, without = pts;
+    std::vector<std::int64_t> tile(pts.size(), -7);
+    Georeferencer::Cursor a, b;
+    const std::size_t outside = geo.transform(with, a, {}, length, tile);
+    EXPECT_EQ(outside, geo.transform(without, b));
+    EXPECT_GT(outside, 0u);
+    int wrong = 0, different = 0;
+    for (std::size_t k = 0; k < pts.size(); ++k) {
+      wrong += tile[k] == tile_index(with[k].chainage_m, length) ? 0 : 1;
+      different += (with[k].x == without[k].x && with[k].y == without[k].y && with[k].z == without[k].z &&
+                    with[k].chainage_m == without[k].chainage_m && with[k].gps_time == without[k].gps_time)
+                       ? 0
+                       : 1;
+    }
+    EXPECT_EQ(wrong, 0) << "tile length " << length;
+    EXPECT_EQ(different, 0) << "tile length " << length;
+  }
+}
+
+TEST(Georeference, OneEpochTrajectoryPlacesEveryPointWithIt) {
+  Trajectory t;
+  t.time_s = {-5.0};
+  t.chainage_m = {12.0};
+  t.position_nav = {Vec3(1, 2, 3)};
+  t.attitude = {{0, 0, 0}};
+  Calibration c;
+  c.scanner_lever_arm_body = Vec3::Zero();
+  const Georeferencer geo(t, c);
+  std::vector<LasPoint> pts(3);
+  pts[0].gps_time = -6.0;
+  pts[1].gps_time = -5.0;
+  pts[2].gps_time = -1.0;
+  std::vector<std::int64_t> tile(3);
+  Georeferencer::Cursor cur;
+  EXPECT_EQ(geo.transform(pts, cur, {}, 10.0, tile), 2u);
+  for (const LasPoint& p : pts) {
+    EXPECT_EQ(p.x, 1.0);
+    EXPECT_EQ(p.y, 2.0);
+    EXPECT_EQ(p.z, 3.0);
+    EXPECT_EQ(p.chainage_m, 12.0);
+  }
+  EXPECT_EQ(tile, (std::vector<std::int64_t>{1, 1, 1}));
 }
 
 TEST(Georeference, UnrolledFrameKeepsTheCrossSectionLevel) {

@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <bit>
 #include <cctype>
 #include <cerrno>
 #include <chrono>
@@ -86,7 +87,78 @@ struct LasWriter::Impl {
   std::unique_ptr<laz::LazPointWriter> laz_points;  // options.laz
 
   Impl(const std::filesystem::path& p, LasWriterOptions o) : path(p), options(std::move(o)), file(p) {}
+
+  // The records of `points` (record_length bytes: with the chainage when `Chainage`),
+  // packed a buffer at a time and written.
+  template <bool Chainage>
+  void write_chunks(std::span<const LasPoint> points);
 };
+
+template <bool Chainage>
+void LasWriter::Impl::write_chunks(std::span<const LasPoint> points) {
+  Impl& m = *this;
+  constexpr std::size_t rl = kFormat6Length + (Chainage ? sizeof(double) : 0);
+  const std::size_t per_chunk = m.buffer.size() / rl;
+  const double ox = m.offset.x(), oy = m.offset.y(), oz = m.offset.z();
+  const double sx = m.inv_scale.x(), sy = m.inv_scale.y(), sz = m.inv_scale.z();
+  constexpr double kMaxInt = 2147483647.0, kMinInt = -2147483648.0;
+  constexpr double kMagic = las_record::kRoundMagic;
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+
+  for (std::size_t first = 0; first < points.size(); first += per_chunk) {
+    const std::size_t n = std::min(per_chunk, points.size() - first);
+    std::uint8_t* out = m.buffer.data();
+    // Each coordinate as u = M + k, k = round_even((p - offset) / scale) (round_even's
+    // first step, exact for |k| < 2^51): k is the low 32 bits of u (two's complement),
+    // and the chunk's bounds and range check are of u. `sum` stays finite while every
+    // u is within the int32 range (NaN or infinite after a NaN or an infinity).
+    double ulo0 = kInf, ulo1 = kInf, ulo2 = kInf, uhi0 = -kInf, uhi1 = -kInf, uhi2 = -kInf;
+    double sum = 0.0;
+    std::array<std::uint64_t, 15> chunk_by_return{};
+    for (std::size_t i = 0; i < n; ++i, out += rl) {
+      const LasPoint& p = points[first + i];
+      const double ux = (p.x - ox) * sx + kMagic;
+      const double uy = (p.y - oy) * sy + kMagic;
+      const double uz = (p.z - oz) * sz + kMagic;
+      ulo0 = std::min(ux, ulo0), uhi0 = std::max(ux, uhi0);
+      ulo1 = std::min(uy, ulo1), uhi1 = std::max(uy, uhi1);
+      ulo2 = std::min(uz, ulo2), uhi2 = std::max(uz, uhi2);
+      sum += (ux + uy) + uz;
+      const auto ix = static_cast<std::int32_t>(std::bit_cast<std::uint64_t>(ux));
+      const auto iy = static_cast<std::int32_t>(std::bit_cast<std::uint64_t>(uy));
+      const auto iz = static_cast<std::int32_t>(std::bit_cast<std::uint64_t>(uz));
+      ++chunk_by_return[las_record::pack_format6<Chainage>(p, ix, iy, iz, out) - 1];
+    }
+    // Also false for NaN.
+    const bool stored = sum - sum == 0.0 && ulo0 - kMagic >= kMinInt && uhi0 - kMagic <= kMaxInt &&
+                        ulo1 - kMagic >= kMinInt && uhi1 - kMagic <= kMaxInt && ulo2 - kMagic >= kMinInt &&
+                        uhi2 - kMagic <= kMaxInt;
+    if (!stored) {
+      // The first point that cannot be stored (round_even(v) within int32, not NaN).
+      for (std::size_t i = 0; i < n; ++i) {
+        const LasPoint& p = points[first + i];
+        const double fx = round_even((p.x - ox) * sx);
+        const double fy = round_even((p.y - oy) * sy);
+        const double fz = round_even((p.z - oz) * sz);
+        if (!(fx >= kMinInt && fx <= kMaxInt && fy >= kMinInt && fy <= kMaxInt && fz >= kMinInt && fz <= kMaxInt)) {
+          throw InputError(m.path.string(), 0, "",
+                           fmt::format("point {} at ({}, {}, {}) cannot be stored: more than 214 km from the "
+                                       "offset ({}, {}, {}) at 0.1 mm, or not finite",
+                                       m.count + first + i, p.x, p.y, p.z, ox, oy, oz));
+        }
+      }
+    }
+    m.lo = {std::min(m.lo[0], static_cast<std::int32_t>(ulo0 - kMagic)),
+            std::min(m.lo[1], static_cast<std::int32_t>(ulo1 - kMagic)),
+            std::min(m.lo[2], static_cast<std::int32_t>(ulo2 - kMagic))};
+    m.hi = {std::max(m.hi[0], static_cast<std::int32_t>(uhi0 - kMagic)),
+            std::max(m.hi[1], static_cast<std::int32_t>(uhi1 - kMagic)),
+            std::max(m.hi[2], static_cast<std::int32_t>(uhi2 - kMagic))};
+    for (std::size_t r = 0; r < m.by_return.size(); ++r) m.by_return[r] += chunk_by_return[r];
+    if (m.laz_points) m.laz_points->write(m.buffer.data(), n);
+    else m.file.write(m.buffer.data(), n * rl);
+  }
+}
 
 LasWriter::LasWriter(const std::filesystem::path& path, LasWriterOptions options)
     : impl_(std::make_unique<Impl>(path, std::move(options))) {
@@ -144,40 +216,8 @@ void LasWriter::write(std::span<const LasPoint> points) {
     if (!m.offset.allFinite()) m.offset = Vec3::Zero();
     m.offset_set = true;
   }
-  const std::size_t rl = m.record_length;
-  const std::size_t per_chunk = m.buffer.size() / rl;
-  const double ox = m.offset.x(), oy = m.offset.y(), oz = m.offset.z();
-  const double sx = m.inv_scale.x(), sy = m.inv_scale.y(), sz = m.inv_scale.z();
-  constexpr double kMaxInt = 2147483647.0, kMinInt = -2147483648.0;
-
-  for (std::size_t first = 0; first < points.size(); first += per_chunk) {
-    const std::size_t n = std::min(per_chunk, points.size() - first);
-    std::uint8_t* out = m.buffer.data();
-    std::int32_t lo0 = m.lo[0], lo1 = m.lo[1], lo2 = m.lo[2], hi0 = m.hi[0], hi1 = m.hi[1], hi2 = m.hi[2];
-    for (std::size_t i = 0; i < n; ++i, out += rl) {
-      const LasPoint& p = points[first + i];
-      const double fx = round_even((p.x - ox) * sx);
-      const double fy = round_even((p.y - oy) * sy);
-      const double fz = round_even((p.z - oz) * sz);
-      // Also false for NaN.
-      if (!(fx >= kMinInt && fx <= kMaxInt && fy >= kMinInt && fy <= kMaxInt && fz >= kMinInt && fz <= kMaxInt)) {
-        throw InputError(m.path.string(), 0, "",
-                         fmt::format("point {} at ({}, {}, {}) cannot be stored: more than 214 km from the "
-                                     "offset ({}, {}, {}) at 0.1 mm, or not finite",
-                                     m.count + first + i, p.x, p.y, p.z, ox, oy, oz));
-      }
-      const auto ix = static_cast<std::int32_t>(fx), iy = static_cast<std::int32_t>(fy),
-                 iz = static_cast<std::int32_t>(fz);
-      lo0 = std::min(lo0, ix), hi0 = std::max(hi0, ix);
-      lo1 = std::min(lo1, iy), hi1 = std::max(hi1, iy);
-      lo2 = std::min(lo2, iz), hi2 = std::max(hi2, iz);
-      ++m.by_return[las_record::pack_format6(p, ix, iy, iz, rl, out) - 1];
-    }
-    m.lo = {lo0, lo1, lo2};
-    m.hi = {hi0, hi1, hi2};
-    if (m.laz_points) m.laz_points->write(m.buffer.data(), n);
-    else m.file.write(m.buffer.data(), n * rl);
-  }
+  if (m.record_length > kFormat6Length) m.write_chunks<true>(points);
+  else m.write_chunks<false>(points);
   m.count += points.size();
 }
 

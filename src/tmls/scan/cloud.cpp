@@ -281,13 +281,11 @@ CloudResult write_point_cloud(const SurveyConfig& config, const Trajectory& traj
                 }
                 Georeferencer::Cursor cursor;
                 if (options.unrolled) b->unrolled_xyz.resize(pts.size());
-                b->outside = geo.transform(pts, cursor,
-                                           options.unrolled ? std::span<Vec3>(b->unrolled_xyz) : std::span<Vec3>());
                 b->tile.resize(pts.size());
-                for (std::size_t j = 0; j < pts.size(); ++j) {
-                  pts[j].point_source_id = options.point_source_id;
-                  b->tile[j] = tile_index(pts[j].chainage_m, options.tile_length_m);
-                }
+                b->outside = geo.transform(pts, cursor,
+                                           options.unrolled ? std::span<Vec3>(b->unrolled_xyz) : std::span<Vec3>(),
+                                           options.tile_length_m, b->tile);
+                for (LasPoint& p : pts) p.point_source_id = options.point_source_id;
                 if (options.unrolled) {
                   b->unrolled = pts;
                   for (std::size_t j = 0; j < pts.size(); ++j) {

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "tmls/scan/cloud.hpp"
+
 namespace tmls::scan {
 
 std::vector<double> path_chainage(const Trajectory& trajectory, double start_chainage_m, int chainage_direction) {
@@ -57,6 +59,15 @@ ScannerPose Georeferencer::epoch_pose(std::size_t k) const {
 
 namespace {
 
+// d = b - a, element by element.
+void pose_difference(const ScannerPose& a, const ScannerPose& b, ScannerPose& d) {
+  d.R_nav_scanner = b.R_nav_scanner - a.R_nav_scanner;
+  d.origin_nav = b.origin_nav - a.origin_nav;
+  d.R_level_scanner = b.R_level_scanner - a.R_level_scanner;
+  d.origin_level = b.origin_level - a.origin_level;
+  d.chainage_m = b.chainage_m - a.chainage_m;
+}
+
 // Makes `c` hold the interval around survey time t; returns the weight of p1.
 inline double locate(const Trajectory& tr, double t, Georeferencer::Cursor& c,
                      const auto& epoch_pose) {
@@ -67,7 +78,8 @@ inline double locate(const Trajectory& tr, double t, Georeferencer::Cursor& c,
     if (c.interval != 0) {
       c.interval = 0;
       c.p0 = c.p1 = epoch_pose(0);
-      c.t0 = tr.time_s[0];
+      pose_difference(c.p0, c.p1, c.d);
+      c.t0 = c.t1 = tr.time_s[0];  // an empty interval: every point comes here
       c.inv_dt = 0.0;
     }
     return 0.0;
@@ -81,6 +93,7 @@ inline double locate(const Trajectory& tr, double t, Georeferencer::Cursor& c,
       c.p0 = epoch_pose(i);
     }
     c.p1 = epoch_pose(i + 1);
+    pose_difference(c.p0, c.p1, c.d);
     c.interval = i;
     c.t0 = tr.time_s[i];
     c.t1 = tr.time_s[i + 1];
@@ -90,18 +103,50 @@ inline double locate(const Trajectory& tr, double t, Georeferencer::Cursor& c,
   return std::clamp((t - c.t0) * c.inv_dt, 0.0, 1.0);
 }
 
-// out = (o_a + w (o_b - o_a)) + (R_a + w (R_b - R_a)) (x, y, z): the operations of the
+// The interpolation of one interval, (a, d = b - a) of the nav and level maps and
+// the chainage, copied out of the cursor for the loop over its points (locals: the
+// stores to the points cannot alias them).
+struct IntervalMap {
+  double R[9], dR[9];  // column-major as Mat3
+  double o[3], d_o[3];
+  double L[9], dL[9];
+  double l[3], d_l[3];
+  double c, d_c;
+  double t0, t1, inv_dt;
+
+  explicit IntervalMap(const Georeferencer::Cursor& cur) {
+    for (int k = 0; k < 9; ++k) {
+      R[k] = cur.p0.R_nav_scanner.data()[k];
+      dR[k] = cur.d.R_nav_scanner.data()[k];
+      L[k] = cur.p0.R_level_scanner.data()[k];
+      dL[k] = cur.d.R_level_scanner.data()[k];
+    }
+    for (int k = 0; k < 3; ++k) {
+      o[k] = cur.p0.origin_nav[k];
+      d_o[k] = cur.d.origin_nav[k];
+      l[k] = cur.p0.origin_level[k];
+      d_l[k] = cur.d.origin_level[k];
+    }
+    c = cur.p0.chainage_m;
+    d_c = cur.d.chainage_m;
+    t0 = cur.t0;
+    t1 = cur.t1;
+    inv_dt = cur.inv_dt;
+  }
+};
+
+// out = (o_a + w d_o) + (R_a + w d_R) (x, y, z), d = b - a: the operations of the
 // Mat3/Vec3 expression in to_nav(), in Eigen's order, so the same doubles
 // (georeference_test pins it): each element of R on its own; rows 0 and 1 of the
 // product as Eigen's packets sum them, (r0 x + r1 y) + r2 z; row 2, outside the packet,
 // as its unrolled sum, r0 x + (r1 y + r2 z).
-inline void interpolated_map(const Mat3& R_a, const Mat3& R_b, const Vec3& o_a, const Vec3& o_b, double w, double x,
-                             double y, double z, double out[3]) {
-  auto element = [&](int i, int k) { return R_a(i, k) + w * (R_b(i, k) - R_a(i, k)); };
+inline void interpolated_map(const double* R, const double* dR, const double* o, const double* d_o, double w,
+                             double x, double y, double z, double out[3]) {
+  auto element = [&](int i, int k) { return R[3 * k + i] + w * dR[3 * k + i]; };
   for (int i = 0; i < 2; ++i) {
-    out[i] = (o_a[i] + w * (o_b[i] - o_a[i])) + ((element(i, 0) * x + element(i, 1) * y) + element(i, 2) * z);
+    out[i] = (o[i] + w * d_o[i]) + ((element(i, 0) * x + element(i, 1) * y) + element(i, 2) * z);
   }
-  out[2] = (o_a[2] + w * (o_b[2] - o_a[2])) + (element(2, 0) * x + (element(2, 1) * y + element(2, 2) * z));
+  out[2] = (o[2] + w * d_o[2]) + (element(2, 0) * x + (element(2, 1) * y + element(2, 2) * z));
 }
 
 }  // namespace
@@ -110,13 +155,13 @@ ScannerPose Georeferencer::pose_at(double t_scanner, Cursor& cursor) const {
   const double t = t_scanner + time_offset_s_;
   const double w = locate(trajectory_, t, cursor, [this](std::size_t k) { return epoch_pose(k); });
   const ScannerPose& a = cursor.p0;
-  const ScannerPose& b = cursor.p1;
+  const ScannerPose& d = cursor.d;
   ScannerPose p;
-  p.R_nav_scanner = a.R_nav_scanner + w * (b.R_nav_scanner - a.R_nav_scanner);
-  p.origin_nav = a.origin_nav + w * (b.origin_nav - a.origin_nav);
-  p.R_level_scanner = a.R_level_scanner + w * (b.R_level_scanner - a.R_level_scanner);
-  p.origin_level = a.origin_level + w * (b.origin_level - a.origin_level);
-  p.chainage_m = a.chainage_m + w * (b.chainage_m - a.chainage_m);
+  p.R_nav_scanner = a.R_nav_scanner + w * d.R_nav_scanner;
+  p.origin_nav = a.origin_nav + w * d.origin_nav;
+  p.R_level_scanner = a.R_level_scanner + w * d.R_level_scanner;
+  p.origin_level = a.origin_level + w * d.origin_level;
+  p.chainage_m = a.chainage_m + w * d.chainage_m;
   return p;
 }
 
@@ -124,47 +169,88 @@ Vec3 Georeferencer::to_nav(double t_scanner, const Vec3& p_scanner, Cursor& curs
   const double t = t_scanner + time_offset_s_;
   const double w = locate(trajectory_, t, cursor, [this](std::size_t k) { return epoch_pose(k); });
   const ScannerPose& a = cursor.p0;
-  const ScannerPose& b = cursor.p1;
-  if (chainage_m) *chainage_m = a.chainage_m + w * (b.chainage_m - a.chainage_m);
-  const Mat3 R = a.R_nav_scanner + w * (b.R_nav_scanner - a.R_nav_scanner);
-  return a.origin_nav + w * (b.origin_nav - a.origin_nav) + R * p_scanner;
+  const ScannerPose& d = cursor.d;
+  if (chainage_m) *chainage_m = a.chainage_m + w * d.chainage_m;
+  const Mat3 R = a.R_nav_scanner + w * d.R_nav_scanner;
+  return a.origin_nav + w * d.origin_nav + R * p_scanner;
 }
 
+namespace {
+
+// transform() over points[j, n): each run of points inside one trajectory interval
+// with its IntervalMap in locals; locate() (and the outside count) only where a run
+// begins, since a point inside [t0, t1) lies inside the trajectory.
+template <bool Unrolled, bool Tiles>
+std::size_t transform_runs(std::span<LasPoint> points, Georeferencer::Cursor& cursor, std::span<Vec3> unrolled,
+                           double tile_length_m, std::span<std::int64_t> tile, const Trajectory& tr,
+                           double time_offset_s, int direction, const auto& epoch_pose) {
+  const double t_first = tr.time_s.front();
+  const double t_last = tr.time_s.back();
+  const std::size_t n = points.size();
+  std::size_t outside = 0;
+  for (std::size_t j = 0; j < n;) {
+    double t = points[j].gps_time + time_offset_s;
+    outside += (t < t_first || t > t_last) ? 1 : 0;
+    double w = locate(tr, t, cursor, epoch_pose);
+    const IntervalMap m(cursor);
+    // Tiles: the chainage c + w d_c lies between its values at w = 0 and w = 1
+    // (rounding is monotonic), and so does its tile.
+    std::int64_t run_tile = 0;
+    bool one_tile = false;
+    if constexpr (Tiles) {
+      run_tile = tile_index(m.c, tile_length_m);
+      one_tile = tile_index(m.c + m.d_c, tile_length_m) == run_tile;
+    }
+    for (;;) {
+      LasPoint& pt = points[j];
+      // SPEC 1 / Han 2022 eq. 33: p_n = o_n(t) + R_nav_scanner(t) p_s.
+      double p_nav[3];
+      interpolated_map(m.R, m.dR, m.o, m.d_o, w, pt.x, pt.y, pt.z, p_nav);
+      const double chainage = m.c + w * m.d_c;
+      if constexpr (Unrolled) {
+        double p_level[3];
+        interpolated_map(m.L, m.dL, m.l, m.d_l, w, pt.x, pt.y, pt.z, p_level);
+        unrolled[j] = Vec3(chainage + direction * p_level[0], p_level[1], p_level[2]);
+      }
+      if constexpr (Tiles) tile[j] = one_tile ? run_tile : tile_index(chainage, tile_length_m);
+      pt.x = p_nav[0];
+      pt.y = p_nav[1];
+      pt.z = p_nav[2];
+      pt.gps_time = t;  // SPEC 3: GPS time in survey time
+      pt.chainage_m = chainage;
+      if (++j == n) break;
+      t = points[j].gps_time + time_offset_s;
+      if (!(t >= m.t0 && t < m.t1)) break;
+      // locate()'s weight: t >= t0 makes it >= +0, so only its clamp to 1 can act.
+      w = std::min((t - m.t0) * m.inv_dt, 1.0);
+    }
+  }
+  return outside;
+}
+
+}  // namespace
+
 std::size_t Georeferencer::transform(std::span<LasPoint> points, Cursor& cursor, std::span<Vec3> unrolled) const {
+  return transform(points, cursor, unrolled, 0.0, {});
+}
+
+std::size_t Georeferencer::transform(std::span<LasPoint> points, Cursor& cursor, std::span<Vec3> unrolled,
+                                     double tile_length_m, std::span<std::int64_t> tile) const {
   const bool want_unrolled = !unrolled.empty();
+  const bool want_tiles = !tile.empty();
   if (want_unrolled && unrolled.size() != points.size()) {
     throw std::invalid_argument("Georeferencer::transform: unrolled span of the wrong size");
   }
-  const double t_first = trajectory_.time_s.front();
-  const double t_last = trajectory_.time_s.back();
-  std::size_t outside = 0;
-  auto pose_of = [this](std::size_t k) { return epoch_pose(k); };
-  for (std::size_t j = 0; j < points.size(); ++j) {
-    LasPoint& pt = points[j];
-    const double t = pt.gps_time + time_offset_s_;
-    outside += (t < t_first || t > t_last) ? 1 : 0;
-    const double w = locate(trajectory_, t, cursor, pose_of);
-    const ScannerPose& a = cursor.p0;
-    const ScannerPose& b = cursor.p1;
-    // SPEC 1 / Han 2022 eq. 33: p_n = o_n(t) + R_nav_scanner(t) p_s, element by element
-    // in registers (interpolated_map) rather than through a 3x3 temporary, whose
-    // stores and overlapping reload stalled the loop (store forwarding).
-    double p_nav[3];
-    interpolated_map(a.R_nav_scanner, b.R_nav_scanner, a.origin_nav, b.origin_nav, w, pt.x, pt.y, pt.z, p_nav);
-    const double chainage = a.chainage_m + w * (b.chainage_m - a.chainage_m);
-    if (want_unrolled) {
-      double p_level[3];
-      interpolated_map(a.R_level_scanner, b.R_level_scanner, a.origin_level, b.origin_level, w, pt.x, pt.y, pt.z,
-                       p_level);
-      unrolled[j] = Vec3(chainage + direction_ * p_level[0], p_level[1], p_level[2]);
-    }
-    pt.x = p_nav[0];
-    pt.y = p_nav[1];
-    pt.z = p_nav[2];
-    pt.gps_time = t;  // SPEC 3: GPS time in survey time
-    pt.chainage_m = chainage;
+  if (want_tiles && tile.size() != points.size()) {
+    throw std::invalid_argument("Georeferencer::transform: tile span of the wrong size");
   }
-  return outside;
+  auto pose_of = [this](std::size_t k) { return epoch_pose(k); };
+  auto run = [&]<bool U, bool T>() {
+    return transform_runs<U, T>(points, cursor, unrolled, tile_length_m, tile, trajectory_, time_offset_s_,
+                                direction_, pose_of);
+  };
+  if (want_unrolled) return want_tiles ? run.template operator()<true, true>() : run.template operator()<true, false>();
+  return want_tiles ? run.template operator()<false, true>() : run.template operator()<false, false>();
 }
 
 }  // namespace tmls::scan

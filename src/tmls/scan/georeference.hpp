@@ -16,6 +16,7 @@
 // A Georeferencer is read-only after construction: threads share one, each with its
 // own Cursor.
 #include <cstddef>
+#include <cstdint>
 #include <span>
 
 #include "tmls/core/trajectory.hpp"
@@ -41,10 +42,12 @@ class Georeferencer {
   Georeferencer(const Trajectory& trajectory, const Calibration& calibration, double start_chainage_m = 0.0,
                 int chainage_direction = 1);
 
-  // Walking state through time-ordered points: the interval and its two end poses.
+  // Walking state through time-ordered points: the interval, its two end poses, and
+  // their difference d = p1 - p0 element by element, which every point of the interval
+  // interpolates with (p0 + w d: the same doubles as p0 + w (p1 - p0) at each point).
   struct Cursor {
     std::size_t interval = static_cast<std::size_t>(-1);
-    ScannerPose p0, p1;
+    ScannerPose p0, p1, d;
     double t0 = 0.0, t1 = 0.0, inv_dt = 0.0;  // the interval [t0, t1)
   };
 
@@ -64,6 +67,12 @@ class Georeferencer {
   // coordinates (x = chainage + along-track offset, y = left, z = up in the level
   // track frame). Returns the number of points whose time lies outside the trajectory.
   std::size_t transform(std::span<LasPoint> points, Cursor& cursor, std::span<Vec3> unrolled = {}) const;
+  // The same, and each point's tile index floor(chainage_m / tile_length_m)
+  // (scan::tile_index) into `tile` (same size as `points`): found once for the points
+  // of an interval whose chainage lies in one tile at both ends, since the
+  // interpolated chainage is monotonic in the weight.
+  std::size_t transform(std::span<LasPoint> points, Cursor& cursor, std::span<Vec3> unrolled, double tile_length_m,
+                        std::span<std::int64_t> tile) const;
 
   double time_offset_s() const { return time_offset_s_; }
   double start_time_scanner_s() const;  // trajectory span in scanner time
