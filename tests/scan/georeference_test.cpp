@@ -147,11 +147,24 @@ TEST(Georeference, BlockKernelGivesTheBitsOfThePoseExpression) {
   EXPECT_EQ(differing, 0);
 }
 
-TEST(Georeference, TileOfEachPointIsTheTileOfItsChainage) {
+// Each point's tile from the runs of `result` (empty if the runs do not cover the
+// kept points exactly or two adjacent runs have the same tile).
+std::vector<std::int64_t> tiles_of_runs(const std::vector<Georeferencer::TileRun>& runs, std::size_t kept) {
+  std::vector<std::int64_t> tile;
+  for (std::size_t r = 0; r < runs.size(); ++r) {
+    if (runs[r].end <= tile.size() || (r > 0 && runs[r].index == runs[r - 1].index)) return {};
+    tile.resize(runs[r].end, runs[r].index);
+  }
+  if (tile.size() != kept) return {};
+  return tile;
+}
+
+TEST(Georeference, TileRunsGiveEachPointTheTileOfItsChainage) {
   // transform() with tiles finds an interval's tile once when both its ends lie in one
   // tile: every point must still get tile_index of its own chainage, the points the
   // same bits as without tiles, across tile edges, backing up (chainage falling), at
-  // epoch times and outside the span.
+  // epoch times and outside the span; dropping the points outside keeps the others in
+  // order, the same bits as placing them alone.
   Trajectory t = wiggly_trajectory();
   for (std::size_t k = 0; k < t.size(); ++k) {
     const double s = 0.012 * static_cast<double>(k);
@@ -170,23 +183,41 @@ TEST(Georeference, TileOfEachPointIsTheTileOfItsChainage) {
     pts.push_back(p);
   }
   std::sort(pts.begin(), pts.end(), [](const LasPoint& a, const LasPoint& b) { return a.gps_time < b.gps_time; });
-  for (const double length : {0.05, 1.0, 50.0}) {
-    std::vector<LasPoint> with = pts, without = pts;
-    std::vector<std::int64_t> tile(pts.size(), -7);
-    Georeferencer::Cursor a, b;
-    const std::size_t outside = geo.transform(with, a, {}, length, tile);
-    EXPECT_EQ(outside, geo.transform(without, b));
-    EXPECT_GT(outside, 0u);
-    int wrong = 0, different = 0;
-    for (std::size_t k = 0; k < pts.size(); ++k) {
-      wrong += tile[k] == tile_index(with[k].chainage_m, length) ? 0 : 1;
-      different += (with[k].x == without[k].x && with[k].y == without[k].y && with[k].z == without[k].z &&
-                    with[k].chainage_m == without[k].chainage_m && with[k].gps_time == without[k].gps_time)
-                       ? 0
-                       : 1;
+  std::vector<LasPoint> inside;
+  for (const LasPoint& p : pts) {
+    const double time = p.gps_time + c.scanner_time_offset_s;
+    if (time >= t.time_s.front() && time <= t.time_s.back()) inside.push_back(p);
+  }
+  ASSERT_LT(inside.size(), pts.size());
+  for (const bool drop : {false, true}) {
+    for (const double length : {0.05, 1.0, 50.0}) {
+      std::vector<LasPoint> with = pts, without = drop ? inside : pts;
+      std::vector<Vec3> unrolled(pts.size()), unrolled_without(without.size());
+      std::vector<Georeferencer::TileRun> runs;
+      Georeferencer::Cursor a, b;
+      Georeferencer::TransformOptions options;
+      options.unrolled = unrolled;
+      options.tile_length_m = length;
+      options.tile_runs = &runs;
+      options.drop_outside = drop;
+      const Georeferencer::TransformResult result = geo.transform(with, a, options);
+      EXPECT_EQ(result.outside, pts.size() - inside.size());
+      EXPECT_EQ(geo.transform(without, b, unrolled_without), drop ? 0u : result.outside);
+      ASSERT_EQ(result.kept, without.size());
+      const std::vector<std::int64_t> tile = tiles_of_runs(runs, result.kept);
+      ASSERT_EQ(tile.size(), result.kept) << "runs do not cover the points, or are not as long as they can be";
+      int wrong = 0, different = 0;
+      for (std::size_t k = 0; k < result.kept; ++k) {
+        wrong += tile[k] == tile_index(with[k].chainage_m, length) ? 0 : 1;
+        different += (with[k].x == without[k].x && with[k].y == without[k].y && with[k].z == without[k].z &&
+                      with[k].chainage_m == without[k].chainage_m && with[k].gps_time == without[k].gps_time &&
+                      unrolled[k] == unrolled_without[k])
+                         ? 0
+                         : 1;
+      }
+      EXPECT_EQ(wrong, 0) << "tile length " << length << (drop ? ", outside dropped" : "");
+      EXPECT_EQ(different, 0) << "tile length " << length << (drop ? ", outside dropped" : "");
     }
-    EXPECT_EQ(wrong, 0) << "tile length " << length;
-    EXPECT_EQ(different, 0) << "tile length " << length;
   }
 }
 
@@ -203,16 +234,23 @@ TEST(Georeference, OneEpochTrajectoryPlacesEveryPointWithIt) {
   pts[0].gps_time = -6.0;
   pts[1].gps_time = -5.0;
   pts[2].gps_time = -1.0;
-  std::vector<std::int64_t> tile(3);
+  std::vector<Georeferencer::TileRun> runs;
   Georeferencer::Cursor cur;
-  EXPECT_EQ(geo.transform(pts, cur, {}, 10.0, tile), 2u);
+  Georeferencer::TransformOptions options;
+  options.tile_length_m = 10.0;
+  options.tile_runs = &runs;
+  const Georeferencer::TransformResult result = geo.transform(pts, cur, options);
+  EXPECT_EQ(result.outside, 2u);
+  EXPECT_EQ(result.kept, 3u);
   for (const LasPoint& p : pts) {
     EXPECT_EQ(p.x, 1.0);
     EXPECT_EQ(p.y, 2.0);
     EXPECT_EQ(p.z, 3.0);
     EXPECT_EQ(p.chainage_m, 12.0);
   }
-  EXPECT_EQ(tile, (std::vector<std::int64_t>{1, 1, 1}));
+  ASSERT_EQ(runs.size(), 1u);
+  EXPECT_EQ(runs[0].index, 1);
+  EXPECT_EQ(runs[0].end, 3u);
 }
 
 TEST(Georeference, UnrolledFrameKeepsTheCrossSectionLevel) {

@@ -66,7 +66,7 @@ struct Batch {
   std::vector<LasPoint> points;
   std::vector<Vec3> unrolled_xyz;
   std::vector<LasPoint> unrolled;
-  std::vector<std::int64_t> tile;   // per point
+  std::vector<Georeferencer::TileRun> runs;  // of `points` (and `unrolled`)
   std::uint64_t read = 0;
   std::uint64_t outside = 0;
   std::uint64_t dropped_range = 0;
@@ -180,14 +180,12 @@ class TileSet {
   std::map<std::int64_t, Tile> tiles_;
 };
 
-// Writes the runs of equal tile index of one batch.
-void write_runs(TileSet& tiles, const std::vector<LasPoint>& points, const std::vector<std::int64_t>& tile) {
+// Writes the runs of one tile of one batch.
+void write_runs(TileSet& tiles, const std::vector<LasPoint>& points, const std::vector<Georeferencer::TileRun>& runs) {
   std::size_t begin = 0;
-  while (begin < points.size()) {
-    std::size_t end = begin + 1;
-    while (end < points.size() && tile[end] == tile[begin]) ++end;
-    tiles.write(tile[begin], std::span<const LasPoint>(points.data() + begin, end - begin));
-    begin = end;
+  for (const Georeferencer::TileRun& run : runs) {
+    tiles.write(run.index, std::span<const LasPoint>(points.data() + begin, run.end - begin));
+    begin = run.end;
   }
 }
 
@@ -271,20 +269,24 @@ CloudResult write_point_cloud(const SurveyConfig& config, const Trajectory& traj
                   b->dropped_range = static_cast<std::uint64_t>(pts.end() - keep_end);
                   pts.erase(keep_end, pts.end());
                 }
-                if (options.drop_outside_trajectory) {
-                  const double t0 = geo.start_time_scanner_s(), t1 = geo.end_time_scanner_s();
-                  const auto keep_end = std::remove_if(pts.begin(), pts.end(), [&](const LasPoint& p) {
-                    return p.gps_time < t0 || p.gps_time > t1;
-                  });
-                  b->dropped_outside = static_cast<std::uint64_t>(pts.end() - keep_end);
-                  pts.erase(keep_end, pts.end());
-                }
+                // Placed in place, the tile runs found, the points outside the
+                // trajectory dropped where they are met (drop_outside_trajectory).
                 Georeferencer::Cursor cursor;
                 if (options.unrolled) b->unrolled_xyz.resize(pts.size());
-                b->tile.resize(pts.size());
-                b->outside = geo.transform(pts, cursor,
-                                           options.unrolled ? std::span<Vec3>(b->unrolled_xyz) : std::span<Vec3>(),
-                                           options.tile_length_m, b->tile);
+                Georeferencer::TransformOptions place;
+                if (options.unrolled) place.unrolled = b->unrolled_xyz;
+                place.tile_length_m = options.tile_length_m;
+                place.tile_runs = &b->runs;
+                place.drop_outside = options.drop_outside_trajectory;
+                const Georeferencer::TransformResult placed = geo.transform(pts, cursor, place);
+                pts.resize(placed.kept);
+                if (options.unrolled) b->unrolled_xyz.resize(placed.kept);
+                if (options.drop_outside_trajectory) {
+                  b->dropped_outside = placed.outside;
+                  b->outside = 0;
+                } else {
+                  b->outside = placed.outside;
+                }
                 for (LasPoint& p : pts) p.point_source_id = options.point_source_id;
                 if (options.unrolled) {
                   b->unrolled = pts;
@@ -299,8 +301,8 @@ CloudResult write_point_cloud(const SurveyConfig& config, const Trajectory& traj
           // 3. Write (serial, in order: tiles keep time order).
           tbb::make_filter<Batch*, Batch*>(tbb::filter_mode::serial_in_order,
                                            [&](Batch* b) -> Batch* {
-                                             write_runs(tiles, b->points, b->tile);
-                                             if (unrolled_tiles) write_runs(*unrolled_tiles, b->unrolled, b->tile);
+                                             write_runs(tiles, b->points, b->runs);
+                                             if (unrolled_tiles) write_runs(*unrolled_tiles, b->unrolled, b->runs);
                                              result.points_in += b->read;
                                              result.points_out += b->points.size();
                                              result.outside_trajectory += b->outside + b->dropped_outside;

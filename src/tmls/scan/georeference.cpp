@@ -140,7 +140,9 @@ struct IntervalMap {
 // (georeference_test pins it): each element of R on its own; rows 0 and 1 of the
 // product as Eigen's packets sum them, (r0 x + r1 y) + r2 z; row 2, outside the packet,
 // as its unrolled sum, r0 x + (r1 y + r2 z).
-inline void interpolated_map(const double* R, const double* dR, const double* o, const double* d_o, double w,
+// Inlined into the point loops, whose registers hold its operands (a call per point
+// costs as much as the arithmetic).
+[[gnu::always_inline]] inline void interpolated_map(const double* R, const double* dR, const double* o, const double* d_o, double w,
                              double x, double y, double z, double out[3]) {
   auto element = [&](int i, int k) { return R[3 * k + i] + w * dR[3 * k + i]; };
   for (int i = 0; i < 2; ++i) {
@@ -177,20 +179,40 @@ Vec3 Georeferencer::to_nav(double t_scanner, const Vec3& p_scanner, Cursor& curs
 
 namespace {
 
-// transform() over points[j, n): each run of points inside one trajectory interval
-// with its IntervalMap in locals; locate() (and the outside count) only where a run
-// begins, since a point inside [t0, t1) lies inside the trajectory.
-template <bool Unrolled, bool Tiles>
-std::size_t transform_runs(std::span<LasPoint> points, Georeferencer::Cursor& cursor, std::span<Vec3> unrolled,
-                           double tile_length_m, std::span<std::int64_t> tile, const Trajectory& tr,
-                           double time_offset_s, int direction, const auto& epoch_pose) {
+// transform() over the points: each run of points inside one trajectory interval with
+// its IntervalMap in locals; locate() (and the outside test) only where a run begins,
+// since a point inside [t0, t1) lies inside the trajectory. Point j is placed at k
+// (k = j unless Drop has dropped some before it).
+template <bool Unrolled, bool Tiles, bool Drop>
+Georeferencer::TransformResult transform_runs(std::span<LasPoint> points, Georeferencer::Cursor& cursor,
+                                              const Georeferencer::TransformOptions& options, const Trajectory& tr,
+                                              double time_offset_s, int direction, const auto& epoch_pose) {
   const double t_first = tr.time_s.front();
   const double t_last = tr.time_s.back();
   const std::size_t n = points.size();
+  const std::span<Vec3> unrolled = options.unrolled;
+  const double tile_length_m = options.tile_length_m;
+  std::vector<Georeferencer::TileRun>* runs = options.tile_runs;
+  if constexpr (Tiles) runs->clear();
+  // Extends the last run when it is of the same tile.
+  auto add_run = [runs](std::int64_t index, std::size_t end) {
+    if (!runs->empty() && runs->back().index == index) {
+      runs->back().end = end;
+    } else {
+      runs->push_back({index, end});
+    }
+  };
   std::size_t outside = 0;
+  std::size_t k = 0;
   for (std::size_t j = 0; j < n;) {
     double t = points[j].gps_time + time_offset_s;
-    outside += (t < t_first || t > t_last) ? 1 : 0;
+    if (t < t_first || t > t_last) {
+      ++outside;
+      if constexpr (Drop) {
+        ++j;
+        continue;
+      }
+    }
     double w = locate(tr, t, cursor, epoch_pose);
     const IntervalMap m(cursor);
     // Tiles: the chainage c + w d_c lies between its values at w = 0 and w = 1
@@ -202,55 +224,68 @@ std::size_t transform_runs(std::span<LasPoint> points, Georeferencer::Cursor& cu
       one_tile = tile_index(m.c + m.d_c, tile_length_m) == run_tile;
     }
     for (;;) {
-      LasPoint& pt = points[j];
+      const LasPoint& in = points[j];
       // SPEC 1 / Han 2022 eq. 33: p_n = o_n(t) + R_nav_scanner(t) p_s.
       double p_nav[3];
-      interpolated_map(m.R, m.dR, m.o, m.d_o, w, pt.x, pt.y, pt.z, p_nav);
+      interpolated_map(m.R, m.dR, m.o, m.d_o, w, in.x, in.y, in.z, p_nav);
       const double chainage = m.c + w * m.d_c;
       if constexpr (Unrolled) {
         double p_level[3];
-        interpolated_map(m.L, m.dL, m.l, m.d_l, w, pt.x, pt.y, pt.z, p_level);
-        unrolled[j] = Vec3(chainage + direction * p_level[0], p_level[1], p_level[2]);
+        interpolated_map(m.L, m.dL, m.l, m.d_l, w, in.x, in.y, in.z, p_level);
+        unrolled[k] = Vec3(chainage + direction * p_level[0], p_level[1], p_level[2]);
       }
-      if constexpr (Tiles) tile[j] = one_tile ? run_tile : tile_index(chainage, tile_length_m);
+      if constexpr (Tiles) {
+        if (!one_tile) add_run(tile_index(chainage, tile_length_m), k + 1);
+      }
+      if constexpr (Drop) {
+        if (k != j) points[k] = in;
+      }
+      LasPoint& pt = points[k];
       pt.x = p_nav[0];
       pt.y = p_nav[1];
       pt.z = p_nav[2];
       pt.gps_time = t;  // SPEC 3: GPS time in survey time
       pt.chainage_m = chainage;
+      ++k;
       if (++j == n) break;
       t = points[j].gps_time + time_offset_s;
       if (!(t >= m.t0 && t < m.t1)) break;
       // locate()'s weight: t >= t0 makes it >= +0, so only its clamp to 1 can act.
       w = std::min((t - m.t0) * m.inv_dt, 1.0);
     }
+    if constexpr (Tiles) {
+      if (one_tile) add_run(run_tile, k);
+    }
   }
-  return outside;
+  return {outside, k};
 }
 
 }  // namespace
 
 std::size_t Georeferencer::transform(std::span<LasPoint> points, Cursor& cursor, std::span<Vec3> unrolled) const {
-  return transform(points, cursor, unrolled, 0.0, {});
+  TransformOptions options;
+  options.unrolled = unrolled;
+  return transform(points, cursor, options).outside;
 }
 
-std::size_t Georeferencer::transform(std::span<LasPoint> points, Cursor& cursor, std::span<Vec3> unrolled,
-                                     double tile_length_m, std::span<std::int64_t> tile) const {
-  const bool want_unrolled = !unrolled.empty();
-  const bool want_tiles = !tile.empty();
-  if (want_unrolled && unrolled.size() != points.size()) {
+Georeferencer::TransformResult Georeferencer::transform(std::span<LasPoint> points, Cursor& cursor,
+                                                        const TransformOptions& options) const {
+  const bool want_unrolled = !options.unrolled.empty();
+  const bool want_tiles = options.tile_runs != nullptr;
+  if (want_unrolled && options.unrolled.size() != points.size()) {
     throw std::invalid_argument("Georeferencer::transform: unrolled span of the wrong size");
   }
-  if (want_tiles && tile.size() != points.size()) {
-    throw std::invalid_argument("Georeferencer::transform: tile span of the wrong size");
-  }
   auto pose_of = [this](std::size_t k) { return epoch_pose(k); };
-  auto run = [&]<bool U, bool T>() {
-    return transform_runs<U, T>(points, cursor, unrolled, tile_length_m, tile, trajectory_, time_offset_s_,
-                                direction_, pose_of);
+  auto run = [&]<bool U, bool T, bool D>() {
+    return transform_runs<U, T, D>(points, cursor, options, trajectory_, time_offset_s_, direction_, pose_of);
   };
-  if (want_unrolled) return want_tiles ? run.template operator()<true, true>() : run.template operator()<true, false>();
-  return want_tiles ? run.template operator()<false, true>() : run.template operator()<false, false>();
+  auto with_drop = [&]<bool U, bool T>() {
+    return options.drop_outside ? run.template operator()<U, T, true>() : run.template operator()<U, T, false>();
+  };
+  if (want_unrolled) {
+    return want_tiles ? with_drop.template operator()<true, true>() : with_drop.template operator()<true, false>();
+  }
+  return want_tiles ? with_drop.template operator()<false, true>() : with_drop.template operator()<false, false>();
 }
 
 }  // namespace tmls::scan

@@ -18,6 +18,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <span>
+#include <vector>
 
 #include "tmls/core/trajectory.hpp"
 #include "tmls/io/las.hpp"
@@ -67,12 +68,28 @@ class Georeferencer {
   // coordinates (x = chainage + along-track offset, y = left, z = up in the level
   // track frame). Returns the number of points whose time lies outside the trajectory.
   std::size_t transform(std::span<LasPoint> points, Cursor& cursor, std::span<Vec3> unrolled = {}) const;
-  // The same, and each point's tile index floor(chainage_m / tile_length_m)
-  // (scan::tile_index) into `tile` (same size as `points`): found once for the points
-  // of an interval whose chainage lies in one tile at both ends, since the
-  // interpolated chainage is monotonic in the weight.
-  std::size_t transform(std::span<LasPoint> points, Cursor& cursor, std::span<Vec3> unrolled, double tile_length_m,
-                        std::span<std::int64_t> tile) const;
+  // Consecutive points of one tile (scan::tile_index of their chainage): those from the
+  // previous run's end (0 for the first run) up to `end`.
+  struct TileRun {
+    std::int64_t index = 0;
+    std::size_t end = 0;
+  };
+  // What transform() gives besides the placed points; each part optional.
+  struct TransformOptions {
+    std::span<Vec3> unrolled;                   // as above (same size as the points)
+    double tile_length_m = 0.0;                 // with tile_runs: the tiles' length
+    std::vector<TileRun>* tile_runs = nullptr;  // replaced by the points' runs of one tile, each
+                                                // as long as it can be (adjacent runs differ)
+    bool drop_outside = false;                  // drop the points outside the trajectory's time span
+  };
+  struct TransformResult {
+    std::size_t outside = 0;  // points outside the trajectory's time span (dropped or not)
+    std::size_t kept = 0;     // the placed points, in order, are points[0, kept)
+  };
+  // The same, with the tile of each point found once for the points of an interval
+  // whose chainage lies in one tile at both ends (the interpolated chainage is
+  // monotonic in the weight), and the points outside dropped where they are met.
+  TransformResult transform(std::span<LasPoint> points, Cursor& cursor, const TransformOptions& options) const;
 
   double time_offset_s() const { return time_offset_s_; }
   double start_time_scanner_s() const;  // trajectory span in scanner time
