@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <thread>
 
 #include "io_test_util.hpp"
 #include "tmls/core/error.hpp"
@@ -343,6 +344,45 @@ TEST_P(ScanTimeRangeTest, NarrowReadHasTheRecordsOfTheDecodedOneAndTheMarksOfThe
       -inf, inf, 4096, [](std::span<const std::uint8_t>, const ScanTimeRange::RecordFields&, std::vector<std::uint32_t>&) {},
       [](const ScanTimeRange::RecordPiece&) { return true; }));
   EXPECT_FALSE(disordered.ordered());
+}
+
+// LasReader::read_raw_at (LAS): the records read_raw gives from there, on two threads
+// at once, the sequential read left where it was; a file cut short after it was opened
+// is an InputError naming the first record missing, in a span read too.
+TEST(ScanTimeRangeAtPlace, RecordsAtTheirPlaceOnTwoThreads) {
+  test::ScratchDir dir;
+  const auto points = timed_points(100'000, 100.0);
+  const fs::path path = write_scan(dir / "scan.las", points, false);
+  LasReader reader(path);
+  ASSERT_TRUE(reader.reads_at_place());
+  const std::size_t rl = reader.header().point_record_length;
+  std::vector<std::uint8_t> want;
+  reader.seek(40'000);
+  reader.read_raw(want, 30'000);
+  reader.seek(10);
+  std::vector<std::uint8_t> a(15'000 * rl), b(15'000 * rl);
+  std::thread other([&] { reader.read_raw_at(55'000, 15'000, b.data()); });
+  reader.read_raw_at(40'000, 15'000, a.data());
+  other.join();
+  a.insert(a.end(), b.begin(), b.end());
+  EXPECT_EQ(a, want);
+  std::vector<LasPoint> next;
+  reader.read(next, 1);
+  EXPECT_EQ(next.front().gps_time, read_all(path)[10].gps_time);
+  EXPECT_THROW(reader.read_raw_at(99'999, 2, a.data()), InputError);
+  EXPECT_FALSE(LasReader(write_scan(dir / "scan.laz", points, true)).reads_at_place());
+
+  ScanTimeRange range({path});
+  ASSERT_TRUE(range.ordered());
+  fs::resize_file(path, fs::file_size(path) - 1000 * rl);
+  try {
+    range.read_span(-std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity(), 4096,
+                    [](std::span<const std::uint8_t>, const ScanTimeRange::RecordFields&, std::vector<std::uint32_t>&) {},
+                    [](const ScanTimeRange::RecordPiece&) { return true; });
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("point 99001 of 100000 cannot be read"), std::string::npos) << e.what();
+  }
 }
 
 // A legacy LAS 1.2 record (R15 tables 8 and 10, formats 1 and 3): the GPS time at byte

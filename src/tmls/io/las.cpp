@@ -16,6 +16,8 @@
 #include <stdexcept>
 #include <tuple>
 
+#include <unistd.h>
+
 #include "tmls/core/error.hpp"
 #include "tmls/io/atomic_file.hpp"
 #include "tmls/io/byte_order.hpp"
@@ -561,6 +563,30 @@ std::size_t LasReader::read_raw(std::vector<std::uint8_t>& bytes, std::size_t ma
   m.read_records(bytes.data(), n, m.read_count);
   m.read_count += n;
   return n;
+}
+
+bool LasReader::reads_at_place() const { return !impl_->laz_points; }
+
+void LasReader::read_raw_at(std::uint64_t first, std::size_t count, std::uint8_t* to) const {
+  const Impl& m = *impl_;
+  if (m.laz_points) throw std::logic_error("LasReader::read_raw_at on LAZ");
+  if (first > m.info.point_count || count > m.info.point_count - first) {
+    m.fail(fmt::format("records {} to {} of {} read", first + 1, first + count, m.info.point_count));
+  }
+  const std::size_t rl = m.info.point_record_length;
+  const std::size_t size = count * rl;
+  std::size_t got = 0;
+  while (got < size) {
+    const ssize_t n = ::pread(::fileno(m.fp), to + got, size - got,
+                              static_cast<off_t>(m.info.offset_to_point_data + first * rl + got));
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) break;
+    got += static_cast<std::size_t>(n);
+  }
+  if (got != size) {
+    m.fail(fmt::format("truncated point data: point {} of {} cannot be read (the file changed while read?)",
+                       first + got / rl + 1, m.info.point_count));
+  }
 }
 
 void LasReader::decode(std::span<const std::uint8_t> bytes, std::vector<LasPoint>& out) const {

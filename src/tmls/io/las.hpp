@@ -97,6 +97,11 @@ class LasReader {
   // same as read() gives, and touches nothing of the read.
   std::size_t read_raw(std::vector<std::uint8_t>& bytes, std::size_t max_points);
   void decode(std::span<const std::uint8_t> bytes, std::vector<LasPoint>& out) const;
+  // LAS (not LAZ): records [first, first + count) as stored, to `to` (count x record
+  // length bytes), read at their place without moving the sequential read; safe on
+  // several threads at once. InputError as read().
+  bool reads_at_place() const;
+  void read_raw_at(std::uint64_t first, std::size_t count, std::uint8_t* to) const;
   // Index of the next record read() returns (the count read since the last rewind or
   // seek, from where that put it).
   std::uint64_t points_read() const;

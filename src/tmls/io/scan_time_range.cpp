@@ -116,7 +116,6 @@ ScanTimeRange::RecordFields ScanTimeRange::RecordFields::of(const LasHeader& hea
   // are the same in each group; the GPS time follows the 20 in formats 1, 3, 4 and 5.
   const bool modern = header.point_format >= 6;
   f.time_at = modern ? 22 : 20;
-  f.angle_at = modern ? 18 : 16;
   f.angle_16bit = modern;
   f.angle_unit_deg = modern ? 0.006 : 1.0;
   return f;
@@ -215,24 +214,35 @@ bool ScanTimeRange::read_span(double t_begin, double t_end, std::size_t chunk_po
     const std::uint64_t from = point;
     std::uint64_t at = point, issued = 0;          // the read's
     std::uint64_t chunk_end = point;               // the check's, with `point`
-    bool ended = false, read_failed = false;
+    bool ended = false;
+    std::atomic<bool> read_failed = false;
     std::atomic<bool> finished = false;  // the span is decided: the rest is not looked at
     bool answer = true;
+    // LAS: the read only hands out the pieces' places, and each is read where it is
+    // prepared, on both cores (LasReader::read_raw_at); LAZ decompresses in turn here.
+    const bool at_place = r.reads_at_place();
     auto read = [&](tbb::flow_control& control) -> Piece* {
-      if (at >= stop || read_failed || finished.load(std::memory_order_relaxed)) {
+      if (at >= stop || read_failed.load(std::memory_order_relaxed) || finished.load(std::memory_order_relaxed)) {
         control.stop();
         return nullptr;
       }
       Piece* piece = &pieces_[issued++ % pieces_.size()];
       piece->error = nullptr;
       const std::uint64_t piece_chunk_end = std::min(stop, from + ((at - from) / chunk_points + 1) * chunk_points);
+      const auto count = static_cast<std::size_t>(std::min<std::uint64_t>(kPiecePoints, piece_chunk_end - at));
+      piece->first = at;
+      piece->count = count;
+      if (at_place) {
+        at += count;
+        return piece;
+      }
       try {
-        if (r.read_raw(piece->bytes, static_cast<std::size_t>(std::min<std::uint64_t>(kPiecePoints,
-                                                                                      piece_chunk_end - at))) == 0) {
+        if (r.read_raw(piece->bytes, count) == 0) {
           control.stop();
           return nullptr;
         }
-        at += piece->bytes.size() / fields.length;
+        piece->stored = piece->bytes;
+        at += piece->stored.size() / fields.length;
       } catch (...) {
         piece->error = std::current_exception();
         read_failed = true;
@@ -241,18 +251,40 @@ bool ScanTimeRange::read_span(double t_begin, double t_end, std::size_t chunk_po
     };
     auto prepare = [&](Piece* piece) {
       if (piece->error || finished.load(std::memory_order_relaxed)) return piece;
+      if (at_place) {
+        try {
+          // The buffer only grows (a shorter piece at a chunk's end leaves it as it was).
+          if (piece->bytes.size() < piece->count * fields.length) piece->bytes.resize(piece->count * fields.length);
+          r.read_raw_at(piece->first, piece->count, piece->bytes.data());
+          piece->stored = std::span<const std::uint8_t>(piece->bytes.data(), piece->count * fields.length);
+        } catch (...) {
+          piece->error = std::current_exception();
+          read_failed = true;
+          return piece;
+        }
+      }
       // Time order within the piece (its first record against the one before it is
       // checked in turn): the records in order from the first, then the span's bounds
       // among them by bisection. Past a record after t_end nothing is checked, as when
       // the records were checked one by one up to there.
-      const std::uint8_t* times = piece->bytes.data() + fields.time_at;
-      const std::size_t size = piece->bytes.size() / fields.length;
+      const std::uint8_t* times = piece->stored.data() + fields.time_at;
+      const std::size_t size = piece->stored.size() / fields.length;
       auto time = [&](std::size_t i) { return bytes::get<double>(times + i * fields.length); };
       std::size_t ordered = size;  // records [0, ordered) are in time order
       if (size > 0) {
-        double before = time(0);
-        for (std::size_t i = 1; i < size; ++i) {
-          const double t = time(i);
+        // Four at a time; where four are not all in order, one at a time to find the record.
+        const std::size_t length = fields.length;
+        const std::uint8_t* t_at = times;
+        double before = bytes::get<double>(t_at);
+        std::size_t i = 1;
+        for (; i + 4 <= size; i += 4) {
+          const double t0 = bytes::get<double>(t_at + i * length), t1 = bytes::get<double>(t_at + (i + 1) * length);
+          const double t2 = bytes::get<double>(t_at + (i + 2) * length), t3 = bytes::get<double>(t_at + (i + 3) * length);
+          if (!((t0 >= before) & (t1 >= t0) & (t2 >= t1) & (t3 >= t2))) break;
+          before = t3;
+        }
+        for (; i < size; ++i) {
+          const double t = bytes::get<double>(t_at + i * length);
           if (!(t >= before)) {
             ordered = i;
             break;
@@ -279,18 +311,18 @@ bool ScanTimeRange::read_span(double t_begin, double t_end, std::size_t chunk_po
       piece->past_end = past_end;
       if (disorder > 0) return piece;
       if (mode.sink) {
-        r.decode(piece->bytes, piece->points);
+        r.decode(piece->stored, piece->points);
       } else {
         piece->marks.clear();
-        (*mode.filter)(piece->bytes, fields, piece->marks);
+        (*mode.filter)(piece->stored, fields, piece->marks);
       }
       return piece;
     };
     auto check = [&](Piece* p) {
       if (finished.load(std::memory_order_relaxed)) return;
       if (p->error) std::rethrow_exception(p->error);
-      const std::size_t size = p->bytes.size() / fields.length;
-      auto time_of = [&](std::size_t i) { return bytes::get<double>(p->bytes.data() + i * fields.length + fields.time_at); };
+      const std::size_t size = p->stored.size() / fields.length;
+      auto time_of = [&](std::size_t i) { return bytes::get<double>(p->stored.data() + i * fields.length + fields.time_at); };
       auto decided = [&](bool a) {
         answer = a;
         finished.store(true, std::memory_order_relaxed);
@@ -321,7 +353,7 @@ bool ScanTimeRange::read_span(double t_begin, double t_end, std::size_t chunk_po
           for (const std::uint32_t m : p->marks) {
             if (m >= begin && m < end) p->rebased.push_back(static_cast<std::uint32_t>(m - begin));
           }
-          const auto stored = std::span<const std::uint8_t>(p->bytes).subspan(begin * fields.length,
+          const auto stored = std::span<const std::uint8_t>(p->stored).subspan(begin * fields.length,
                                                                              (end - begin) * fields.length);
           more = (*mode.records)(RecordPiece(r, fields, stored, p->rebased));
         }

@@ -68,17 +68,19 @@ class ScanTimeRange {
   struct RecordFields {
     std::size_t length = 0;        // bytes a record
     std::size_t time_at = 0;       // GPS time, double
-    std::size_t intensity_at = 12; // uint16
-    std::size_t angle_at = 0;      // formats 6-10: int16 in 0.006 degree units; 0-5: int8 whole degrees
+    // The intensity (uint16) lies at byte kIntensityAt in every format; the scan angle
+    // at kAngleAtWide in formats 6-10 (int16, 0.006 degree units), at kAngleAtNarrow in
+    // 0-5 (int8, whole degrees).
     bool angle_16bit = false;
     double angle_unit_deg = 1.0;
     static RecordFields of(const LasHeader& header);
-    std::uint16_t intensity(const std::uint8_t* r) const { return bytes::get<std::uint16_t>(r + intensity_at); }
-    // The scan angle in angle_unit_deg; Wide: angle_16bit.
+    static constexpr std::size_t kIntensityAt = 12, kAngleAtWide = 18, kAngleAtNarrow = 16;
+    static std::uint16_t intensity(const std::uint8_t* r) { return bytes::get<std::uint16_t>(r + kIntensityAt); }
+    // The scan angle in angle_unit_deg; Wide: angle_16bit (formats 6-10).
     template <bool Wide>
-    int angle_units(const std::uint8_t* r) const {
-      if constexpr (Wide) return bytes::get<std::int16_t>(r + angle_at);
-      return static_cast<std::int8_t>(r[angle_at]);
+    static int angle_units(const std::uint8_t* r) {
+      if constexpr (Wide) return bytes::get<std::int16_t>(r + kAngleAtWide);
+      return static_cast<std::int8_t>(r[kAngleAtNarrow]);
     }
   };
   // Run on each piece of a span as read (`records`: all of the piece, before the span's
@@ -130,10 +132,13 @@ class ScanTimeRange {
   // A piece of a span on its way: records as stored, then decoded (reused by every span).
   struct Piece {
     std::vector<std::uint8_t> bytes;
+    std::span<const std::uint8_t> stored;  // its records, in `bytes`
     std::vector<LasPoint> points;        // read_span with a Sink
     std::vector<std::uint32_t> marks;    // with a RecordFilter
     std::vector<std::uint32_t> rebased;  // the marks in the span, from its first record
     std::exception_ptr error;  // of the read
+    std::uint64_t first = 0;   // its first record in the file, and how many
+    std::size_t count = 0;
     // The time order and the span's bounds, found on the records as stored: records
     // [begin, end) are in the span, and with past_end record `end` is after it;
     // disorder > 0: record `disorder` is earlier than the one before it (0: none).

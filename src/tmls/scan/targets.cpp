@@ -345,14 +345,20 @@ WindowedRead read_near_targets(ScanTimeRange& range, const SurveyConfig& config,
     const std::size_t n = records.size() / f.length;
     if (n == 0) return;
     const int wrap_from = static_cast<int>(std::floor(wrap_deg / f.angle_unit_deg)) - 1;
-    auto mark = [&]<bool Wide>() {
-      const std::uint8_t* r = records.data();
-      int previous = f.angle_units<Wide>(r);
-      for (std::size_t i = 0; i < n; ++i, r += f.length) {
-        const int angle = f.angle_units<Wide>(r);
-        const bool step = std::abs(angle - previous) >= wrap_from;
+    // The field offsets and thresholds held as locals (marks' stores cannot alias them).
+    auto mark = [&records, &marks, n, fields = f, wrap = wrap_from, bright = bright_from]<bool Wide>() {
+      // |step| >= wrap as one unsigned comparison: step + (wrap - 1) outside [0, 2 (wrap - 1)].
+      using Fields = ScanTimeRange::RecordFields;
+      const auto reach = static_cast<unsigned>(wrap - 1);
+      const std::size_t length = fields.length;
+      const std::uint8_t* const first = records.data();
+      const std::uint8_t* const end = first + n * length;
+      int previous = Fields::angle_units<Wide>(first);
+      for (const std::uint8_t* r = first; r != end; r += length) {
+        const int angle = Fields::angle_units<Wide>(r);
+        const bool step = static_cast<unsigned>(angle - previous) + reach > 2 * reach;
         previous = angle;
-        if (step || f.intensity(r) >= bright_from) marks.push_back(static_cast<std::uint32_t>(i));
+        if (step || Fields::intensity(r) >= bright) marks.push_back(static_cast<std::uint32_t>((r - first) / length));
       }
     };
     if (f.angle_16bit) mark.template operator()<true>();
