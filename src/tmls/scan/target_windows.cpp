@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <limits>
 #include <unordered_map>
+#include <vector>
 
 namespace tmls::scan {
 
@@ -93,22 +94,34 @@ std::vector<TimeSpan> plan_target_windows(const Trajectory& coarse, double scann
   for (std::size_t j = 0; j < places.size(); ++j) {
     grid[key(cell_of(places[j].c.x()), cell_of(places[j].c.y()))].push_back(j);
   }
+  // The places in an epoch's cell and the eight around it, gathered again only when
+  // the epoch moves to another cell (the epochs are millimetres apart, the cells metres).
+  std::vector<std::size_t> near;
+  std::int64_t near_x = 0, near_y = 0;
+  bool near_valid = false;
   auto in_window = [&](std::size_t k) {
     const Vec3& p = coarse.position_nav[k];
+    const std::int64_t cx = cell_of(p.x()), cy = cell_of(p.y());
+    if (!near_valid || cx != near_x || cy != near_y) {
+      near.clear();
+      for (std::int64_t dx = -1; dx <= 1; ++dx) {
+        for (std::int64_t dy = -1; dy <= 1; ++dy) {
+          const auto it = grid.find(key(cx + dx, cy + dy));
+          if (it != grid.end()) near.insert(near.end(), it->second.begin(), it->second.end());
+        }
+      }
+      near_x = cx;
+      near_y = cy;
+      near_valid = true;
+    }
+    if (near.empty()) return false;
     const double h = coarse.attitude[k].heading;
     const double fe = std::sin(h), fn = std::cos(h);  // forward, clockwise from North (SPEC 1)
-    const std::int64_t cx = cell_of(p.x()), cy = cell_of(p.y());
-    for (std::int64_t dx = -1; dx <= 1; ++dx) {
-      for (std::int64_t dy = -1; dy <= 1; ++dy) {
-        const auto it = grid.find(key(cx + dx, cy + dy));
-        if (it == grid.end()) continue;
-        for (std::size_t j : it->second) {
-          const double de = places[j].c.x() - p.x(), dn = places[j].c.y() - p.y();
-          if (std::fabs(de * fe + dn * fn) <= places[j].along_m &&
-              std::fabs(de * fn - dn * fe) <= options.max_target_offset_m) {
-            return true;
-          }
-        }
+    for (std::size_t j : near) {
+      const double de = places[j].c.x() - p.x(), dn = places[j].c.y() - p.y();
+      if (std::fabs(de * fe + dn * fn) <= places[j].along_m &&
+          std::fabs(de * fn - dn * fe) <= options.max_target_offset_m) {
+        return true;
       }
     }
     return false;
