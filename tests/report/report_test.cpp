@@ -7,7 +7,9 @@
 #include <chrono>
 #include <fstream>
 #include <regex>
+#include <span>
 #include <sstream>
+#include <vector>
 
 #include "fixture.hpp"
 #include "tmls/core/error.hpp"
@@ -139,6 +141,122 @@ TEST(ReportCloud, UnrolledAngleHasTheCrownAtZero) {
   EXPECT_NEAR(unrolled_angle_deg(90.0), -90.0, 1e-9);   // toward -y: the right wall
   EXPECT_NEAR(unrolled_angle_deg(-90.0), 90.0, 1e-9);   // the left wall
   EXPECT_NEAR(std::fabs(unrolled_angle_deg(0.0)), 180.0, 1e-9);  // straight down
+}
+
+// The builder takes each point's cells by runs of chainage and scan angle when the
+// points carry their chainage; from the track it places them point by point, with each
+// cell's own arithmetic. On a track whose chainage is its time (0 to 8 s, 0 to 8 m) both
+// see the same chainages (f = t / 8 and 8 f are exact), so every view must come out the same, also for points on and
+// one float beside every column, row and near-map edge and the ends of the section's
+// (1 +- 3 m) and the mark's (1.5 +- 1 m) reach, and angles outside [-180, 180].
+TEST(ReportCloud, RunsGiveTheCellsOfEachPoint) {
+  CloudViewRequest req;
+  req.track.time_s = {0.0, 8.0};
+  req.track.chainage_m = {0.0, 8.0};
+  req.track.east_m = {0.0, 0.0};
+  req.track.north_m = {0.0, 8.0};
+  req.track.height_m = {0.0, 0.0};
+  req.track.heading_deg = {0.0, 0.0};
+  req.section_chainages_m = {1.0};
+  req.section_thickness_m = 0.05;
+  req.zoom_from_m = 2.0;
+  req.zoom_to_m = 2.5;
+  req.targets.push_back({"C1", "check", "ok", 0.3, 1.5, 2.0, 1.5});
+  req.overview_columns = 1100;
+
+  std::vector<double> chainages;
+  auto around = [&](double c) {
+    double lo = c, hi = c;
+    chainages.push_back(c);
+    for (int k = 0; k < 3; ++k) {
+      lo = std::nextafter(lo, -1.0);
+      hi = std::nextafter(hi, 9.0);
+      chainages.push_back(lo);
+      chainages.push_back(hi);
+    }
+  };
+  for (int i = 0; i <= 160; ++i) around(i * 0.05);       // overview columns (160 of 5 cm)
+  for (int i = 0; i <= 25; ++i) around(2.0 + i * 0.02);  // zoom columns (25 of 2 cm)
+  for (int i = 6; i <= 22; ++i) around(-3.0 + i * 0.5);  // near-map cells (0.5 m from -3 m), reach ends
+  for (int i = 0; i < 2000; ++i) chainages.push_back(i / 250.0);
+  std::sort(chainages.begin(), chainages.end());
+  chainages.erase(std::remove_if(chainages.begin(), chainages.end(), [](double c) { return c < 0.0 || c > 8.0; }),
+                  chainages.end());
+  std::vector<float> angles;
+  auto around_angle = [&](float a) {
+    float lo = a, hi = a;
+    angles.push_back(a);
+    for (int k = 0; k < 2; ++k) {
+      lo = std::nextafter(lo, -1000.0f);
+      hi = std::nextafter(hi, 1000.0f);
+      angles.push_back(lo);
+      angles.push_back(hi);
+    }
+  };
+  for (int j = -90; j <= 90; ++j) around_angle(2.0f * j);  // row edges: unrolled -180 + 2k
+  for (float a : {1e-30f, -1e-30f, 1e-6f, 200.0f, -200.0f, 1000.0f, std::nanf("")}) angles.push_back(a);
+
+  std::vector<tmls::LasPoint> points;
+  std::size_t k = 0;
+  for (double c : chainages) {
+    for (int repeat = 0; repeat < 3; ++repeat) {
+      tmls::LasPoint p;
+      p.gps_time = c;
+      p.chainage_m = c;
+      p.scan_angle_deg = angles[k % angles.size()];
+      p.intensity = static_cast<std::uint16_t>((k * 7919) % 65536);
+      // On the lining of a 2.5 m tube about the track, so that some fall in the slice
+      // and near the target.
+      const double a = 0.37 * static_cast<double>(k);
+      p.x = 2.5 * std::cos(a);
+      p.y = c + 0.01 * std::sin(3.0 * a);
+      p.z = 2.5 * std::sin(a);
+      if (k % 50 == 0) {
+        p.x = 0.3 + 0.001 * static_cast<double>(k % 7);
+        p.z = 2.0;
+      }
+      points.push_back(p);
+      ++k;
+    }
+  }
+  for (std::size_t i = 0; i < points.size(); i += 97) points[i].chainage_m = std::nan("");  // from the track
+
+  CloudViewBuilder by_runs(req, points.size(), true);
+  CloudViewBuilder by_track(req, points.size(), false);
+  for (std::size_t i = 0; i < points.size(); i += 333) {
+    const std::span<const tmls::LasPoint> chunk(points.data() + i, std::min<std::size_t>(333, points.size() - i));
+    by_runs.add(chunk);
+    by_track.add(chunk);
+  }
+  const CloudViews a = by_runs.finish(), b = by_track.finish();
+  ASSERT_TRUE(a.available);
+  EXPECT_EQ(a.points_used, points.size());
+  EXPECT_EQ(a.points_used, b.points_used);
+  auto same = [](const Raster& x, const Raster& y, const char* what, std::size_t min_filled) {
+    ASSERT_EQ(x.width, y.width) << what;
+    ASSERT_EQ(x.height, y.height) << what;
+    ASSERT_EQ(x.value.size(), y.value.size()) << what;
+    std::size_t filled = 0;
+    for (std::size_t i = 0; i < x.value.size(); ++i) {
+      const float u = x.value[i], v = y.value[i];
+      ASSERT_TRUE((std::isnan(u) && std::isnan(v)) || u == v) << what << " cell " << i << ": " << u << " " << v;
+      filled += !std::isnan(u);
+    }
+    EXPECT_GE(filled, min_filled) << what;
+  };
+  same(a.overview, b.overview, "overview", a.overview.value.size() / 4);
+  same(a.zoom, b.zoom, "zoom", a.zoom.value.size() / 4);
+  EXPECT_EQ(a.overview.width, 160);
+  EXPECT_EQ(a.zoom.width, 25);
+  ASSERT_EQ(a.sections.size(), 1u);
+  ASSERT_EQ(b.sections.size(), 1u);
+  EXPECT_GT(a.sections[0].points, 10u);
+  EXPECT_EQ(a.sections[0].points, b.sections[0].points);
+  same(a.sections[0].image, b.sections[0].image, "section", 10);
+  ASSERT_EQ(a.marks.size(), 1u);
+  ASSERT_EQ(b.marks.size(), 1u);
+  EXPECT_EQ(a.marks[0].angle_deg, b.marks[0].angle_deg);
+  EXPECT_EQ(a.marks[0].distance_m, b.marks[0].distance_m);
 }
 
 TEST(ReportFolder, ReadsTheFixture) {

@@ -3,11 +3,13 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <bit>
 #include <charconv>
 #include <chrono>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <type_traits>
 
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -27,9 +29,11 @@ constexpr float kEmpty = std::numeric_limits<float>::quiet_NaN();
 // column by column (cell (i, j) at i * height + j): the points of one profile share a
 // chainage column and sweep its angles, so they stay within a few kB instead of
 // touching a new row (and page) at every point; the raster itself is row by row.
+// The sums are whole numbers (intensities 0..65535, fewer than 2^32 points a cell),
+// exact in the double of the mean.
 struct Accumulator {
   Raster r;
-  std::vector<double> sum;
+  std::vector<std::uint64_t> sum;
   std::vector<std::uint32_t> count;
   double inv_dx = 1.0, inv_dy = 1.0;
 
@@ -42,16 +46,16 @@ struct Accumulator {
     r.dy = (y1 - y0) / r.height;
     inv_dx = 1.0 / r.dx;
     inv_dy = 1.0 / r.dy;
-    sum.assign(static_cast<std::size_t>(r.width) * r.height, 0.0);
+    sum.assign(static_cast<std::size_t>(r.width) * r.height, 0);
     count.assign(sum.size(), 0);
   }
   // The grid as the per-point loop uses it, copied out of the accumulator: a sum or
-  // count written per point could alias the accumulator's own fields (a double, an
-  // int), which the compiler would then reload for every point.
+  // count written per point could alias the accumulator's own fields, which the
+  // compiler would then reload for every point.
   struct Cells {
     double x0, inv_dx, y0, inv_dy, width, height;
     std::size_t rows;
-    double* sum;
+    std::uint64_t* sum;
     std::uint32_t* count;
     // The cell row of y (the angle), or -1 outside the grid.
     double row(double y) const {
@@ -59,7 +63,7 @@ struct Accumulator {
       return fj >= 0 && fj < height ? fj : -1.0;  // also -1 for NaN
     }
     // Adds v at (x, the row `fj` from row()).
-    void add(double x, double fj, double v) const {
+    void add(double x, double fj, std::uint16_t v) const {
       const double fi = (x - x0) * inv_dx;
       // Also false for NaN; truncation is floor for the non-negative values left.
       if (!(fi >= 0 && fi < width && fj >= 0)) return;
@@ -85,7 +89,9 @@ struct Accumulator {
     for (std::size_t i = 0; i < width; ++i) {
       for (std::size_t j = 0; j < height; ++j) {
         const std::size_t k = i * height + j;
-        if (count[k]) r.value[j * width + i] = static_cast<float>(sum[k] / count[k]);
+        if (count[k]) {
+          r.value[j * width + i] = static_cast<float>(static_cast<double>(sum[k]) / static_cast<double>(count[k]));
+        }
       }
     }
     if (fill <= 0) return r;
@@ -256,7 +262,64 @@ struct CloudViewBuilder::State {
   NearMap near_map() const { return {near.data(), near_c0, static_cast<double>(near.size()), all_near}; }
   static constexpr double kNearCell_m = 0.5;
   static constexpr std::uint8_t kNearSection = 1, kNearMark = 2;
-  static constexpr double kSectionReach_m = 3.0, kMarkReach_m = 1.0;  // as in add()
+  static constexpr double kSectionReach_m = 3.0, kMarkReach_m = 1.0;  // as in near_point()
+
+  // The point loop by runs. Every cell a point goes to is a step function of its
+  // chainage (the overview's and the zoom's column; whether it is within reach of each
+  // section and mark, below, within or above it) and of its scan angle (the row): each
+  // is non-decreasing in the value (a difference and a product by a positive constant,
+  // rounded: rounding keeps the order), the row on each of the two pieces where
+  // unrolled_angle_deg does not wrap. So the values cut into runs over which every cell
+  // stays the same, their ends found exactly (steps(): the first double, or float,
+  // where the cell changes, by halving over the values in order); a point whose
+  // chainage and angle lie in the runs of the point before takes their cells, the same
+  // ones the cells' own arithmetic gives. Points come a profile at a time: chainage
+  // changes column every few profiles, the angle row every few points; most points
+  // are within reach of no section or mark.
+  struct ChainageRun {
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;  // [lo, hi)
+    // The column's first cell: sums and counts of the overview and the zoom; none: null.
+    std::uint64_t* overview_sum = nullptr;
+    std::uint32_t* overview_count = nullptr;
+    std::uint64_t* zoom_sum = nullptr;
+    std::uint32_t* zoom_count = nullptr;
+    // reach[first, sections_end): the sections within reach, [sections_end, end) the marks.
+    std::uint32_t first = 0, sections_end = 0, end = 0;
+    std::size_t index = std::numeric_limits<std::size_t>::max();  // in chainage_runs; none: max
+    // More than the overview to do for a point in this run.
+    bool more() const { return zoom_sum || first != end; }
+  };
+  struct AngleRun {
+    float lo = std::numeric_limits<float>::infinity(), hi = -lo;  // [lo, hi)
+    std::int64_t row = -1;
+    std::size_t index = std::numeric_limits<std::size_t>::max();  // in angle_runs; none: max
+  };
+  bool by_runs = false;
+  double half_thickness = 0.0;             // of the sections' slice
+  std::vector<ChainageRun> chainage_runs;  // rising, over all finite doubles
+  std::vector<std::uint32_t> reach;        // indices into sections and marks
+  std::vector<AngleRun> angle_runs;        // rising, over [-180, 180]
+  const ChainageRun no_chainage_run{};     // no value lies in these
+  const AngleRun no_angle_run{};
+  const ChainageRun* chainage_now = &no_chainage_run;  // the runs of the last point
+  const AngleRun* angle_now = &no_angle_run;
+  AngleRun lone_angle;                     // an angle outside the runs: its row alone
+
+  void build_runs();
+  // The run holding c (finite), looked for beside run `now` first.
+  const ChainageRun& chainage_run(double c, std::size_t now) const;
+  // The run holding scan angle f, looked for beside run `now` first; for an angle
+  // outside [-180, 180] (or NaN) lone_angle, with f's row (-1: none) and no values.
+  const AngleRun& angle_run(float f, std::size_t now);
+  // Point by point, for any stride and chainage source; the points used.
+  std::uint64_t add_each(std::span<const LasPoint> points);
+  // A point in a near-map cell `near` (kNearSection, kNearMark bits) at chainage c.
+  void near_point(const LasPoint& p, double c, std::uint8_t near);
+  // The zoom (at `row`, -1: none), the sections and the marks for a point of run r.
+  void more_point(const ChainageRun& r, std::int64_t row, const LasPoint& p);
+  // A point within reach of section s, of mark m (by chainage).
+  void section_point(SectionWork& s, const LasPoint& p) const;
+  static void mark_point(MarkWork& m, const LasPoint& p);
 };
 
 CloudViewBuilder::CloudViewBuilder(CloudViewRequest request, std::uint64_t total, bool points_have_chainage)
@@ -352,30 +415,244 @@ CloudViewBuilder::CloudViewBuilder(CloudViewRequest request, std::uint64_t total
     m.height = t.height_m;
     st.marks.push_back(std::move(m));
   }
+  st.half_thickness = 0.5 * req.section_thickness_m;
+  st.build_runs();
 }
 
-void CloudViewBuilder::add(std::span<const LasPoint> points) {
-  State& st = *state_;
-  const CloudViewRequest& req = st.req;
+namespace {
+
+// Keys in the order of the values: a < b exactly when key(a) < key(b), for all values
+// but NaN (-0 and +0 share the key of +0), and every key between two keys of finite
+// values is a finite value's.
+std::int64_t order_key(double v) {
+  const auto b = std::bit_cast<std::int64_t>(v);
+  return b >= 0 ? b : std::numeric_limits<std::int64_t>::min() - b;
+}
+double from_order_key(std::int64_t k) {
+  return std::bit_cast<double>(k >= 0 ? k : std::numeric_limits<std::int64_t>::min() - k);
+}
+std::int32_t order_key(float v) {
+  const auto b = std::bit_cast<std::int32_t>(v);
+  return b >= 0 ? b : std::numeric_limits<std::int32_t>::min() - b;
+}
+float from_order_key(std::int32_t k) {
+  return std::bit_cast<float>(k >= 0 ? k : std::numeric_limits<std::int32_t>::min() - k);
+}
+
+// Appends to `starts` each key in (lo, hi] where `cell` (non-decreasing over the keys)
+// rises: the first key of each new cell, found by halving.
+template <class Key, class Cell>
+void steps(Key lo, Key hi, const Cell& cell, std::vector<Key>& starts) {
+  using U = std::make_unsigned_t<Key>;
+  std::int64_t now = cell(lo);
+  const std::int64_t last = cell(hi);
+  while (now < last) {
+    Key a = lo, b = hi;  // cell(a) <= now < cell(b)
+    while (static_cast<U>(static_cast<U>(b) - static_cast<U>(a)) > 1) {
+      const Key m = static_cast<Key>(static_cast<U>(a) + static_cast<U>(static_cast<U>(b) - static_cast<U>(a)) / 2);
+      (cell(m) > now ? b : a) = m;
+    }
+    starts.push_back(b);
+    lo = b;
+    now = cell(b);
+  }
+}
+
+// The column of chainage c on a grid as Accumulator::Cells::add finds it; below the
+// grid -1, above it (and for NaN) its width.
+std::int64_t column_of(const Accumulator::Cells& g, double c) {
+  const double fi = (c - g.x0) * g.inv_dx;
+  if (fi >= 0 && fi < g.width) return static_cast<std::int64_t>(fi);
+  return fi < 0 ? -1 : static_cast<std::int64_t>(g.width);
+}
+
+// The row of scan angle f as Cells::row finds it for the point loop; below -1, above
+// (and for NaN) the height.
+std::int64_t row_index(const Accumulator::Cells& g, float f) {
+  const double fj = (unrolled_angle_deg(f) - g.y0) * g.inv_dy;
+  if (fj >= 0 && fj < g.height) return static_cast<std::int64_t>(fj);
+  return fj < 0 ? -1 : static_cast<std::int64_t>(g.height);
+}
+
+bool regular(const Accumulator::Cells& g) {
+  return std::isfinite(g.x0) && std::isfinite(g.inv_dx) && g.inv_dx > 0 && std::isfinite(g.y0) &&
+         std::isfinite(g.inv_dy) && g.inv_dy > 0;
+}
+
+}  // namespace
+
+void CloudViewBuilder::State::build_runs() {
+  const Accumulator::Cells ov = overview.cells();
+  const Accumulator::Cells zm =
+      want_zoom ? zoom.cells() : Accumulator::Cells{0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0, nullptr, nullptr};
+  const bool same_rows = zm.y0 == ov.y0 && zm.inv_dy == ov.inv_dy && zm.height == ov.height;
+  // Otherwise (every k-th point, chainage from the track, grids that are not regular)
+  // point by point.
+  by_runs = stride == 1 && all_chainage && ov.sum && regular(ov) && (!zm.sum || (same_rows && regular(zm)));
+  if (!by_runs) return;
+
+  const std::int64_t c_lo = order_key(-std::numeric_limits<double>::max());
+  const std::int64_t c_hi = order_key(std::numeric_limits<double>::max());
+  std::vector<std::int64_t> starts{c_lo};
+  steps(c_lo, c_hi, [&](std::int64_t k) { return column_of(ov, from_order_key(k)); }, starts);
+  if (zm.sum) steps(c_lo, c_hi, [&](std::int64_t k) { return column_of(zm, from_order_key(k)); }, starts);
+  // Below (0), within (1) or above (2) the reach of chainage at (near_point's test).
+  auto within = [](double c, double at, double reach_m) -> std::int64_t {
+    const double d = c - at;
+    return d < -reach_m ? 0 : d > reach_m ? 2 : 1;
+  };
+  for (const auto& sw : sections) {
+    steps(c_lo, c_hi, [&](std::int64_t k) { return within(from_order_key(k), sw.chainage_m, kSectionReach_m); },
+          starts);
+  }
+  for (const auto& m : marks) {
+    steps(c_lo, c_hi, [&](std::int64_t k) { return within(from_order_key(k), m.mark.chainage_m, kMarkReach_m); },
+          starts);
+  }
+  std::sort(starts.begin(), starts.end());
+  starts.erase(std::unique(starts.begin(), starts.end()), starts.end());
+  for (std::size_t i = 0; i < starts.size(); ++i) {
+    ChainageRun r;
+    r.lo = from_order_key(starts[i]);
+    r.hi = i + 1 < starts.size() ? from_order_key(starts[i + 1]) : std::numeric_limits<double>::infinity();
+    const std::int64_t col = column_of(ov, r.lo);
+    if (col >= 0 && col < static_cast<std::int64_t>(ov.width)) {
+      r.overview_sum = ov.sum + col * static_cast<std::int64_t>(ov.rows);
+      r.overview_count = ov.count + col * static_cast<std::int64_t>(ov.rows);
+    }
+    if (zm.sum) {
+      const std::int64_t zcol = column_of(zm, r.lo);
+      if (zcol >= 0 && zcol < static_cast<std::int64_t>(zm.width)) {
+        r.zoom_sum = zm.sum + zcol * static_cast<std::int64_t>(zm.rows);
+        r.zoom_count = zm.count + zcol * static_cast<std::int64_t>(zm.rows);
+      }
+    }
+    r.first = static_cast<std::uint32_t>(reach.size());
+    for (std::size_t k = 0; k < sections.size(); ++k) {
+      if (within(r.lo, sections[k].chainage_m, kSectionReach_m) == 1) reach.push_back(static_cast<std::uint32_t>(k));
+    }
+    r.sections_end = static_cast<std::uint32_t>(reach.size());
+    for (std::size_t k = 0; k < marks.size(); ++k) {
+      if (within(r.lo, marks[k].mark.chainage_m, kMarkReach_m) == 1) reach.push_back(static_cast<std::uint32_t>(k));
+    }
+    r.end = static_cast<std::uint32_t>(reach.size());
+    r.index = i;
+    chainage_runs.push_back(r);
+  }
+
+  // Scan angles in [-180, 180]: a = angle + 180 up to 180 is the unrolled angle as it
+  // is, above it wraps (a - 360); the row rises on either piece.
+  const std::int32_t a_lo = order_key(-180.0f), a_hi = order_key(180.0f);
+  std::int32_t wrap = a_lo, past = a_hi;  // the first key that wraps: in (wrap, past]
+  while (std::int64_t{past} - wrap > 1) {
+    const auto m = static_cast<std::int32_t>(wrap + (std::int64_t{past} - wrap) / 2);
+    (static_cast<double>(from_order_key(m)) + 180.0 > 180.0 ? past : wrap) = m;
+  }
+  auto row = [&](std::int32_t k) { return row_index(ov, from_order_key(k)); };
+  std::vector<std::int32_t> angle_starts{a_lo};
+  steps(a_lo, past - 1, row, angle_starts);
+  angle_starts.push_back(past);
+  steps(past, a_hi, row, angle_starts);
+  for (std::size_t i = 0; i < angle_starts.size(); ++i) {
+    AngleRun r;
+    r.lo = from_order_key(angle_starts[i]);
+    r.hi = from_order_key(i + 1 < angle_starts.size() ? angle_starts[i + 1] : a_hi + 1);
+    const std::int64_t j = row(angle_starts[i]);
+    r.row = j >= 0 && j < static_cast<std::int64_t>(ov.height) ? j : -1;
+    r.index = i;
+    angle_runs.push_back(r);
+  }
+}
+
+const CloudViewBuilder::State::ChainageRun& CloudViewBuilder::State::chainage_run(double c, std::size_t i) const {
+  if (i < chainage_runs.size()) {
+    if (i + 1 < chainage_runs.size() && c >= chainage_runs[i + 1].lo && c < chainage_runs[i + 1].hi) {
+      return chainage_runs[i + 1];
+    }
+    if (i > 0 && c >= chainage_runs[i - 1].lo && c < chainage_runs[i - 1].hi) return chainage_runs[i - 1];
+  }
+  const auto it = std::upper_bound(chainage_runs.begin(), chainage_runs.end(), c,
+                                   [](double v, const ChainageRun& r) { return v < r.lo; });
+  return *(it - 1);  // c >= the first run's lo, the lowest finite double
+}
+
+const CloudViewBuilder::State::AngleRun& CloudViewBuilder::State::angle_run(float f, std::size_t i) {
+  if (f >= angle_runs.front().lo && f < angle_runs.back().hi) {
+    if (i < angle_runs.size()) {
+      if (i + 1 < angle_runs.size() && f >= angle_runs[i + 1].lo && f < angle_runs[i + 1].hi) return angle_runs[i + 1];
+      if (i > 0 && f >= angle_runs[i - 1].lo && f < angle_runs[i - 1].hi) return angle_runs[i - 1];
+    }
+    return *(std::upper_bound(angle_runs.begin(), angle_runs.end(), f,
+                              [](float v, const AngleRun& r) { return v < r.lo; }) -
+             1);
+  }
+  const double row = overview.cells().row(unrolled_angle_deg(f));
+  lone_angle.row = row >= 0 ? static_cast<std::int64_t>(row) : -1;
+  return lone_angle;
+}
+
+void CloudViewBuilder::State::more_point(const ChainageRun& r, std::int64_t row, const LasPoint& p) {
+  if (row >= 0 && r.zoom_sum) {
+    r.zoom_sum[row] += p.intensity;
+    ++r.zoom_count[row];
+  }
+  for (std::uint32_t k = r.first; k < r.sections_end; ++k) section_point(sections[reach[k]], p);
+  for (std::uint32_t k = r.sections_end; k < r.end; ++k) mark_point(marks[reach[k]], p);
+}
+
+void CloudViewBuilder::State::section_point(SectionWork& s, const LasPoint& p) const {
+  const double de = p.x - s.east, dn = p.y - s.north;
+  const double along = de * s.fwd_e + dn * s.fwd_n;
+  if (std::fabs(along) > half_thickness) return;
+  ++s.seen;
+  if (s.right.size() >= kSectionCap) return;
+  s.right.push_back(static_cast<float>(de * s.fwd_n - dn * s.fwd_e));
+  s.up.push_back(static_cast<float>(p.z - s.height));
+  s.intensity.push_back(static_cast<float>(p.intensity));
+}
+
+void CloudViewBuilder::State::mark_point(MarkWork& m, const LasPoint& p) {
+  const double d = std::sqrt((p.x - m.east) * (p.x - m.east) + (p.y - m.north) * (p.y - m.north) +
+                             (p.z - m.height) * (p.z - m.height));
+  if (d < m.best) {
+    m.best = d;
+    m.hit = true;
+    m.mark.angle_deg = unrolled_angle_deg(p.scan_angle_deg);
+    m.mark.distance_m = d;
+  }
+}
+
+void CloudViewBuilder::State::near_point(const LasPoint& p, double c, std::uint8_t near_bits) {
+  // Each section and mark gathers on its own: which of them sees a point first does not
+  // matter.
+  if (near_bits & kNearSection) {
+    for (auto& s : sections) {
+      if (!(std::fabs(c - s.chainage_m) > kSectionReach_m)) section_point(s, p);
+    }
+  }
+  if (near_bits & kNearMark) {
+    for (auto& m : marks) {
+      if (!(std::fabs(c - m.mark.chainage_m) > kMarkReach_m)) mark_point(m, p);
+    }
+  }
+}
+
+std::uint64_t CloudViewBuilder::State::add_each(std::span<const LasPoint> points) {
   const TrackLine& track = req.track;
-  const double half_thickness = 0.5 * req.section_thickness_m;
-  const Accumulator::Cells overview = st.overview.cells();
-  const Accumulator::Cells zoom =
-      st.want_zoom ? st.zoom.cells() : Accumulator::Cells{0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0, nullptr, nullptr};
+  const Accumulator::Cells ov = overview.cells();
+  const Accumulator::Cells zm =
+      want_zoom ? zoom.cells() : Accumulator::Cells{0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0, nullptr, nullptr};
   // The zoom shares the overview's rows (the same angles and step): one row for both.
-  const bool same_rows = zoom.y0 == overview.y0 && zoom.inv_dy == overview.inv_dy && zoom.height == overview.height;
-  const State::NearMap near_map = st.near_map();
-  const std::uint64_t stride = st.stride;
-  const bool all_chainage = st.all_chainage;
+  const bool same_rows = zm.y0 == ov.y0 && zm.inv_dy == ov.inv_dy && zm.height == ov.height;
+  const NearMap map = near_map();
   std::uint64_t used = 0;
   for (const LasPoint& p : points) {
-    if (stride > 1 && (st.index++ % stride) != 0) continue;
+    if (stride > 1 && (index++ % stride) != 0) continue;
     double c = p.chainage_m;
     if (!all_chainage || !std::isfinite(c)) {
-      if (!st.have_track) continue;
+      if (!have_track) continue;
       // Points are in time order: walk the trajectory with a hint.
       const auto& ts = track.time_s;
-      std::size_t& hint = st.hint;
       if (hint + 1 >= ts.size() || p.gps_time < ts[hint]) hint = 0;
       while (hint + 2 < ts.size() && ts[hint + 1] <= p.gps_time) ++hint;
       const double t0 = ts[hint], t1 = ts[hint + 1];
@@ -384,42 +661,77 @@ void CloudViewBuilder::add(std::span<const LasPoint> points) {
     }
     ++used;
     const double angle = unrolled_angle_deg(p.scan_angle_deg);
-    const double value = p.intensity;
-    const double row = overview.row(angle);
-    if (row >= 0) overview.add(c, row, value);
-    if (zoom.sum) {
-      const double zoom_row = same_rows ? row : zoom.row(angle);
-      if (zoom_row >= 0) zoom.add(c, zoom_row, value);
+    const double row = ov.row(angle);
+    if (row >= 0) ov.add(c, row, p.intensity);
+    if (zm.sum) {
+      const double zoom_row = same_rows ? row : zm.row(angle);
+      if (zoom_row >= 0) zm.add(c, zoom_row, p.intensity);
     }
-    const std::uint8_t near = near_map.at(c);
-    if (!near) continue;
-    for (auto& s : st.sections) {
-      if (!(near & State::kNearSection)) break;  // none near this point
-      if (std::fabs(c - s.chainage_m) > State::kSectionReach_m) continue;
-      const double de = p.x - s.east, dn = p.y - s.north;
-      const double along = de * s.fwd_e + dn * s.fwd_n;
-      if (std::fabs(along) > half_thickness) continue;
-      ++s.seen;
-      if (s.right.size() >= kSectionCap) continue;
-      s.right.push_back(static_cast<float>(de * s.fwd_n - dn * s.fwd_e));
-      s.up.push_back(static_cast<float>(p.z - s.height));
-      s.intensity.push_back(static_cast<float>(p.intensity));
-    }
-    for (auto& m : st.marks) {
-      if (!(near & State::kNearMark)) break;  // none near this point
-      if (std::fabs(c - m.mark.chainage_m) > State::kMarkReach_m) continue;
-      const double d = std::sqrt((p.x - m.east) * (p.x - m.east) + (p.y - m.north) * (p.y - m.north) +
-                                 (p.z - m.height) * (p.z - m.height));
-      if (d < m.best) {
-        m.best = d;
-        m.hit = true;
-        m.mark.angle_deg = angle;
-        m.mark.distance_m = d;
-      }
-    }
+    const std::uint8_t near_bits = map.at(c);
+    if (near_bits) near_point(p, c, near_bits);
   }
-  st.views.points_used += used;
+  return used;
+}
+
+void CloudViewBuilder::add(std::span<const LasPoint> points) {
+  State& st = *state_;
   st.views.points_read += points.size();
+  if (!st.by_runs) {
+    st.views.points_used += st.add_each(points);
+    return;
+  }
+  // By runs (State::build_runs). The runs of the point before, their fields as locals
+  // (kept in registers: a sum or count stored per point could alias the state's
+  // fields, which the compiler would then reload).
+  const State::ChainageRun* c_run = st.chainage_now;
+  double c_lo = c_run->lo, c_hi = c_run->hi;
+  std::uint64_t* overview_sum = c_run->overview_sum;
+  std::uint32_t* overview_count = c_run->overview_count;
+  bool more = c_run->more();
+  const State::AngleRun* a_run = st.angle_now;
+  float a_lo = a_run->lo, a_hi = a_run->hi;
+  std::int64_t row = a_run->row;
+  const State::AngleRun* const angle_begin = st.angle_runs.data();
+  const std::size_t angle_runs = st.angle_runs.size();
+  std::uint64_t unused = 0;
+  for (const LasPoint& p : points) {
+    const double c = p.chainage_m;
+    if (!(c >= c_lo && c < c_hi)) [[unlikely]] {
+      if (!std::isfinite(c)) {  // placed from the track, alone
+        unused += 1 - st.add_each(std::span<const LasPoint>(&p, 1));
+        continue;
+      }
+      c_run = &st.chainage_run(c, c_run->index);
+      c_lo = c_run->lo;
+      c_hi = c_run->hi;
+      overview_sum = c_run->overview_sum;
+      overview_count = c_run->overview_count;
+      more = c_run->more();
+    }
+    const float f = p.scan_angle_deg;
+    if (!(f >= a_lo && f < a_hi)) [[unlikely]] {
+      // The sweep goes on into the next row (either way), else look it up.
+      const std::size_t i = a_run->index;  // none: past the runs
+      if (i < angle_runs && f >= a_hi && i + 1 < angle_runs && f < angle_begin[i + 1].hi) {
+        a_run = angle_begin + i + 1;
+      } else if (i < angle_runs && f < a_lo && i > 0 && f >= angle_begin[i - 1].lo) {
+        a_run = angle_begin + i - 1;
+      } else {
+        a_run = &st.angle_run(f, i);
+      }
+      a_lo = a_run->lo;
+      a_hi = a_run->hi;
+      row = a_run->row;
+    }
+    if (row >= 0 && overview_sum) {
+      overview_sum[row] += p.intensity;
+      ++overview_count[row];
+    }
+    if (more) [[unlikely]] st.more_point(*c_run, row, p);
+  }
+  st.chainage_now = c_run;
+  st.angle_now = a_run;
+  st.views.points_used += points.size() - unused;
 }
 
 CloudViews CloudViewBuilder::finish() {
