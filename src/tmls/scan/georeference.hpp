@@ -84,7 +84,8 @@ class Georeferencer {
   };
   struct TransformResult {
     std::size_t outside = 0;  // points outside the trajectory's time span (dropped or not)
-    std::size_t kept = 0;     // the placed points, in order, are points[0, kept)
+    std::size_t kept = 0;     // the placed points, in order, are points[0, kept) (and
+                              // their unrolled coordinates unrolled[0, kept))
   };
   // The same, with the tile of each point found once for the points of an interval
   // whose chainage lies in one tile at both ends (the interpolated chainage is
