@@ -10,6 +10,7 @@
 #include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <cstddef>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -17,6 +18,10 @@
 #include <tuple>
 
 #include <unistd.h>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "tmls/core/error.hpp"
 #include "tmls/io/atomic_file.hpp"
@@ -274,16 +279,30 @@ void decode_points(const std::uint8_t* r, std::size_t rl, std::ptrdiff_t chainag
   const double sx = info.scale.x(), sy = info.scale.y(), sz = info.scale.z();
   const double ox = info.offset.x(), oy = info.offset.y(), oz = info.offset.z();
   constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+#if defined(__SSE2__)
+  // X and Y in the two lanes of one register (one conversion, multiply and add for
+  // both): the same doubles as one at a time.
+  static_assert(offsetof(LasPoint, y) == offsetof(LasPoint, x) + sizeof(double));
+  const __m128d s_xy = _mm_set_pd(sy, sx);
+  const __m128d o_xy = _mm_set_pd(oy, ox);
+#endif
   for (LasPoint& p : out) {
+#if defined(__SSE2__)
+    const __m128d k_xy = _mm_cvtepi32_pd(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(r)));
+    _mm_storeu_pd(&p.x, _mm_add_pd(_mm_mul_pd(k_xy, s_xy), o_xy));
+#else
     p.x = get<std::int32_t>(r + 0) * sx + ox;
     p.y = get<std::int32_t>(r + 4) * sy + oy;
+#endif
     p.z = get<std::int32_t>(r + 8) * sz + oz;
     p.intensity = get<std::uint16_t>(r + 12);
     if constexpr (Modern) {
-      p.return_number = r[14] & 0x0F;
-      p.number_of_returns = r[14] >> 4;
-      p.classification = r[16];
-      p.user_data = r[17];
+      const std::uint8_t returns = r[14];  // read once: the stores below may alias r
+      p.return_number = returns & 0x0F;
+      p.number_of_returns = returns >> 4;
+      // Classification and user data: bytes 16 and 17, side by side in LasPoint too.
+      static_assert(offsetof(LasPoint, user_data) == offsetof(LasPoint, classification) + 1);
+      std::memcpy(&p.classification, r + 16, 2);
       p.scan_angle_deg = static_cast<float>(get<std::int16_t>(r + 18) * kScanAngleUnitDeg);
       p.point_source_id = get<std::uint16_t>(r + 20);
       p.gps_time = get<double>(r + 22);
