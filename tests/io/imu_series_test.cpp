@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <bit>
 #include <charconv>
 #include <cmath>
@@ -53,10 +54,36 @@ TEST(DecimalColumn, GivesBackEveryValueBitForBitInAboutFourBytes) {
   }
 }
 
-// Every value back bit for bit, through operator[], front() and back().
+// decode() gives operator[]'s doubles, over the whole column and over runs that start
+// and end inside blocks (and in the last, unfilled one).
+void expect_decoded(const DecimalColumn& c) {
+  const std::size_t n = c.size(), k = DecimalColumn::kBlock;
+  const std::size_t starts[] = {0, 1, k - 1, k, k + 3, n / 3, n - 1};
+  for (std::size_t first : starts) {
+    if (first >= n) continue;
+    for (std::size_t count : {std::size_t{1}, k - 2, k + 5, 3 * k, n - first}) {
+      count = std::min(count, n - first);
+      std::vector<double> out(count, -1.0);
+      c.decode(first, count, out.data());
+      for (std::size_t i = 0; i < count; ++i)
+        ASSERT_EQ(bits(out[i]), bits(c[first + i])) << first << " + " << i << " of " << count;
+    }
+  }
+  // The Reader: in order, back across a block boundary, and a jump back to the start.
+  DecimalColumn::Reader reader(c);
+  for (std::size_t j = 0; j < n; ++j) ASSERT_EQ(bits(reader[j]), bits(c[j])) << j;
+  for (std::size_t j : {std::size_t{k}, std::size_t{k - 1}, std::size_t{0}, n - 1, n / 2}) {
+    if (j < n) {
+      ASSERT_EQ(bits(reader[j]), bits(c[j])) << j;
+    }
+  }
+}
+
+// Every value back bit for bit, through operator[], decode(), front() and back().
 void expect_same(const DecimalColumn& c, const std::vector<double>& values) {
   ASSERT_EQ(c.size(), values.size());
   for (std::size_t j = 0; j < values.size(); ++j) ASSERT_EQ(bits(c[j]), bits(values[j])) << j;
+  expect_decoded(c);
   ASSERT_EQ(bits(c.front()), bits(values.front()));
   ASSERT_EQ(bits(c.back()), bits(values.back()));
 }
@@ -178,12 +205,14 @@ TEST(DecimalColumn, KeepsWhatIsNoShortDecimalAsItIs) {
   DecimalColumn c;
   for (double v : values) c.push_back(v);
   for (std::size_t j = 0; j < values.size(); ++j) ASSERT_EQ(bits(c[j]), bits(values[j])) << j;
+  expect_decoded(c);
   // Angles computed in radians are no decimals: plain doubles, given back as they are.
   DecimalColumn radians;
   std::vector<double> r;
   for (int j = 0; j < 1000; ++j) r.push_back(std::sin(0.001 * j));
   for (double v : r) radians.push_back(v);
   for (std::size_t j = 0; j < r.size(); ++j) ASSERT_EQ(bits(radians[j]), bits(r[j])) << j;
+  expect_decoded(radians);
   EXPECT_GE(radians.bytes_used(), 8 * r.size());
 }
 
@@ -206,6 +235,20 @@ TEST(ImuSeries, AnglesInDegreesAreTheReadersRadians) {
     ASSERT_EQ(bits(a.pitch), bits(deg_to_rad(p[j]))) << j;
     ASSERT_EQ(bits(a.roll), bits(deg_to_rad(r[j]))) << j;
     ASSERT_EQ(bits(imu.heading_rad(j)), bits(a.heading));
+  }
+  // read(): the same times and attitudes, in runs across the block boundaries.
+  for (std::size_t first : {std::size_t{0}, std::size_t{200}, std::size_t{599}}) {
+    const std::size_t count = std::min<std::size_t>(300, imu.size() - first);
+    std::vector<double> t(count);
+    std::vector<Attitude> a(count);
+    imu.read(first, count, t.data(), a.data());
+    for (std::size_t i = 0; i < count; ++i) {
+      const Attitude e = imu.attitude_nav_imu(first + i);
+      ASSERT_EQ(bits(t[i]), bits(imu.time_s[first + i])) << first + i;
+      ASSERT_EQ(bits(a[i].heading), bits(e.heading)) << first + i;
+      ASSERT_EQ(bits(a[i].pitch), bits(e.pitch)) << first + i;
+      ASSERT_EQ(bits(a[i].roll), bits(e.roll)) << first + i;
+    }
   }
   // Times at a fixed rate: block headers only; about 3 bytes for each angle.
   EXPECT_LT(imu.bytes_used(), 10 * h.size() + 4 * 8 * DecimalColumn::kBlock);

@@ -124,6 +124,77 @@ void DecimalColumn::encode_pending() {
   pending_size_ = 0;
 }
 
+namespace {
+
+// m = base + i step + r (i in [i0, i1) of a block), as operator[] forms it, divided by
+// 10^k; a value whose residual is `kept` is taken from `as_is` instead.
+template <typename Residual, typename AsIs>
+void decode_run(std::int64_t base, std::int64_t step, double power, std::size_t i0, std::size_t i1,
+                std::int64_t kept, const Residual& residual, const AsIs& as_is, double* out) {
+  for (std::size_t i = i0; i < i1; ++i, ++out) {
+    const std::int64_t r = residual(i);
+    *out = r == kept ? as_is(i) : static_cast<double>(base + static_cast<std::int64_t>(i) * step + r) / power;
+  }
+}
+
+}  // namespace
+
+void DecimalColumn::decode(std::size_t first, std::size_t count, double* out) const {
+  const std::size_t end = first + count;
+  std::size_t j = first;
+  while (j < end) {
+    const std::size_t b = j / kBlock, i0 = j % kBlock;
+    const std::size_t i1 = std::min(kBlock, i0 + (end - j));
+    if (b == blocks_.size()) {
+      std::copy(pending_ + i0, pending_ + i1, out);
+    } else {
+      const Block& block = blocks_[b];
+      if (block.decimals == kPlainBlock) {
+        const double* plain = plain_.data() + static_cast<std::size_t>(block.base);
+        std::copy(plain + i0, plain + i1, out);
+      } else {
+        // The values kept as they are come in rising index: one search for the run.
+        const std::size_t j0 = b * kBlock;
+        auto it = as_is_.end();
+        const auto as_is = [this, j0, &it](std::size_t i) {
+          if (it == as_is_.end()) {
+            it = std::lower_bound(as_is_.begin(), as_is_.end(), j0 + i,
+                                  [](const std::pair<std::size_t, double>& e, std::size_t index) { return e.first < index; });
+          }
+          while (it->first < j0 + i) ++it;
+          return (it++)->second;
+        };
+        const unsigned char* p = residuals_.data() + block.offset;
+        const double power = kPowersOfTen[block.decimals];
+        const std::int64_t kept = kKeptAsIs[block.width];
+        const std::int64_t step = block.step;
+        // The residual() read of each width, its switch taken once for the run.
+        switch (block.width) {
+          case 0:
+            decode_run(block.base, step, power, i0, i1, kept, [](std::size_t) { return std::int64_t{0}; }, as_is, out);
+            break;
+          case 1:
+            decode_run(block.base, step, power, i0, i1, kept,
+                       [p](std::size_t i) { return std::int64_t{static_cast<std::int8_t>(p[i])}; }, as_is, out);
+            break;
+          default:
+            decode_run(block.base, step, power, i0, i1, kept, [this, &block](std::size_t i) { return residual(block, i); },
+                       as_is, out);
+            break;
+        }
+      }
+    }
+    out += i1 - i0;
+    j += i1 - i0;
+  }
+}
+
+void DecimalColumn::Reader::load(std::size_t j) {
+  first_ = j / kBlock * kBlock;
+  count_ = std::min(kBlock, column_.size() - first_);
+  column_.decode(first_, count_, values_);
+}
+
 double DecimalColumn::kept_as_is(std::size_t j) const {
   const auto it = std::lower_bound(as_is_.begin(), as_is_.end(), j,
                                    [](const std::pair<std::size_t, double>& e, std::size_t index) { return e.first < index; });

@@ -35,7 +35,27 @@ class DecimalColumn {
     return static_cast<double>(block.base + static_cast<std::int64_t>(i) * block.step + r) /
            kPowersOfTen[block.decimals];
   }
+  // Values [first, first + count) into out, the same doubles as operator[], a block at a
+  // time (one look at the block's layout for all its values: for reading in order).
+  void decode(std::size_t first, std::size_t count, double* out) const;
   double front() const { return (*this)[0]; }
+
+  // The column read through a block of decoded values: for reading in order (any index
+  // may be asked; one outside the block held decodes its block).
+  class Reader {
+   public:
+    explicit Reader(const DecimalColumn& column) : column_(column) {}
+    double operator[](std::size_t j) {
+      if (j - first_ >= count_) load(j);  // also j < first_ (unsigned)
+      return values_[j - first_];
+    }
+
+   private:
+    void load(std::size_t j);
+    const DecimalColumn& column_;
+    std::size_t first_ = 0, count_ = 0;
+    double values_[kBlock];
+  };
   double back() const { return (*this)[size() - 1]; }
 
   // Bytes the values take (in use, not reserved).

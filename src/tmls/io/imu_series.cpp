@@ -1,5 +1,6 @@
 #include "tmls/io/imu_series.hpp"
 
+#include <algorithm>
 #include <stdexcept>
 
 namespace tmls {
@@ -30,6 +31,22 @@ void ImuSeries::reserve(std::size_t n) {
   heading_.reserve(n);
   pitch_.reserve(n);
   roll_.reserve(n);
+}
+
+void ImuSeries::read(std::size_t first, std::size_t count, double* time, Attitude* attitude) const {
+  constexpr std::size_t kPiece = DecimalColumn::kBlock;
+  double heading[kPiece], pitch[kPiece], roll[kPiece];
+  time_s.decode(first, count, time);
+  for (std::size_t k = 0; k < count; k += kPiece) {
+    const std::size_t n = std::min(kPiece, count - k);
+    heading_.decode(first + k, n, heading);
+    pitch_.decode(first + k, n, pitch);
+    roll_.decode(first + k, n, roll);
+    for (std::size_t i = 0; i < n; ++i) {
+      const double h = degrees_ ? wrap_two_pi(deg_to_rad(heading[i]) - grid_convergence_rad_) : heading[i];
+      attitude[k + i] = Attitude{h, to_radians(pitch[i]), to_radians(roll[i])};
+    }
+  }
 }
 
 std::size_t ImuSeries::bytes_used() const {

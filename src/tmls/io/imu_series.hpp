@@ -32,6 +32,9 @@ class ImuSeries {
   Attitude attitude_nav_imu(std::size_t j) const {
     return Attitude{heading_rad(j), to_radians(pitch_[j]), to_radians(roll_[j])};
   }
+  // Epochs [first, first + count) as time_s[j] and attitude_nav_imu(j) give them, the
+  // columns decoded a block at a time (for reading in order).
+  void read(std::size_t first, std::size_t count, double* time, Attitude* attitude) const;
   double heading_rad(std::size_t j) const {
     return degrees_ ? wrap_two_pi(deg_to_rad(heading_[j]) - grid_convergence_rad_) : heading_[j];
   }

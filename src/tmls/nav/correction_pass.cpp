@@ -66,6 +66,7 @@ void correction_pass(const SurveyConfig& config, const SurveyData& data, const O
   std::size_t node_k = 0;  // block from node_k to node_k + 1
   VecE x_a = states.x[0], mismatch = VecE::Zero();
   double chainage_distance = 0.0;
+  DecimalColumn::Reader imu_time(imu.time_s);
   auto emit = [&](std::size_t c, const double* sm_vals, const double* raw_vals) {
     if (grid.is_output(c)) {
       if (waiting.empty()) throw std::logic_error("correction_pass: a smoothed attitude without its epoch");
@@ -76,7 +77,7 @@ void correction_pass(const SurveyConfig& config, const SurveyData& data, const O
       out.push(waiting.front());
       waiting.pop_front();
     }
-    const double t = imu.time_s[c];
+    const double t = imu_time[c];
     if (t >= win_begin && t <= win_end) {
       result.attitude_smoothing.time_s.push_back(t);
       result.attitude_smoothing.raw.push_back(Attitude{wrap_two_pi(raw_vals[0]), raw_vals[1], wrap_pi(raw_vals[2])});

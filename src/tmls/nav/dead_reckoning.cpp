@@ -55,10 +55,15 @@ bool DeadReckoningStream::next() {
   previous_ = current_;
   DeadReckoningEpoch& e = current_;
   e.index = j;
-  e.time_s = imu_.time_s[j];
+  if (j >= buffer_first_ + buffer_size_) {
+    buffer_first_ = j;
+    buffer_size_ = std::min(kBuffer, imu_.size() - j);
+    imu_.read(buffer_first_, buffer_size_, buffer_time_s_, buffer_attitude_);
+  }
+  e.time_s = buffer_time_s_[j - buffer_first_];
   while (next_correction_ < corrections_.size() && corrections_[next_correction_].epoch <= j)
     heading_correction_rad_ += corrections_[next_correction_++].size_rad;
-  e.R_nav_body = R_nav_from_attitude(imu_.attitude_nav_imu(j)) * R_imu_body_;
+  e.R_nav_body = R_nav_from_attitude(buffer_attitude_[j - buffer_first_]) * R_imu_body_;
   if (heading_correction_rad_ != 0.0) e.R_nav_body = rot_z(heading_correction_rad_) * e.R_nav_body;
   e.attitude = attitude_from_R_nav(e.R_nav_body);
   {
@@ -101,8 +106,11 @@ bool DeadReckoningStream::next() {
 
 std::vector<SensorGap> find_sensor_gaps(const ImuSeries& imu, const OdometerSeries& odometer, double max_gap_s) {
   std::vector<SensorGap> gaps;
-  for (std::size_t i = 1; i < imu.size(); ++i)
-    if (imu.time_s[i] - imu.time_s[i - 1] > max_gap_s) gaps.push_back({"imu", imu.time_s[i - 1], imu.time_s[i]});
+  DecimalColumn::Reader imu_time(imu.time_s);
+  for (std::size_t i = 1; i < imu.size(); ++i) {
+    const double t0 = imu_time[i - 1], t1 = imu_time[i];
+    if (t1 - t0 > max_gap_s) gaps.push_back({"imu", t0, t1});
+  }
   for (std::size_t i = 1; i < odometer.size(); ++i)
     if (odometer.time_s[i] - odometer.time_s[i - 1] > max_gap_s)
       gaps.push_back({"odometer", odometer.time_s[i - 1], odometer.time_s[i]});

@@ -95,6 +95,11 @@ class DeadReckoningStream {
   std::size_t next_correction_ = 0;
   double heading_correction_rad_ = 0.0;  // sum of the corrections up to the current epoch
   DeadReckoningEpoch current_, previous_;
+  // The INS epochs [buffer_first_, buffer_first_ + buffer_size_), decoded a block at a time.
+  static constexpr std::size_t kBuffer = 256;
+  std::size_t buffer_first_ = 0, buffer_size_ = 0;
+  double buffer_time_s_[kBuffer] = {};
+  Attitude buffer_attitude_[kBuffer] = {};
 };
 
 // Gaps longer than max_gap_s in the IMU and odometer streams, and IMU epochs outside

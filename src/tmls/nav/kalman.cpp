@@ -43,13 +43,41 @@ void rts_step(const VecX& x_filt, const MatX& P_filt, const MatX& F, const VecX&
   P_smooth = 0.5 * (P_smooth + P_smooth.transpose());
 }
 
+namespace {
+
+// The prediction into t + 1 formed again from the filtered state at t (eq. 14, as
+// kf_predict), and the RTS step at t (eq. 15) with it. F P_f is formed once, for the
+// predicted covariance (F P_f) F' + Q and for the gain J' = P⁻⁻¹ F P_f; the doubles
+// may differ from kf_predict's in the last bit (Eigen sums F P inside F P F' in
+// another order at some sizes).
+void predict_and_smooth(const VecX& x_filt, const MatX& P_filt, const MatX& F, const MatX& Q, const VecX& b,
+                        const VecX& x_smooth_next, const MatX& P_smooth_next, VecX& x_smooth, MatX& P_smooth) {
+  const MatX FP = F * P_filt;
+  const MatX P_pred_next = FP * F.transpose() + Q;
+  VecX x_pred_next = F * x_filt;
+  if (b.size() > 0) x_pred_next += b;
+  const MatX J = P_pred_next.ldlt().solve(FP).transpose();
+  x_smooth = x_filt + J * (x_smooth_next - x_pred_next);
+  P_smooth = P_filt + J * (P_smooth_next - P_pred_next) * J.transpose();
+  P_smooth = 0.5 * (P_smooth + P_smooth.transpose());
+}
+
+}  // namespace
+
 KalmanSmoothed kalman_rts(const VecX& x0, const MatX& P0, KalmanChain& chain, KalmanRecord* record) {
   const std::size_t n = chain.size();
   KalmanSmoothed out;
   if (n == 0) return out;
-  std::vector<VecX> x_pred(n), x_filt(n);
-  std::vector<MatX> P_pred(n), P_filt(n);
-  if (record) record->innovation.assign(n, Innovation{});
+  // Only the filtered states are kept for the backward pass: each predicted one is
+  // formed again from them there (predict_and_smooth), which halves what a long chain
+  // holds (a 15-state chain of 40 k steps: 73 MB less).
+  std::vector<VecX> x_filt(n);
+  std::vector<MatX> P_filt(n);
+  if (record) {
+    record->innovation.assign(n, Innovation{});
+    record->x_pred.assign(n, VecX());
+    record->P_pred.assign(n, MatX());
+  }
   VecX x = x0;
   MatX P = P0;
   MatX F, Q, H, R;
@@ -59,8 +87,10 @@ KalmanSmoothed kalman_rts(const VecX& x0, const MatX& P0, KalmanChain& chain, Ka
       chain.transition(t, F, Q, b);
       kf_predict(x, P, F, Q, b);
     }
-    x_pred[t] = x;
-    P_pred[t] = P;
+    if (record) {
+      record->x_pred[t] = x;
+      record->P_pred[t] = P;
+    }
     chain.predicted(t, x, P);
     if (chain.observation(t, H, z, R, d) && H.rows() > 0) {
       const Innovation in = kf_update(x, P, H, z, R, d);
@@ -71,21 +101,19 @@ KalmanSmoothed kalman_rts(const VecX& x0, const MatX& P0, KalmanChain& chain, Ka
     P_filt[t] = P;
   }
   if (record) {
-    record->x_pred = x_pred;
-    record->P_pred = P_pred;
     record->x_filt = x_filt;
     record->P_filt = P_filt;
   }
-  // Backward pass in place: x_filt, P_filt become the smoothed values.
+  // Backward pass in place: x_filt, P_filt become the smoothed values. At step t,
+  // x_filt[t] and P_filt[t] are still the filtered ones, from which the prediction
+  // into t + 1 is formed again (docs/estimator.md §5).
   for (std::size_t t = n - 1; t-- > 0;) {
-    chain.backward_transition(t + 1, F);
+    chain.transition(t + 1, F, Q, b);
     VecX xs;
     MatX Ps;
-    rts_step(x_filt[t], P_filt[t], F, x_pred[t + 1], P_pred[t + 1], x_filt[t + 1], P_filt[t + 1], xs, Ps);
+    predict_and_smooth(x_filt[t], P_filt[t], F, Q, b, x_filt[t + 1], P_filt[t + 1], xs, Ps);
     x_filt[t] = std::move(xs);
     P_filt[t] = std::move(Ps);
-    x_pred[t + 1] = VecX();
-    P_pred[t + 1] = MatX();
   }
   out.x = std::move(x_filt);
   out.P = std::move(P_filt);

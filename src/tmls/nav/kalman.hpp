@@ -45,12 +45,6 @@ class KalmanChain {
   virtual std::size_t size() const = 0;
   // Transition into step t >= 1: x(t) = F x(t-1) + b + w, w ~ N(0, Q); b empty = none.
   virtual void transition(std::size_t t, MatX& F, MatX& Q, VecX& b) const = 0;
-  // F alone, for the backward pass (a chain whose Q is costly to form overrides it).
-  virtual void backward_transition(std::size_t t, MatX& F) const {
-    MatX Q;
-    VecX b;
-    transition(t, F, Q, b);
-  }
   // Observation at step t: z = H x + d + v, v ~ N(0, R); false when none (d empty = none).
   virtual bool observation(std::size_t t, MatX& H, VecX& z, MatX& R, VecX& d) const = 0;
   // What the update of step t saw (the forward innovation test).

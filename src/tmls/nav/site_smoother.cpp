@@ -164,11 +164,6 @@ class SiteChain : public KalmanChain {
     Q = Dinv_.asDiagonal() * Qu * Dinv_.asDiagonal();
     if (b.size() > 0) b = Dinv_.cwiseProduct(b);
   }
-  void backward_transition(std::size_t t, MatX& F) const override {
-    MatX Fu;
-    transition_(t, Fu, nullptr, nullptr);
-    F = Dinv_.asDiagonal() * Fu * D_.asDiagonal();
-  }
   // The forward innovations of the windows folded into step t, in their order after the
   // step's own sites: from the predicted state, the sites' update, then one window at a time.
   void predicted(std::size_t t, const VecX& x_pred, const MatX& P_pred) override {
