@@ -36,19 +36,22 @@ if ! command -v CloudCompare >/dev/null; then
   have_cc=0
 fi
 
+# The runs' outputs go to a folder of this run's own, so that a kept data folder is
+# only read (several runs may share it).
+work=$(mktemp -d "${TMPDIR:-/tmp}/tmls-cc-compare-run.XXXXXX")
 if [ -n "${TMLS_SCAN_BENCH_DATA:-}" ]; then
   data="$TMLS_SCAN_BENCH_DATA"
   mkdir -p "$data"
+  trap 'rm -rf "$work"' EXIT
 else
   data=$(mktemp -d "${TMPDIR:-/tmp}/tmls-cc-compare.XXXXXX")
-  trap 'rm -rf "$data"' EXIT
+  trap 'rm -rf "$work" "$data"' EXIT
 fi
 if [ ! -f "$data/scan.ply" ] || [ ! -f "$data/survey/survey.toml" ]; then
   "$bench" prepare "$data" "${TMLS_SCAN_BENCH_POINTS_PER_PROFILE:-1800}"
 fi
 las="$data/survey/scan.las"
 ply="$data/scan.ply"
-work="$data/run"
 export QT_QPA_PLATFORM=offscreen
 timing="$work/timing"
 
@@ -74,8 +77,6 @@ run_stats() {
     m = (NR % 2) ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2; print v[1], m }'
 }
 
-rm -rf "$work"
-mkdir -p "$work"
 names="process no_html cp"
 [ "$have_cc" = 1 ] && names="process no_html cloudcompare cp"
 load_before=$(uptime)
