@@ -76,14 +76,30 @@ std::vector<LasPoint> read_span(ScanTimeRange& range, double t0, double t1, std:
   return got;
 }
 
+// The tests' scan: 160,003 points from 100 s written to `file` (LAS, or LAZ), and what
+// a full read of it gives.
+struct TimedScan {
+  std::vector<LasPoint> points;
+  fs::path path;
+  std::vector<LasPoint> all;
+};
+TimedScan timed_scan(const fs::path& file, bool laz) {
+  TimedScan s;
+  s.points = timed_points(160'003, 100.0);
+  s.path = write_scan(file, s.points, laz);
+  s.all = read_all(s.path);
+  return s;
+}
+
 class ScanTimeRangeTest : public ::testing::TestWithParam<bool> {};
 
 TEST_P(ScanTimeRangeTest, SeekReadsWhatAFullReadHasFromThere) {
   test::ScratchDir dir;
   const bool laz = GetParam();
-  const auto points = timed_points(160'003, 100.0);
-  const fs::path path = write_scan(dir / (laz ? "scan.laz" : "scan.las"), points, laz);
-  const auto all = read_all(path);
+  const TimedScan scan = timed_scan(dir / (laz ? "scan.laz" : "scan.las"), laz);
+  const auto& points = scan.points;
+  const fs::path& path = scan.path;
+  const auto& all = scan.all;
   LasReader reader(path);
   EXPECT_EQ(reader.entry_count(), laz ? 4u : points.size());
   const std::uint64_t stride = std::max<std::uint64_t>(1, reader.entry_count() / 1000);
@@ -116,9 +132,10 @@ TEST_P(ScanTimeRangeTest, SeekReadsWhatAFullReadHasFromThere) {
 TEST_P(ScanTimeRangeTest, SpanHoldsExactlyTheRecordsOfAFullReadInIt) {
   test::ScratchDir dir;
   const bool laz = GetParam();
-  const auto points = timed_points(160'003, 100.0);
-  const fs::path path = write_scan(dir / (laz ? "scan.laz" : "scan.las"), points, laz);
-  const auto all = read_all(path);
+  const TimedScan scan = timed_scan(dir / (laz ? "scan.laz" : "scan.las"), laz);
+  const auto& points = scan.points;
+  const fs::path& path = scan.path;
+  const auto& all = scan.all;
   ScanTimeRange range({path});
   ASSERT_TRUE(range.ordered()) << range.disorder();
   EXPECT_EQ(range.point_count(), points.size());
@@ -316,9 +333,10 @@ std::vector<LasPoint> narrow_span(ScanTimeRange& range, double t0, double t1, st
 TEST_P(ScanTimeRangeTest, NarrowReadHasTheRecordsOfTheDecodedOneAndTheMarksOfTheFilter) {
   test::ScratchDir dir;
   const bool laz = GetParam();
-  const auto points = timed_points(160'003, 100.0);
-  const fs::path path = write_scan(dir / (laz ? "scan.laz" : "scan.las"), points, laz);
-  const auto all = read_all(path);
+  const TimedScan scan = timed_scan(dir / (laz ? "scan.laz" : "scan.las"), laz);
+  const auto& points = scan.points;
+  const fs::path& path = scan.path;
+  const auto& all = scan.all;
   ScanTimeRange range({path});
   const double inf = std::numeric_limits<double>::infinity();
   for (const auto& [t0, t1] : std::vector<std::pair<double, double>>{

@@ -143,6 +143,24 @@ TEST(ReportCloud, UnrolledAngleHasTheCrownAtZero) {
   EXPECT_NEAR(std::fabs(unrolled_angle_deg(0.0)), 180.0, 1e-9);  // straight down
 }
 
+namespace {
+
+// v, then its neighbours one representable value below and above it, `steps` deep
+// (toward `lo` and `hi`), in that order.
+template <typename T>
+void push_with_neighbours(std::vector<T>& out, T v, int steps, T lo, T hi) {
+  T below = v, above = v;
+  out.push_back(v);
+  for (int k = 0; k < steps; ++k) {
+    below = std::nextafter(below, lo);
+    above = std::nextafter(above, hi);
+    out.push_back(below);
+    out.push_back(above);
+  }
+}
+
+}  // namespace
+
 // The builder takes each point's cells by runs of chainage and scan angle when the
 // points carry their chainage; from the track it places them point by point, with each
 // cell's own arithmetic. On a track whose chainage is its time (0 to 8 s, 0 to 8 m) both
@@ -165,16 +183,7 @@ TEST(ReportCloud, RunsGiveTheCellsOfEachPoint) {
   req.overview_columns = 1100;
 
   std::vector<double> chainages;
-  auto around = [&](double c) {
-    double lo = c, hi = c;
-    chainages.push_back(c);
-    for (int k = 0; k < 3; ++k) {
-      lo = std::nextafter(lo, -1.0);
-      hi = std::nextafter(hi, 9.0);
-      chainages.push_back(lo);
-      chainages.push_back(hi);
-    }
-  };
+  auto around = [&](double c) { push_with_neighbours(chainages, c, 3, -1.0, 9.0); };
   for (int i = 0; i <= 160; ++i) around(i * 0.05);       // overview columns (160 of 5 cm)
   for (int i = 0; i <= 25; ++i) around(2.0 + i * 0.02);  // zoom columns (25 of 2 cm)
   for (int i = 6; i <= 22; ++i) around(-3.0 + i * 0.5);  // near-map cells (0.5 m from -3 m), reach ends
@@ -183,16 +192,7 @@ TEST(ReportCloud, RunsGiveTheCellsOfEachPoint) {
   chainages.erase(std::remove_if(chainages.begin(), chainages.end(), [](double c) { return c < 0.0 || c > 8.0; }),
                   chainages.end());
   std::vector<float> angles;
-  auto around_angle = [&](float a) {
-    float lo = a, hi = a;
-    angles.push_back(a);
-    for (int k = 0; k < 2; ++k) {
-      lo = std::nextafter(lo, -1000.0f);
-      hi = std::nextafter(hi, 1000.0f);
-      angles.push_back(lo);
-      angles.push_back(hi);
-    }
-  };
+  auto around_angle = [&](float a) { push_with_neighbours(angles, a, 2, -1000.0f, 1000.0f); };
   for (int j = -90; j <= 90; ++j) around_angle(2.0f * j);  // row edges: unrolled -180 + 2k
   for (float a : {1e-30f, -1e-30f, 1e-6f, 200.0f, -200.0f, 1000.0f, std::nanf("")}) angles.push_back(a);
 
