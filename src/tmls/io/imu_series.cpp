@@ -43,8 +43,7 @@ void ImuSeries::read(std::size_t first, std::size_t count, double* time, Attitud
     pitch_.decode(first + k, n, pitch);
     roll_.decode(first + k, n, roll);
     for (std::size_t i = 0; i < n; ++i) {
-      const double h = degrees_ ? wrap_two_pi(deg_to_rad(heading[i]) - grid_convergence_rad_) : heading[i];
-      attitude[k + i] = Attitude{h, to_radians(pitch[i]), to_radians(roll[i])};
+      attitude[k + i] = Attitude{grid_heading(heading[i]), to_radians(pitch[i]), to_radians(roll[i])};
     }
   }
 }

@@ -35,14 +35,16 @@ class ImuSeries {
   // Epochs [first, first + count) as time_s[j] and attitude_nav_imu(j) give them, the
   // columns decoded a block at a time (for reading in order).
   void read(std::size_t first, std::size_t count, double* time, Attitude* attitude) const;
-  double heading_rad(std::size_t j) const {
-    return degrees_ ? wrap_two_pi(deg_to_rad(heading_[j]) - grid_convergence_rad_) : heading_[j];
-  }
+  double heading_rad(std::size_t j) const { return grid_heading(heading_[j]); }
   // Bytes the series holds (times and angles, in use).
   std::size_t bytes_used() const;
 
  private:
   double to_radians(double angle) const { return degrees_ ? deg_to_rad(angle) : angle; }
+  // A stored heading as grid heading in radians.
+  double grid_heading(double stored) const {
+    return degrees_ ? wrap_two_pi(deg_to_rad(stored) - grid_convergence_rad_) : stored;
+  }
 
   DecimalColumn heading_, pitch_, roll_;
   bool degrees_ = false;

@@ -11,6 +11,8 @@
 #include <limits>
 
 #include "tmls/io/byte_order.hpp"
+#include "tmls/io/las_header.hpp"
+#include "tmls/io/las_record.hpp"
 
 namespace tmls {
 
@@ -115,9 +117,9 @@ ScanTimeRange::RecordFields ScanTimeRange::RecordFields::of(const LasHeader& hea
   // R15 tables 7 to 17: the first 20 bytes of formats 0-5 and the first 30 of 6-10
   // are the same in each group; the GPS time follows the 20 in formats 1, 3, 4 and 5.
   const bool modern = header.point_format >= 6;
-  f.time_at = modern ? 22 : 20;
+  f.time_at = las_gps_time_offset(header.point_format);
   f.angle_16bit = modern;
-  f.angle_unit_deg = modern ? 0.006 : 1.0;
+  f.angle_unit_deg = modern ? las_record::kScanAngleUnitDeg : 1.0;
   return f;
 }
 

@@ -33,16 +33,6 @@ Innovation kf_update(VecX& x, MatX& P, const MatX& H, const VecX& z, const MatX&
   return kf_update(x, P, H, z, R, VecX());
 }
 
-void rts_step(const VecX& x_filt, const MatX& P_filt, const MatX& F, const VecX& x_pred_next,
-              const MatX& P_pred_next, const VecX& x_smooth_next, const MatX& P_smooth_next,
-              VecX& x_smooth, MatX& P_smooth) {
-  // J' = P_pred^-1 F P_filt (P_pred symmetric positive definite).
-  const MatX J = P_pred_next.ldlt().solve(F * P_filt).transpose();
-  x_smooth = x_filt + J * (x_smooth_next - x_pred_next);
-  P_smooth = P_filt + J * (P_smooth_next - P_pred_next) * J.transpose();
-  P_smooth = 0.5 * (P_smooth + P_smooth.transpose());
-}
-
 namespace {
 
 // The prediction into t + 1 formed again from the filtered state at t (eq. 14, as

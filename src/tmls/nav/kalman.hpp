@@ -29,13 +29,6 @@ struct Innovation {
 Innovation kf_update(VecX& x, MatX& P, const MatX& H, const VecX& z, const MatX& R);
 Innovation kf_update(VecX& x, MatX& P, const MatX& H, const VecX& z, const MatX& R, const VecX& d);
 
-// One backward RTS step (eq. 15): J = P_f F' P_pred(t+1)^-1,
-//   x_s = x_f + J (x_s(t+1) - x_pred(t+1)),  P_s = P_f + J (P_s(t+1) - P_pred(t+1)) J'.
-// F is the transition from t to t+1.
-void rts_step(const VecX& x_filt, const MatX& P_filt, const MatX& F, const VecX& x_pred_next,
-              const MatX& P_pred_next, const VecX& x_smooth_next, const MatX& P_smooth_next,
-              VecX& x_smooth, MatX& P_smooth);
-
 // A chain of steps produced on demand (a long chain needs no stored matrices). Step 0
 // starts from (x0, P0) without prediction; step t >= 1 predicts with transition(t)
 // and updates when observation(t) gives rows.
