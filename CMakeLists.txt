@@ -85,6 +85,16 @@ enable_testing()
 # tmls executable the command-line tests run; no benchmark.
 add_custom_target(tmls_tests)
 
+# The tmls executable (apps/tmls) is defined before the libraries it links: Ninja
+# starts the compilations that are ready in the order the targets are defined, so its
+# unit (one of the largest) is compiled beside the libraries' rather than alone at the
+# end of a fresh build.
+file(GLOB TMLS_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/apps/tmls/*.cpp)
+add_executable(tmls ${TMLS_APP_SOURCES})
+target_link_libraries(tmls PRIVATE tmls_pipeline tmls_analysis tmls_sim tmls_calib CLI11::CLI11)
+tmls_use_pch(tmls)
+add_dependencies(tmls_tests tmls)
+
 # Layers, each depending only on those below it (docs/architecture.md).
 tmls_add_module(core     DEPS Eigen3::Eigen fmt::fmt)
 tmls_add_module(io       DEPS tmls_core PkgConfig::TOMLPP PkgConfig::PROJ TBB::tbb)
@@ -113,11 +123,6 @@ tmls_add_module(pipeline DEPS tmls_report tmls_scan tmls_nav nlohmann_json::nloh
 # it sits beside the checkout, is read by one test: the copies must not drift from it.
 target_compile_definitions(tmls_io_tests PRIVATE TMLS_SHARED_DIR="${CMAKE_SOURCE_DIR}/../shared")
 
-file(GLOB TMLS_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/apps/tmls/*.cpp)
-add_executable(tmls ${TMLS_APP_SOURCES})
-target_link_libraries(tmls PRIVATE tmls_pipeline tmls_analysis tmls_sim tmls_calib CLI11::CLI11)
-tmls_use_pch(tmls)
-add_dependencies(tmls_tests tmls)
 
 # Command-line tests: shell scripts under tests/cli run against build/bin/tmls.
 file(GLOB TMLS_CLI_TESTS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/cli/*.sh)
