@@ -123,6 +123,54 @@ TEST(ReportChildProcess, PendingChildTakesItsInputWhenFinished) {
   EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 20.0);
 }
 
+// The reply pipe: the child's descriptor 3, read up to its first newline; a child that
+// closes it, or ends, before a whole line gives nothing; one that never answers gives
+// nothing after the timeout. The input sent ahead reaches the child before finish().
+TEST(ReportChildProcess, ReplyPipeGivesTheFirstLineOnDescriptorThree) {
+  PendingChild echo({"sh", "-c", "read a; echo \"got $a\" >&3; cat > /dev/null"}, {}, {}, true);
+  ASSERT_TRUE(echo.started());
+  ASSERT_TRUE(echo.send("hello\n"));
+  std::string line;
+  EXPECT_TRUE(echo.read_reply(line, 30.0));
+  EXPECT_EQ(line, "got hello");
+  EXPECT_FALSE(echo.read_reply(line, 1.0)) << "once only";
+  EXPECT_EQ(echo.finish("", 30.0).exit_code, 0);
+
+  PendingChild half({"sh", "-c", "printf 'no newline' >&3"}, {}, {}, true);
+  ASSERT_TRUE(half.started());
+  EXPECT_FALSE(half.read_reply(line, 30.0));
+  EXPECT_TRUE(line.empty());
+
+  PendingChild silent({"sleep", "30"}, {}, {}, true);
+  ASSERT_TRUE(silent.started());
+  const auto t0 = std::chrono::steady_clock::now();
+  EXPECT_FALSE(silent.read_reply(line, 0.3));
+  const double waited = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_GE(waited, 0.25);
+  EXPECT_LT(waited, 10.0);
+
+  PendingChild without({"true"}, {}, {});  // started without a reply pipe
+  ASSERT_TRUE(without.started());
+  EXPECT_FALSE(without.read_reply(line, 1.0));
+}
+
+// The check that gnuplot runs (its first plot process, asked for GPVAL_VERSION) gives
+// the line `gnuplot --version` prints; a program that is no gnuplot is not available.
+TEST(ReportGnuplot, VersionIsTheLineOfGnuplotVersion) {
+  EXPECT_FALSE(Gnuplot("true").available());
+  EXPECT_FALSE(Gnuplot("/nonexistent/gnuplot").available());
+  if (!have_gnuplot()) GTEST_SKIP() << "gnuplot not installed";
+  const fs::path dir = fresh_dir("version");
+  const ChildResult r = run_child({"gnuplot", "--version"}, {}, dir / "version.txt", {}, 30.0);
+  ASSERT_EQ(r.exit_code, 0);
+  std::string expected = slurp(dir / "version.txt");
+  while (!expected.empty() && (expected.back() == '\n' || expected.back() == '\r')) expected.pop_back();
+  const Gnuplot gp;
+  EXPECT_EQ(gp.version(), expected);
+  std::string error;
+  EXPECT_FALSE(gp.svg("plot sin(x) notitle\n", 300, 200, "v-", &error).empty()) << error;
+}
+
 TEST(ReportChainage, TicsInKilometreNotation) {
   const std::string tics = chainage_xtics(0.0, 260.0);
   EXPECT_NE(tics.find("'K0+050' 50"), std::string::npos) << tics;

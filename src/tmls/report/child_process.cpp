@@ -56,8 +56,9 @@ bool wait_child(pid_t pid, double timeout_s, int* status, ChildResult* result) {
 
 // posix_spawn of `program` in a process group of its own (so that a timeout also ends
 // what it started), stdin from `in` or, when stdin_fd >= 0, that descriptor.
+// `reply_fd` >= 0: the child's descriptor 3.
 pid_t spawn(const std::filesystem::path& program, const std::vector<std::string>& argv, const std::string& in,
-            int stdin_fd, const std::string& out, const std::string& err) {
+            int stdin_fd, const std::string& out, const std::string& err, int reply_fd = -1) {
   std::vector<char*> args;
   args.reserve(argv.size() + 1);
   for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
@@ -71,6 +72,7 @@ pid_t spawn(const std::filesystem::path& program, const std::vector<std::string>
   }
   posix_spawn_file_actions_addopen(&actions, 1, out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
   posix_spawn_file_actions_addopen(&actions, 2, err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  if (reply_fd >= 0) posix_spawn_file_actions_adddup2(&actions, reply_fd, 3);
   posix_spawnattr_t attr;
   posix_spawnattr_init(&attr);
   posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETPGROUP);
@@ -151,23 +153,75 @@ ChildResult run_child(const std::vector<std::string>& argv, const std::filesyste
 }
 
 PendingChild::PendingChild(const std::vector<std::string>& argv, const std::filesystem::path& stdout_file,
-                           const std::filesystem::path& stderr_file) {
+                           const std::filesystem::path& stderr_file, bool reply_pipe) {
   if (argv.empty()) return;
   const std::filesystem::path program = find_program(argv[0]);
   if (program.empty()) return;
+  // Both pipes close-on-exec: the child gets only the ends dup2 gives it.
   int fds[2];
   if (::pipe2(fds, O_CLOEXEC) != 0) return;
-  const pid_t pid = spawn(program, argv, {}, fds[0], or_dev_null(stdout_file), or_dev_null(stderr_file));
+  int reply[2] = {-1, -1};
+  if (reply_pipe && ::pipe2(reply, O_CLOEXEC) != 0) {
+    ::close(fds[0]);
+    ::close(fds[1]);
+    return;
+  }
+  if (reply[1] == 3) {  // dup2 onto itself would keep close-on-exec: move it up first
+    const int moved = ::fcntl(reply[1], F_DUPFD_CLOEXEC, 4);
+    ::close(reply[1]);
+    reply[1] = moved;
+    if (moved < 0) {
+      for (const int fd : {fds[0], fds[1], reply[0]}) ::close(fd);
+      return;
+    }
+  }
+  const pid_t pid = spawn(program, argv, {}, fds[0], or_dev_null(stdout_file), or_dev_null(stderr_file), reply[1]);
   ::close(fds[0]);
+  if (reply[1] >= 0) ::close(reply[1]);
   if (pid <= 0) {
     ::close(fds[1]);
+    if (reply[0] >= 0) ::close(reply[0]);
     return;
   }
   pid_ = pid;
   stdin_fd_ = fds[1];
+  reply_fd_ = reply[0];
+}
+
+bool PendingChild::send(std::string_view input) { return stdin_fd_ >= 0 && write_to_pipe(stdin_fd_, input); }
+
+bool PendingChild::read_reply(std::string& line, double timeout_s) {
+  line.clear();
+  if (reply_fd_ < 0) return false;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  bool complete = false;
+  char buffer[256];
+  for (;;) {
+    const auto left =
+        std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now()).count();
+    if (left < 0) break;
+    pollfd p{reply_fd_, POLLIN, 0};
+    const int ready = ::poll(&p, 1, static_cast<int>(std::min<long long>(left + 1, 1000)));
+    if (ready < 0 && errno != EINTR) break;
+    if (ready <= 0) continue;
+    const ssize_t n = ::read(reply_fd_, buffer, sizeof buffer);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) break;  // closed: the child ended or closed it
+    line.append(buffer, static_cast<std::size_t>(n));
+    if (const std::size_t end = line.find('\n'); end != std::string::npos) {
+      line.resize(end);
+      complete = true;
+      break;
+    }
+  }
+  ::close(reply_fd_);
+  reply_fd_ = -1;
+  if (!complete) line.clear();
+  return complete;
 }
 
 PendingChild::~PendingChild() {
+  if (reply_fd_ >= 0) ::close(reply_fd_);
   if (stdin_fd_ >= 0) ::close(stdin_fd_);
   if (pid_ > 0) {
     ::kill(-pid_, SIGKILL);

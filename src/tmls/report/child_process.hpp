@@ -28,18 +28,26 @@ ChildResult run_child(const std::vector<std::string>& argv, const std::filesyste
 class PendingChild {
  public:
   // argv as for run_child; stdout and stderr into the given files (empty = /dev/null).
+  // With `reply_pipe` the child's descriptor 3 is a pipe that read_reply() reads.
   PendingChild(const std::vector<std::string>& argv, const std::filesystem::path& stdout_file,
-               const std::filesystem::path& stderr_file);
+               const std::filesystem::path& stderr_file, bool reply_pipe = false);
   ~PendingChild();
   PendingChild(const PendingChild&) = delete;
   PendingChild& operator=(const PendingChild&) = delete;
   bool started() const { return pid_ > 0; }
+  // Part of the input, now, the pipe left open; false when the child has gone.
+  bool send(std::string_view input);
+  // The first line the child writes to its descriptor 3, without its '\n'; false
+  // when the child closes it (or ends) before a whole line, or after timeout_s.
+  // Once only (the pipe is closed after it).
+  bool read_reply(std::string& line, double timeout_s);
   // Once only. A child that ended before reading its input gives its exit status.
   ChildResult finish(std::string_view input, double timeout_s);
 
  private:
   int pid_ = -1;
   int stdin_fd_ = -1;
+  int reply_fd_ = -1;
 };
 
 // Is `program` an executable file in PATH (or a path to one)?

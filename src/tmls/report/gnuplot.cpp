@@ -57,13 +57,14 @@ void replace_all(std::string& s, std::string_view from, std::string_view to) {
 
 }  // namespace
 
-// gnuplot processes started ahead (Gnuplot::start_ahead), each with the folder its
-// batch will use and its stderr file in it.
+// A gnuplot process started ahead (Gnuplot::start_ahead, and the first with the
+// check), with the folder its batch will use and its stderr file in it.
+struct Gnuplot::Process {
+  TempDir dir;
+  std::unique_ptr<PendingChild> child;
+};
+
 struct Gnuplot::Ahead {
-  struct Process {
-    TempDir dir;
-    std::unique_ptr<PendingChild> child;
-  };
   std::mutex mutex;
   std::vector<std::unique_ptr<Process>> ready;
 };
@@ -162,35 +163,56 @@ std::string substitute_svg_images(const std::string& svg, const std::vector<std:
   return out;
 }
 
-Gnuplot::Probe Gnuplot::probe(const std::string& program) {
-  Probe p;
-  if (find_program(program).empty()) return p;
-  TempDir dir;
-  if (dir.path().empty()) return p;
-  const auto out = dir.path() / "version.txt";
-  const ChildResult r = run_child({program, "--version"}, {}, out, {}, 10.0);
-  if (r.started && r.exit_code == 0) {
-    p.available = true;
-    p.version = read_all(out);
-    while (!p.version.empty() && (p.version.back() == '\n' || p.version.back() == '\r')) p.version.pop_back();
+// Started now, waiting on its standard input (Ahead); with `ask_version`, it is asked
+// first for its version, which it prints on descriptor 3, the line `gnuplot --version`
+// prints (gnuplot's version string is a number with one decimal, GPVAL_VERSION).
+std::unique_ptr<Gnuplot::Process> Gnuplot::start_process(bool ask_version) const {
+  auto process = std::make_unique<Process>();
+  if (process->dir.path().empty()) return nullptr;
+  process->child = std::make_unique<PendingChild>(std::vector<std::string>{program_}, fs::path(),
+                                                  process->dir.path() / "stderr.txt", ask_version);
+  if (!process->child->started()) return nullptr;
+  if (ask_version) {
+    process->child->send(
+        "set print '/dev/fd/3'\n"
+        "print sprintf('gnuplot %.1f patchlevel %s', GPVAL_VERSION, GPVAL_PATCHLEVEL)\n"
+        "unset print\n");
   }
+  return process;
+}
+
+Gnuplot::Probe Gnuplot::probe(PendingChild* first, double timeout_s) {
+  Probe p;
+  if (!first || !first->read_reply(p.version, timeout_s)) {
+    p.version.clear();
+    return p;
+  }
+  while (!p.version.empty() && (p.version.back() == '\n' || p.version.back() == '\r')) p.version.pop_back();
+  p.available = true;
   return p;
 }
 
 Gnuplot::Gnuplot(std::string program, double timeout_s)
-    : program_(std::move(program)),
-      timeout_s_(timeout_s),
-      probe_(std::async(std::launch::async, &Gnuplot::probe, program_).share()),
-      ahead_(std::make_shared<Ahead>()) {}
+    : program_(std::move(program)), timeout_s_(timeout_s), ahead_(std::make_shared<Ahead>()) {
+  // The check that gnuplot runs is the first process of the next batch (no process
+  // of its own): it starts now and is asked for its version; available() waits for
+  // the answer, so a report builds its figures meanwhile.
+  PendingChild* first = nullptr;
+  if (!find_program(program_).empty()) {
+    if (auto process = start_process(true)) {
+      first = process->child.get();
+      ahead_->ready.push_back(std::move(process));
+    }
+  }
+  // Taken by a batch only once available() has the answer: the pointer outlives it.
+  probe_ = std::async(std::launch::deferred, &Gnuplot::probe, first, std::max(timeout_s_, 10.0)).share();
+}
 
 void Gnuplot::start_ahead() const {
   std::lock_guard lock(ahead_->mutex);
   while (ahead_->ready.size() < 2) {
-    auto process = std::make_unique<Ahead::Process>();
-    if (process->dir.path().empty()) return;
-    process->child = std::make_unique<PendingChild>(std::vector<std::string>{program_}, fs::path(),
-                                                    process->dir.path() / "stderr.txt");
-    if (!process->child->started()) return;
+    auto process = start_process(false);
+    if (!process) return;
     ahead_->ready.push_back(std::move(process));
   }
 }
@@ -237,7 +259,7 @@ std::string Gnuplot::svg(const std::string& body, int width, int height, const s
 void Gnuplot::run_group(const std::vector<Job>& jobs, const std::vector<std::size_t>& which,
                         std::vector<Result>& results) const {
   // A process started ahead, with its folder, when there is one; else both now.
-  std::unique_ptr<Ahead::Process> started;
+  std::unique_ptr<Process> started;
   {
     std::lock_guard lock(ahead_->mutex);
     if (!ahead_->ready.empty()) {

@@ -18,12 +18,15 @@ std::string gnuplot_quote(std::string_view text);
 // "$name << EOD" ... "EOD" from rows of numbers (NaN written as NaN: a gap).
 std::string gnuplot_datablock(std::string_view name, const std::vector<std::vector<double>>& columns);
 
+class PendingChild;
+
 class Gnuplot {
  public:
   // `program`: "gnuplot" looked up in PATH, or a path (tests point it elsewhere).
-  // The check that it runs (`gnuplot --version`, a process start) goes on in the
-  // background from here; available() and version() wait for it, so a report builds
-  // its figures meanwhile.
+  // The check that it runs starts here, in the background: the first gnuplot process
+  // the next svg_batch will use starts and is asked for its version (the line
+  // `gnuplot --version` prints); available() and version() wait for its answer, so a
+  // report builds its figures meanwhile.
   explicit Gnuplot(std::string program = "gnuplot", double timeout_s = 60.0);
   bool available() const { return probe_.get().available; }
   const std::string& version() const { return probe_.get().version; }
@@ -37,7 +40,8 @@ class Gnuplot {
   std::string svg(const std::string& body, int width, int height, const std::string& id_prefix, std::string* error,
                   const std::vector<std::pair<std::string, std::string>>& files = {}) const;
 
-  // Starts, now, the two gnuplot processes the next svg_batch will use: each loads
+  // Starts, now, the second of the two gnuplot processes the next svg_batch will use
+  // (the first started with the check): each loads
   // its libraries and waits for its script on its standard input, so that the batch
   // does not wait for their start (a process start costs more than most plots). A
   // program that does not run is found out as before, at the batch.
@@ -66,11 +70,13 @@ class Gnuplot {
     bool available = false;
     std::string version;
   };
-  static Probe probe(const std::string& program);
+  struct Process;
+  struct Ahead;
+  static Probe probe(PendingChild* first, double timeout_s);
+  std::unique_ptr<Process> start_process(bool ask_version) const;
   std::string program_;
   double timeout_s_;
   std::shared_future<Probe> probe_;
-  struct Ahead;
   std::shared_ptr<Ahead> ahead_;  // shared by copies; the processes end with the last
 };
 
