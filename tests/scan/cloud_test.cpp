@@ -4,6 +4,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
+#include <iterator>
+#include <string>
 
 #include "synthetic_tunnel.hpp"
 #include "tmls/core/angles.hpp"
@@ -200,6 +203,104 @@ TEST_F(Cloud, TileEnteredAgainStaysOneFileInTimeOrder) {
     }
   }
   EXPECT_EQ(total, count_);
+}
+
+}  // namespace
+}  // namespace tmls::scan
+
+namespace tmls::scan {
+namespace {
+
+std::string file_bytes(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+class Warnings : public Feedback {
+ public:
+  void warn(const std::string& message) override { list.push_back(message); }
+  std::vector<std::string> list;
+};
+
+// Every tile (and unrolled tile) of two runs, the same bytes.
+void expect_same_tiles(const CloudResult& a, const CloudResult& b) {
+  ASSERT_EQ(a.tiles.size(), b.tiles.size());
+  ASSERT_EQ(a.unrolled_tiles.size(), b.unrolled_tiles.size());
+  EXPECT_EQ(a.points_out, b.points_out);
+  EXPECT_EQ(a.outside_trajectory, b.outside_trajectory);
+  EXPECT_EQ(a.filtered, b.filtered);
+  for (std::size_t k = 0; k < a.tiles.size(); ++k) {
+    EXPECT_EQ(a.tiles[k].filename(), b.tiles[k].filename());
+    EXPECT_TRUE(file_bytes(a.tiles[k]) == file_bytes(b.tiles[k])) << a.tiles[k] << " and " << b.tiles[k];
+  }
+  for (std::size_t k = 0; k < a.unrolled_tiles.size(); ++k) {
+    EXPECT_TRUE(file_bytes(a.unrolled_tiles[k]) == file_bytes(b.unrolled_tiles[k])) << a.unrolled_tiles[k];
+  }
+}
+
+TEST_F(Cloud, StreamedTrajectoryGivesTheTilesOfTheWholeOne) {
+  // The poses from a stream read once beside the scan (a window of epochs a batch) must
+  // give the same files as the whole trajectory in memory: with the stream's chainage
+  // and with path chainage, the unrolled cloud, and points past the trajectory's end
+  // dropped; the window holds a small part of the trajectory.
+  const SurveyConfig config = tunnel_->config(*dir_ / "scan.las");
+  for (const bool chainage : {true, false}) {
+    Trajectory t = tunnel_->trajectory();
+    const std::size_t keep = t.size() * 3 / 4;
+    t.time_s.resize(keep);
+    t.chainage_m.resize(keep);
+    t.position_nav.resize(keep);
+    t.attitude.resize(keep);
+    if (!chainage) t.chainage_m.clear();
+    CloudOptions options;
+    options.unrolled = true;
+    options.tile_length_m = 0.5;
+    options.chunk_points = 1024;
+    options.drop_outside_trajectory = true;
+    options.out_dir = *dir_ / (chainage ? "stream_a" : "stream_c");
+    const TrajectoryOpener open = [&t] { return std::make_unique<TrajectoryView>(t); };
+    const CloudResult streamed = write_point_cloud(config, open, options);
+    options.out_dir = *dir_ / (chainage ? "stream_b" : "stream_d");
+    options.whole_trajectory = true;
+    const CloudResult whole = write_point_cloud(config, open, options);
+    EXPECT_FALSE(streamed.whole_trajectory);
+    EXPECT_TRUE(whole.whole_trajectory);
+    EXPECT_GT(streamed.window_epochs_max, 1u);
+    EXPECT_LT(streamed.window_epochs_max, t.size() / 10);
+    ASSERT_TRUE(streamed.filtered.count("outside_trajectory"));
+    EXPECT_GT(streamed.tiles.size(), 4u);
+    expect_same_tiles(streamed, whole);
+  }
+}
+
+TEST_F(Cloud, ScanWhoseTimesGoBackTakesTheWholeTrajectoryWithAWarning) {
+  // The same scan file twice: the second goes back to the start. The poses then come
+  // from the whole trajectory (read again from a second stream), with a warning that
+  // says why, and the cloud is the one the whole trajectory gives from the start.
+  SurveyConfig config = tunnel_->config(*dir_ / "scan.las");
+  config.files.scan.push_back(config.files.scan.front());
+  const Trajectory t = tunnel_->trajectory();
+  int opened = 0;
+  const TrajectoryOpener open = [&] {
+    ++opened;
+    return std::make_unique<TrajectoryView>(t);
+  };
+  CloudOptions options;
+  options.chunk_points = 4096;
+  options.tile_length_m = 1.0;
+  options.out_dir = *dir_ / "back_a";
+  Warnings warnings;
+  const CloudResult streamed = write_point_cloud(config, open, options, warnings);
+  EXPECT_EQ(opened, 2);
+  EXPECT_TRUE(streamed.whole_trajectory);
+  ASSERT_EQ(warnings.list.size(), 1u);
+  EXPECT_NE(warnings.list[0].find("go back"), std::string::npos) << warnings.list[0];
+  EXPECT_NE(warnings.list[0].find("whole trajectory in memory"), std::string::npos) << warnings.list[0];
+  EXPECT_EQ(streamed.points_out, 2 * count_);
+  options.out_dir = *dir_ / "back_b";
+  options.whole_trajectory = true;
+  const CloudResult whole = write_point_cloud(config, t, options);
+  expect_same_tiles(streamed, whole);
 }
 
 }  // namespace

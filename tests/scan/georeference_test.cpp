@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <limits>
 #include <random>
 
 #include "tmls/core/angles.hpp"
@@ -321,6 +323,211 @@ TEST(CloudOptions, ValidateRejectsBadValues) {
   o.tile_length_m = 50.0;
   o.min_range_m = -1.0;
   EXPECT_FALSE(o.validate(&e));
+}
+
+}  // namespace
+}  // namespace tmls::scan
+
+namespace tmls::scan {
+namespace {
+
+bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+
+// Every placed field of two point blocks, the same bits (NaN too).
+int different_points(const std::vector<LasPoint>& a, const std::vector<LasPoint>& b, std::size_t n) {
+  int different = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    different += (same_bits(a[k].x, b[k].x) && same_bits(a[k].y, b[k].y) && same_bits(a[k].z, b[k].z) &&
+                  same_bits(a[k].chainage_m, b[k].chainage_m) && same_bits(a[k].gps_time, b[k].gps_time))
+                     ? 0
+                     : 1;
+  }
+  return different;
+}
+
+TEST(TrajectoryWindow, WindowsMovingForwardGiveTheWholeTrajectorysPlacesBitForBit) {
+  // Batches of points in time order (any order within a batch), each placed over the
+  // window of its time range, must come out as over the whole trajectory: the same
+  // interval, the same epochs. Irregular epoch times, points on epochs and past both
+  // ends, the stream's chainage and path_chainage()'s summed as the epochs are read
+  // (backwards, from 500 m).
+  Trajectory t = wiggly_trajectory();
+  for (std::size_t k = 0; k < t.size(); ++k) t.time_s[k] += 0.004 * std::sin(1.7 * static_cast<double>(k));
+  const Calibration c = test_calibration();
+  std::vector<LasPoint> pts;
+  for (int k = 0; k < 20000; ++k) {
+    LasPoint p;
+    p.gps_time = k % 89 == 0 ? t.time_s[static_cast<std::size_t>(k / 89) * 3] - c.scanner_time_offset_s
+                             : 99.9 + 0.00051 * k;
+    p.x = 0.2 * std::sin(0.01 * k);
+    p.y = 1.5;
+    p.z = -2.0 + 0.001 * (k % 13);
+    pts.push_back(p);
+  }
+  std::sort(pts.begin(), pts.end(), [](const LasPoint& a, const LasPoint& b) { return a.gps_time < b.gps_time; });
+  std::mt19937 random(7);
+  for (const bool own_chainage : {false, true}) {
+    Trajectory whole_t = t;
+    if (own_chainage) whole_t.chainage_m.clear();
+    const Georeferencer whole(whole_t, c, 500.0, -1);
+    TrajectoryView view(whole_t);
+    TrajectoryWindow windows(view, 500.0, -1);
+    ASSERT_EQ(windows.size(), t.size());
+    std::size_t begin = 0, batches = 0;
+    std::size_t outside = 0;
+    for (std::size_t length = 1; begin < pts.size(); length = length * 3 % 1597 + 1, ++batches) {
+      const std::size_t end = std::min(pts.size(), begin + length);
+      std::vector<LasPoint> batch(pts.begin() + static_cast<std::ptrdiff_t>(begin),
+                                  pts.begin() + static_cast<std::ptrdiff_t>(end));
+      if (batches % 2 == 1) std::shuffle(batch.begin(), batch.end(), random);
+      const auto [lo, hi] = std::minmax_element(batch.begin(), batch.end(), [](const LasPoint& a, const LasPoint& b) {
+        return a.gps_time < b.gps_time;
+      });
+      Trajectory window;
+      Georeferencer::WindowEnds ends;
+      ASSERT_TRUE(windows.cover(lo->gps_time + c.scanner_time_offset_s, hi->gps_time + c.scanner_time_offset_s,
+                                window, ends));
+      const Georeferencer over_window(window, c, -1, ends);
+      std::vector<LasPoint> expected = batch, got = batch;
+      std::vector<Vec3> expected_unrolled(batch.size()), got_unrolled(batch.size());
+      std::vector<Georeferencer::TileRun> expected_runs, got_runs;
+      Georeferencer::Cursor a, b;
+      Georeferencer::TransformOptions options;
+      options.tile_length_m = 0.5;
+      options.tile_runs = &expected_runs;
+      options.unrolled = expected_unrolled;
+      const Georeferencer::TransformResult e = whole.transform(expected, a, options);
+      options.tile_runs = &got_runs;
+      options.unrolled = got_unrolled;
+      const Georeferencer::TransformResult g = over_window.transform(got, b, options);
+      ASSERT_EQ(g.outside, e.outside);
+      ASSERT_EQ(g.kept, e.kept);
+      ASSERT_EQ(different_points(expected, got, e.kept), 0) << "batch " << batches << " from point " << begin;
+      ASSERT_TRUE(expected_unrolled == got_unrolled) << "batch " << batches;
+      ASSERT_EQ(expected_runs.size(), got_runs.size());
+      for (std::size_t r = 0; r < got_runs.size(); ++r) {
+        ASSERT_EQ(expected_runs[r].index, got_runs[r].index);
+        ASSERT_EQ(expected_runs[r].end, got_runs[r].end);
+      }
+      outside += g.outside;
+      begin = end;
+    }
+    EXPECT_GT(outside, 0u) << "points before the first epoch and after the last";
+    EXPECT_GT(batches, 20u);
+  }
+}
+
+TEST(TrajectoryWindow, HoldsTheWindowAndABlockReadAhead) {
+  // 100 k epochs at 100 Hz, windows of 2 s moving forward: the epochs behind are let
+  // go, the stream is read a block (4096 epochs) at a time.
+  Trajectory t;
+  for (int k = 0; k < 100000; ++k) {
+    t.time_s.push_back(0.01 * k);
+    t.chainage_m.push_back(0.01 * k);
+    t.position_nav.push_back(Vec3(0.01 * k, 0.0, 0.0));
+    t.attitude.push_back({deg_to_rad(90.0), 0.0, 0.0});
+  }
+  TrajectoryView view(t);
+  TrajectoryWindow windows(view, 0.0, 1);
+  Trajectory window;
+  Georeferencer::WindowEnds ends;
+  std::size_t held_max = 0;
+  for (double from = -1.0; from < 1001.0; from += 2.0) {
+    ASSERT_TRUE(windows.cover(from, from + 2.0, window, ends)) << from;
+    EXPECT_LE(window.size(), 202u);
+    EXPECT_EQ(ends.first, from < 0.0);
+    EXPECT_EQ(ends.last, from + 2.0 >= t.time_s.back());
+    held_max = std::max(held_max, windows.held());
+  }
+  EXPECT_LE(held_max, 4096u + 202u);
+}
+
+TEST(TrajectoryWindow, AWindowBeforeTheEpochsStillHeldIsRefused) {
+  const Trajectory t = wiggly_trajectory();  // 100 s to 110 s at 100 Hz
+  TrajectoryView view(t);
+  TrajectoryWindow windows(view, 0.0, 1);
+  Trajectory window;
+  Georeferencer::WindowEnds ends;
+  ASSERT_TRUE(windows.cover(99.0, 100.5, window, ends));
+  EXPECT_TRUE(ends.first);
+  EXPECT_FALSE(ends.last);
+  EXPECT_EQ(window.time_s.front(), 100.0);
+  EXPECT_GT(window.time_s.back(), 100.5);
+  ASSERT_TRUE(windows.cover(105.004, 105.205, window, ends));
+  EXPECT_FALSE(ends.first);
+  EXPECT_EQ(window.time_s.front(), t.time_s[500]) << "the epoch at or before the first time";
+  EXPECT_EQ(window.time_s.back(), t.time_s[521]) << "the first epoch after the last time";
+  // Back into the interval of the last time is fine; before it, the epochs are gone.
+  EXPECT_TRUE(windows.cover(105.201, 105.3, window, ends));
+  const Trajectory before = window;
+  EXPECT_FALSE(windows.cover(105.1, 105.4, window, ends));
+  EXPECT_EQ(window.time_s, before.time_s) << "a refused window changes nothing";
+  ASSERT_TRUE(windows.cover(109.5, 200.0, window, ends));
+  EXPECT_TRUE(ends.last);
+  EXPECT_EQ(window.time_s.back(), t.time_s.back());
+}
+
+TEST(TrajectoryWindow, OneAndTwoEpochTrajectories) {
+  const Calibration c = test_calibration();
+  for (const std::size_t n : {1u, 2u}) {
+    Trajectory t = wiggly_trajectory();
+    t.time_s.resize(n);
+    t.chainage_m.resize(n);
+    t.position_nav.resize(n);
+    t.attitude.resize(n);
+    const Georeferencer whole(t, c);
+    TrajectoryView view(t);
+    TrajectoryWindow windows(view, 0.0, 1);
+    std::vector<LasPoint> pts(3);
+    pts[0].gps_time = 99.0;
+    pts[1].gps_time = 100.005;
+    pts[2].gps_time = 101.0;
+    for (LasPoint& p : pts) p.y = 2.0;
+    Trajectory window;
+    Georeferencer::WindowEnds ends;
+    ASSERT_TRUE(windows.cover(99.0 + c.scanner_time_offset_s, 101.0 + c.scanner_time_offset_s, window, ends));
+    EXPECT_EQ(window.size(), n);
+    EXPECT_TRUE(ends.first && ends.last);
+    std::vector<LasPoint> expected = pts, got = pts;
+    Georeferencer::Cursor a, b;
+    const std::size_t outside = whole.transform(expected, a);
+    EXPECT_GE(outside, 2u);
+    EXPECT_EQ(Georeferencer(window, c, 1, ends).transform(got, b), outside);
+    EXPECT_EQ(different_points(expected, got, pts.size()), 0) << n << " epochs";
+  }
+}
+
+}  // namespace
+}  // namespace tmls::scan
+
+namespace tmls::scan {
+namespace {
+
+TEST(TrajectoryWindow, ANaNTimeIsPlacedAtNaNAsOverTheWholeTrajectory) {
+  // A point time that is not a number: NaN coordinates and chainage, over a window as
+  // over the whole trajectory, and the points around it placed as without it.
+  const Trajectory t = wiggly_trajectory();
+  const Calibration c = test_calibration();
+  std::vector<LasPoint> pts(5);
+  for (std::size_t k = 0; k < pts.size(); ++k) {
+    pts[k].gps_time = 104.0 + 0.013 * static_cast<double>(k);
+    pts[k].y = 2.0;
+  }
+  pts[2].gps_time = std::numeric_limits<double>::quiet_NaN();
+  const Georeferencer whole(t, c);
+  TrajectoryView view(t);
+  TrajectoryWindow windows(view, 0.0, 1);
+  Trajectory window;
+  Georeferencer::WindowEnds ends;
+  ASSERT_TRUE(windows.cover(104.0 + c.scanner_time_offset_s, 104.052 + c.scanner_time_offset_s, window, ends));
+  ASSERT_LT(window.size(), 10u);
+  std::vector<LasPoint> expected = pts, got = pts;
+  Georeferencer::Cursor a, b;
+  whole.transform(expected, a);
+  Georeferencer(window, c, 1, ends).transform(got, b);
+  EXPECT_EQ(different_points(expected, got, pts.size()), 0);
+  EXPECT_TRUE(std::isnan(got[2].x) && std::isnan(got[2].chainage_m));
+  for (const std::size_t k : {0u, 1u, 3u, 4u}) EXPECT_TRUE(std::isfinite(got[k].x)) << k;
 }
 
 }  // namespace

@@ -182,19 +182,6 @@ std::uint64_t scan_point_count(const SurveyConfig& config) {
   return total;
 }
 
-// The trajectory the point stage looks each point's pose up in: the whole of it; for a
-// scan without points (tmls simulate --no-scan) its first and last epoch, of which the
-// point stage uses the span only (points outside it are dropped).
-Trajectory point_stage_trajectory(const TrajectorySpill& trajectory, std::uint64_t points) {
-  if (points > 0) return collect(*trajectory.open());
-  Trajectory ends;
-  TrajectoryCollector sink(ends);
-  sink.start(trajectory.ends().layout, 2);
-  sink.push(trajectory.ends().first);
-  if (trajectory.size() > 1) sink.push(trajectory.ends().last);
-  return ends;
-}
-
 }  // namespace
 
 ProcessSummary run_process(const ProcessOptions& options, Feedback& outer_feedback) {
@@ -347,8 +334,11 @@ ProcessSummary run_process(const ProcessOptions& options, Feedback& outer_feedba
         views = std::make_unique<ViewObserver>(report::plan_cloud_views(std::move(track), rows), points);
         cloud_options.observer = views.get();
       }
-      cloud = scan::write_point_cloud(config, point_stage_trajectory(spilled.trajectory, points), cloud_options,
-                                      feedback);
+      // The poses from the spill, read once alongside the scan (scan/cloud.hpp).
+      const scan::TrajectoryOpener open_trajectory = [&] {
+        return std::unique_ptr<TrajectorySource>(spilled.trajectory.open());
+      };
+      cloud = scan::write_point_cloud(config, open_trajectory, cloud_options, feedback);
       if (views) {
         report::CloudViews gathered = views->finish();
         gathered.tiles_read = cloud.tiles.size();

@@ -6,8 +6,10 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <mutex>
+#include <optional>
 
 #include "tmls/core/chainage.hpp"
 #include "tmls/core/error.hpp"
@@ -67,6 +69,12 @@ struct Batch {
   std::vector<Vec3> unrolled_xyz;
   std::vector<LasPoint> unrolled;
   std::vector<Georeferencer::TileRun> runs;  // of `points` (and `unrolled`)
+  // The poses: the whole trajectory's Georeferencer, or else the epochs around the
+  // points' times (BatchPoses).
+  const Georeferencer* whole = nullptr;
+  Trajectory window;
+  Georeferencer::WindowEnds ends;
+  std::string warning;  // given out in the write stage (Feedback is not for threads)
   std::uint64_t read = 0;
   std::uint64_t outside = 0;
   std::uint64_t dropped_range = 0;
@@ -189,17 +197,101 @@ void write_runs(TileSet& tiles, const std::vector<LasPoint>& points, const std::
   }
 }
 
-}  // namespace
+// Where each batch takes its poses from, decided in the read stage batch after batch:
+// a window of the one trajectory stream read alongside the scan, or, from the first
+// batch whose times go back before the epochs still held (or are not numbers), the
+// whole trajectory held in memory.
+class BatchPoses {
+ public:
+  BatchPoses(const SurveyConfig& config, const TrajectoryOpener& open, const Trajectory* in_memory, bool whole)
+      : config_(config), open_(open), in_memory_(in_memory) {
+    stream_ = open_();
+    if (!stream_ || stream_->size() == 0) throw std::invalid_argument("point cloud: empty trajectory");
+    if (whole) {
+      hold_whole();
+    } else {
+      window_.emplace(*stream_, config.survey.start_chainage_m, config.survey.chainage_direction);
+    }
+  }
 
-CloudResult write_point_cloud(const SurveyConfig& config, const Trajectory& trajectory, const CloudOptions& options,
-                              Feedback& feedback) {
+  void assign(Batch& b, const std::filesystem::path& file, std::uint64_t first_point) {
+    b.warning.clear();
+    if (!whole_geo_) {
+      // The earliest and latest time, two of each side by side. A NaN time is passed over
+      // here and placed as over the whole trajectory (Georeferencer: NaN coordinates).
+      constexpr double inf = std::numeric_limits<double>::infinity();
+      double lo[2] = {inf, inf}, hi[2] = {-inf, -inf};
+      const std::size_t n = b.points.size();
+      for (std::size_t k = 0; k + 1 < n; k += 2) {
+        for (int j = 0; j < 2; ++j) {
+          const double t = b.points[k + static_cast<std::size_t>(j)].gps_time;
+          lo[j] = std::min(lo[j], t);
+          hi[j] = std::max(hi[j], t);
+        }
+      }
+      if (n % 2 == 1) {
+        lo[0] = std::min(lo[0], b.points[n - 1].gps_time);
+        hi[0] = std::max(hi[0], b.points[n - 1].gps_time);
+      }
+      const double t_lo = std::min(lo[0], lo[1]), t_hi = std::max(hi[0], hi[1]);
+      const double most = std::numeric_limits<double>::max();
+      const bool finite = t_lo >= -most && t_hi <= most;  // also false when every time is NaN
+      // The survey times of the points (as transform() forms them) lie in [lo, hi] + offset.
+      const double offset = config_.calibration.scanner_time_offset_s;
+      if (finite && window_->cover(t_lo + offset, t_hi + offset, b.window, b.ends)) {
+        b.whole = nullptr;
+        window_epochs_max_ = std::max(window_epochs_max_, b.window.size());
+        return;
+      }
+      const TrajectoryLayout layout = stream_->layout();
+      const double epoch_bytes = 64.0 + (layout.sigma ? 24.0 : 0.0);
+      b.warning = fmt::format(
+          "{}, from point {}: {}; the point stage holds the whole trajectory in memory from here on ({} epochs, "
+          "about {:.0f} MB) instead of the epochs around each batch of points",
+          file.string(), first_point,
+          finite ? fmt::format("the point times go back to {:.6f} s (survey time), before the epochs still held",
+                               t_lo + offset)
+                 : std::string("a point time is infinite, or every time is not a number"),
+          stream_->size(), epoch_bytes * static_cast<double>(stream_->size()) / 1e6);
+      window_.reset();
+      stream_.reset();
+      hold_whole();
+    }
+    b.whole = &*whole_geo_;
+    b.window = Trajectory{};
+  }
+
+  bool whole() const { return whole_geo_.has_value(); }
+  std::size_t window_epochs_max() const { return window_epochs_max_; }
+
+ private:
+  void hold_whole() {
+    if (!in_memory_) {
+      stream_ = open_();
+      owned_ = collect(*stream_);
+      stream_.reset();
+      in_memory_ = &owned_;
+    }
+    whole_geo_.emplace(*in_memory_, config_.calibration, config_.survey.start_chainage_m,
+                       config_.survey.chainage_direction);
+  }
+
+  const SurveyConfig& config_;
+  const TrajectoryOpener& open_;
+  const Trajectory* in_memory_;
+  std::unique_ptr<TrajectorySource> stream_;
+  std::optional<TrajectoryWindow> window_;
+  Trajectory owned_;
+  std::optional<Georeferencer> whole_geo_;
+  std::size_t window_epochs_max_ = 0;
+};
+
+CloudResult write_cloud(const SurveyConfig& config, const TrajectoryOpener& open_trajectory,
+                        const Trajectory* in_memory, const CloudOptions& options, Feedback& feedback) {
   const auto t_start = std::chrono::steady_clock::now();
   std::string error;
   if (!options.validate(&error)) throw std::invalid_argument(error);
-  if (trajectory.empty()) throw std::invalid_argument("point cloud: empty trajectory");
-
-  const Georeferencer geo(trajectory, config.calibration, config.survey.start_chainage_m,
-                          config.survey.chainage_direction);
+  BatchPoses poses(config, open_trajectory, in_memory, options.whole_trajectory);
 
   // Open every scan first: a bad file fails before anything is written.
   std::vector<std::unique_ptr<LasReader>> readers;
@@ -231,6 +323,7 @@ CloudResult write_point_cloud(const SurveyConfig& config, const Trajectory& traj
   CloudResult result;
   BatchPool pool;
   std::size_t reader_index = 0;
+  std::uint64_t read_in_file = 0;  // points read from readers[reader_index]
   std::uint64_t written = 0;
   ProgressScope progress(feedback, "point cloud", total);
   const double min_range2 = options.min_range_m * options.min_range_m;
@@ -246,11 +339,14 @@ CloudResult write_point_cloud(const SurveyConfig& config, const Trajectory& traj
                                              readers[reader_index]->read(b->points, options.chunk_points);
                                          if (n > 0) {
                                            b->read = n;
+                                           poses.assign(*b, config.files.scan[reader_index], read_in_file);
+                                           read_in_file += n;
                                            return b;
                                          }
                                          pool.put(b);
                                          readers[reader_index].reset();  // release its buffers
                                          ++reader_index;
+                                         read_in_file = 0;
                                        }
                                        fc.stop();
                                        return nullptr;
@@ -271,6 +367,10 @@ CloudResult write_point_cloud(const SurveyConfig& config, const Trajectory& traj
                 }
                 // Placed in place, the tile runs found, the points outside the
                 // trajectory dropped where they are met (drop_outside_trajectory).
+                std::optional<Georeferencer> own;
+                const Georeferencer& geo =
+                    b->whole ? *b->whole
+                             : own.emplace(b->window, config.calibration, config.survey.chainage_direction, b->ends);
                 Georeferencer::Cursor cursor;
                 if (options.unrolled) b->unrolled_xyz.resize(pts.size());
                 Georeferencer::TransformOptions place;
@@ -301,6 +401,7 @@ CloudResult write_point_cloud(const SurveyConfig& config, const Trajectory& traj
           // 3. Write (serial, in order: tiles keep time order).
           tbb::make_filter<Batch*, Batch*>(tbb::filter_mode::serial_in_order,
                                            [&](Batch* b) -> Batch* {
+                                             if (!b->warning.empty()) feedback.warn(b->warning);
                                              write_runs(tiles, b->points, b->runs);
                                              if (unrolled_tiles) write_runs(*unrolled_tiles, b->unrolled, b->runs);
                                              result.points_in += b->read;
@@ -321,6 +422,8 @@ CloudResult write_point_cloud(const SurveyConfig& config, const Trajectory& traj
           }));
 
   result.tiles_reopened = tiles.reopened();
+  result.whole_trajectory = poses.whole();
+  result.window_epochs_max = poses.window_epochs_max();
   tiles.close(result.tiles, &result.tile_points);
   if (unrolled_tiles) unrolled_tiles->close(result.unrolled_tiles, nullptr);
   if (result.outside_trajectory > 0 && !options.drop_outside_trajectory) {
@@ -330,6 +433,20 @@ CloudResult write_point_cloud(const SurveyConfig& config, const Trajectory& traj
   }
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
   return result;
+}
+
+}  // namespace
+
+CloudResult write_point_cloud(const SurveyConfig& config, const TrajectoryOpener& open_trajectory,
+                              const CloudOptions& options, Feedback& feedback) {
+  return write_cloud(config, open_trajectory, nullptr, options, feedback);
+}
+
+CloudResult write_point_cloud(const SurveyConfig& config, const Trajectory& trajectory, const CloudOptions& options,
+                              Feedback& feedback) {
+  if (trajectory.empty()) throw std::invalid_argument("point cloud: empty trajectory");
+  const TrajectoryOpener open = [&trajectory] { return std::make_unique<TrajectoryView>(trajectory); };
+  return write_cloud(config, open, &trajectory, options, feedback);
 }
 
 }  // namespace tmls::scan

@@ -4,13 +4,16 @@
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <map>
+#include <memory>
 #include <span>
 #include <string>
 #include <vector>
 
 #include "tmls/core/feedback.hpp"
 #include "tmls/core/trajectory.hpp"
+#include "tmls/core/trajectory_stream.hpp"
 #include "tmls/io/las.hpp"
 #include "tmls/io/survey.hpp"
 
@@ -52,6 +55,9 @@ struct CloudOptions {
   // (backing up, out and back) is copied into a new writer (CloudResult::tiles_reopened).
   int max_open_tiles = 8;
   bool laz = false;                    // tiles as LAZ (.laz, docs/formats.md#laz) instead of LAS
+  // Take every pose from the whole trajectory held in memory, as when the scan's times
+  // go back; the same cloud as the moving window gives.
+  bool whole_trajectory = false;
   PointObserver* observer = nullptr;   // optional; must outlive the call
   bool validate(std::string* error) const;
 };
@@ -66,6 +72,9 @@ struct CloudResult {
   std::uint64_t tiles_reopened = 0;
   std::uint64_t outside_trajectory = 0;            // points whose time lies outside the trajectory
                                                    // (kept with the end pose unless filtered)
+  bool whole_trajectory = false;                   // the trajectory was held whole (the scan's times
+                                                   // went back, or CloudOptions::whole_trajectory)
+  std::size_t window_epochs_max = 0;               // the most epochs of one batch's window
   double seconds = 0.0;
 };
 
@@ -73,6 +82,18 @@ struct CloudResult {
 std::int64_t tile_index(double chainage_m, double tile_length_m);
 std::string tile_file_name(std::int64_t index, double tile_length_m);
 
+// Opens the trajectory as a stream from its first epoch, a new reader each call.
+using TrajectoryOpener = std::function<std::unique_ptr<TrajectorySource>()>;
+
+// The poses come from one stream of the trajectory read alongside the scan: each batch
+// of points takes the epochs around its times (TrajectoryWindow, scan/georeference.hpp),
+// so that the trajectory is not held whole. The scan's points must then come in time
+// order across batches and files (within a batch any order does); where the times go
+// back, the trajectory is read whole from a second stream and held from there on, with
+// a warning: the cloud is the same either way.
+CloudResult write_point_cloud(const SurveyConfig& config, const TrajectoryOpener& open_trajectory,
+                              const CloudOptions& options, Feedback& feedback = null_feedback());
+// The same from a trajectory in memory (which the fallback then takes as it is).
 CloudResult write_point_cloud(const SurveyConfig& config, const Trajectory& trajectory,
                               const CloudOptions& options, Feedback& feedback = null_feedback());
 

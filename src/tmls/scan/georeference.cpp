@@ -1,7 +1,10 @@
 #include "tmls/scan/georeference.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 #include "tmls/scan/cloud.hpp"
@@ -31,12 +34,29 @@ Georeferencer::Georeferencer(const Trajectory& trajectory, const Calibration& ca
       time_offset_s_(calibration.scanner_time_offset_s),
       direction_(chainage_direction >= 0 ? 1 : -1) {
   if (trajectory.empty()) throw std::invalid_argument("georeferencing needs a trajectory with at least one epoch");
+  inside_from_s_ = trajectory.time_s.front();
+  inside_to_s_ = trajectory.time_s.back();
   if (trajectory.has_chainage()) {
     chainage_m_ = &trajectory.chainage_m;
   } else {
     own_chainage_m_ = path_chainage(trajectory, start_chainage_m, direction_);
     chainage_m_ = &own_chainage_m_;
   }
+}
+
+Georeferencer::Georeferencer(const Trajectory& window, const Calibration& calibration, int chainage_direction,
+                             WindowEnds ends)
+    : trajectory_(window),
+      R_body_scanner_(R_parent_from_mounting(calibration.scanner_boresight)),
+      lever_arm_body_(calibration.scanner_lever_arm_body),
+      time_offset_s_(calibration.scanner_time_offset_s),
+      direction_(chainage_direction >= 0 ? 1 : -1) {
+  if (window.empty()) throw std::invalid_argument("georeferencing needs a window with at least one epoch");
+  if (window.chainage_m.size() != window.size()) throw std::invalid_argument("a trajectory window needs its chainage");
+  constexpr double inf = std::numeric_limits<double>::infinity();
+  inside_from_s_ = ends.first ? window.time_s.front() : -inf;
+  inside_to_s_ = ends.last ? window.time_s.back() : inf;
+  chainage_m_ = &window.chainage_m;
 }
 
 double Georeferencer::start_time_scanner_s() const { return trajectory_.time_s.front() - time_offset_s_; }
@@ -85,7 +105,8 @@ inline double locate(const Trajectory& tr, double t, Georeferencer::Cursor& c,
     return 0.0;
   }
   const std::size_t hint = c.interval == static_cast<std::size_t>(-1) ? 0 : c.interval;
-  const std::size_t i = find_interval(tr.time_s, t, hint);
+  // At most n - 2 also for a NaN time (find_interval gives n - 1 then): its pose is NaN.
+  const std::size_t i = std::min(find_interval(tr.time_s, t, hint), n - 2);
   if (i != c.interval) {
     if (c.interval != static_cast<std::size_t>(-1) && i == c.interval + 1) {
       c.p0 = c.p1;  // the usual step forward: one new epoch pose
@@ -186,9 +207,8 @@ namespace {
 template <bool Unrolled, bool Tiles, bool Drop>
 Georeferencer::TransformResult transform_runs(std::span<LasPoint> points, Georeferencer::Cursor& cursor,
                                               const Georeferencer::TransformOptions& options, const Trajectory& tr,
-                                              double time_offset_s, int direction, const auto& epoch_pose) {
-  const double t_first = tr.time_s.front();
-  const double t_last = tr.time_s.back();
+                                              double t_first, double t_last, double time_offset_s, int direction,
+                                              const auto& epoch_pose) {
   const std::size_t n = points.size();
   const std::span<Vec3> unrolled = options.unrolled;
   const double tile_length_m = options.tile_length_m;
@@ -277,7 +297,8 @@ Georeferencer::TransformResult Georeferencer::transform(std::span<LasPoint> poin
   }
   auto pose_of = [this](std::size_t k) { return epoch_pose(k); };
   auto run = [&]<bool U, bool T, bool D>() {
-    return transform_runs<U, T, D>(points, cursor, options, trajectory_, time_offset_s_, direction_, pose_of);
+    return transform_runs<U, T, D>(points, cursor, options, trajectory_, inside_from_s_, inside_to_s_,
+                                   time_offset_s_, direction_, pose_of);
   };
   auto with_drop = [&]<bool U, bool T>() {
     return options.drop_outside ? run.template operator()<U, T, true>() : run.template operator()<U, T, false>();
@@ -286,6 +307,82 @@ Georeferencer::TransformResult Georeferencer::transform(std::span<LasPoint> poin
     return want_tiles ? with_drop.template operator()<true, true>() : with_drop.template operator()<true, false>();
   }
   return want_tiles ? with_drop.template operator()<false, true>() : with_drop.template operator()<false, false>();
+}
+
+TrajectoryWindow::TrajectoryWindow(TrajectorySource& source, double start_chainage_m, int chainage_direction)
+    : source_(source),
+      size_(source.size()),
+      own_chainage_(!source.layout().chainage),
+      start_chainage_m_(start_chainage_m),
+      direction_(chainage_direction >= 0 ? 1 : -1) {
+  if (size_ == 0) throw std::invalid_argument("a trajectory window needs a trajectory with at least one epoch");
+}
+
+void TrajectoryWindow::read_block() {
+  // Let go of what lies before begin_ once it is most of what is held.
+  if (begin_ > 0 && begin_ >= held_.size() / 2) {
+    held_.erase(held_.begin(), held_.begin() + static_cast<std::ptrdiff_t>(begin_));
+    begin_ = 0;
+  }
+  block_.resize(4096);
+  const std::size_t n = source_.read(block_.data(), block_.size());
+  if (n == 0 || read_ + n > size_) {
+    throw std::runtime_error(fmt::format("the trajectory stream gave {} of its {} epochs", read_ + n, size_));
+  }
+  for (std::size_t k = 0; k < n; ++k) {
+    TrajectoryEpoch& e = block_[k];
+    if (own_chainage_) {
+      // path_chainage(), one step at a time: the same sums.
+      if (read_ + k > 0) {
+        const Vec3 step = e.position_nav - previous_position_nav_;
+        const Vec3 forward = forward_axis(R_nav_from_attitude(e.attitude));
+        path_m_ += step.dot(forward) >= 0.0 ? step.norm() : -step.norm();
+      }
+      previous_position_nav_ = e.position_nav;
+      e.chainage_m = start_chainage_m_ + direction_ * path_m_;
+    }
+    held_.push_back(e);
+  }
+  read_ += n;
+}
+
+bool TrajectoryWindow::cover(double t_min, double t_max, Trajectory& window, Georeferencer::WindowEnds& ends) {
+  // Read on until an epoch lies after t_max or the stream has ended.
+  while (read_ < size_ && (held() == 0 || !(held_.back().time_s > t_max))) read_block();
+  const auto first = held_.begin() + static_cast<std::ptrdiff_t>(begin_);
+  const auto later = [](double t, const TrajectoryEpoch& e) { return t < e.time_s; };
+  // find_interval's interval for a time: the last epoch at or before it (the first
+  // epoch before the first), at most the last but one.
+  auto interval = [&](double t) {
+    std::size_t i = static_cast<std::size_t>(std::upper_bound(first, held_.end(), t, later) - first);
+    i = i > 0 ? i - 1 : 0;
+    if (size_ >= 2 && first_index_ + i > size_ - 2) i = size_ - 2 - first_index_;
+    return i;
+  };
+  if (t_min < first->time_s && first_index_ > 0) return false;
+  const std::size_t i = interval(t_min);
+  std::size_t j = static_cast<std::size_t>(std::upper_bound(first, held_.end(), t_max, later) - first);
+  j = std::min(j, held() - 1);                      // the first epoch after t_max, or the last
+  j = std::max(j, std::min(i + 1, held() - 1));  // two epochs at least, unless there is one
+  window.time_s.clear();
+  window.chainage_m.clear();
+  window.position_nav.clear();
+  window.attitude.clear();
+  window.sigma_nav.clear();
+  for (std::size_t k = i; k <= j; ++k) {
+    const TrajectoryEpoch& e = first[static_cast<std::ptrdiff_t>(k)];
+    window.time_s.push_back(e.time_s);
+    window.chainage_m.push_back(e.chainage_m);
+    window.position_nav.push_back(e.position_nav);
+    window.attitude.push_back(e.attitude);
+  }
+  ends.first = first_index_ + i == 0;
+  ends.last = first_index_ + j == size_ - 1;
+  // What comes before t_max's interval is not needed again.
+  const std::size_t keep = interval(t_max);
+  begin_ += keep;
+  first_index_ += keep;
+  return true;
 }
 
 }  // namespace tmls::scan

@@ -14,13 +14,15 @@
 // d_angle the attitude change over one epoch step: under a micrometre for trolley
 // motion at IMU rates (tested against georeference_point).
 // A Georeferencer is read-only after construction: threads share one, each with its
-// own Cursor.
+// own Cursor. It looks the poses up in a whole trajectory, or in a window of one
+// (TrajectoryWindow) that covers the times it is asked for.
 #include <cstddef>
 #include <cstdint>
 #include <span>
 #include <vector>
 
 #include "tmls/core/trajectory.hpp"
+#include "tmls/core/trajectory_stream.hpp"
 #include "tmls/io/las.hpp"
 #include "tmls/io/survey.hpp"
 
@@ -42,6 +44,18 @@ class Georeferencer {
   // (SPEC 1) from `start_chainage_m` with `chainage_direction`.
   Georeferencer(const Trajectory& trajectory, const Calibration& calibration, double start_chainage_m = 0.0,
                 int chainage_direction = 1);
+
+  // Whether a window's first and last epoch are the whole trajectory's.
+  struct WindowEnds {
+    bool first = true;
+    bool last = true;
+  };
+  // Over a window of a longer trajectory (TrajectoryWindow::cover): consecutive epochs
+  // of it, with their chainage (std::invalid_argument without). The time span that
+  // bounds "outside" ends only where the window's end is the trajectory's. Asked for
+  // times the window covers, it gives what a Georeferencer over the whole trajectory
+  // gives, bit for bit: the same interval, the same two epochs.
+  Georeferencer(const Trajectory& window, const Calibration& calibration, int chainage_direction, WindowEnds ends);
 
   // Walking state through time-ordered points: the interval, its two end poses, and
   // their difference d = p1 - p0 element by element, which every point of the interval
@@ -101,12 +115,52 @@ class Georeferencer {
   ScannerPose epoch_pose(std::size_t k) const;
 
   const Trajectory& trajectory_;
+  double inside_from_s_, inside_to_s_;  // survey time: outside before / after (+-inf: not a window's end)
   Mat3 R_body_scanner_;
   Vec3 lever_arm_body_;
   double time_offset_s_;
   int direction_;
   std::vector<double> own_chainage_m_;   // used when the trajectory has none
   const std::vector<double>* chainage_m_ = nullptr;
+};
+
+// The epochs of a trajectory stream (core/trajectory_stream.hpp), read once in time
+// order and handed out as windows for a Georeferencer, so that the point stage holds
+// the epochs around its batches instead of the whole trajectory (docs/architecture.md
+// "Memory"). The window of the survey times [t_min, t_max] runs from the epoch that
+// find_interval gives for t_min to the first epoch after t_max (or the last): every
+// time between them falls in the interval it falls in on the whole trajectory. The
+// epochs before t_max's interval are let go, so a window may not begin before the
+// previous window's t_max's interval: cover() says when it would (the times went back).
+class TrajectoryWindow {
+ public:
+  // The chainage: the stream's, or else path_chainage()'s from `start_chainage_m` with
+  // `chainage_direction`, summed as the epochs are read. The source must hold at least
+  // one epoch (std::invalid_argument) and outlive the window.
+  TrajectoryWindow(TrajectorySource& source, double start_chainage_m, int chainage_direction);
+
+  // The window of [t_min, t_max] (t_min <= t_max, neither NaN) into `window` (time,
+  // chainage, position and attitude replaced; no sigma) and `ends`; false, and nothing
+  // changed, when it would begin before the epochs still held.
+  bool cover(double t_min, double t_max, Trajectory& window, Georeferencer::WindowEnds& ends);
+
+  std::size_t size() const { return size_; }           // epochs in the whole stream
+  std::size_t held() const { return held_.size() - begin_; }  // epochs held now
+
+ private:
+  void read_block();
+  TrajectorySource& source_;
+  std::size_t size_;
+  bool own_chainage_;
+  double start_chainage_m_;
+  int direction_;
+  double path_m_ = 0.0;  // path_chainage's running sum
+  Vec3 previous_position_nav_ = Vec3::Zero();
+  std::vector<TrajectoryEpoch> held_;  // held_[begin_ + k] is epoch first_index_ + k
+  std::size_t begin_ = 0;
+  std::size_t first_index_ = 0;
+  std::size_t read_ = 0;  // epochs read from the source
+  std::vector<TrajectoryEpoch> block_;
 };
 
 // Signed 3D path length of the track centre (SPEC 1): each step counts positive when
