@@ -31,9 +31,9 @@ SyntheticTunnel long_tunnel(bool with_sign) {
 }
 
 // Dead reckoning from (0, 0, 0), turned by 20 degrees: the windows need the alignment.
-Trajectory coarse_of(const SyntheticTunnel& t) {
+Trajectory coarse_of(const SyntheticTunnel& t, double turn_deg = 20.0) {
   Trajectory out = t.trajectory();
-  const double turn = deg_to_rad(20.0);
+  const double turn = deg_to_rad(turn_deg);
   const Mat3 R = rot_z(-turn);
   const Vec3 p0 = out.position_nav[0];
   for (std::size_t k = 0; k < out.size(); ++k) {
@@ -174,6 +174,131 @@ TEST_F(ExtractionWindows, OutOfTimeOrderTheWholeScanStillFindsTheTargets) {
   }
   std::filesystem::remove(a);
   std::filesystem::remove(b);
+}
+
+// A 50 m tunnel with these discs.
+SyntheticTunnel pair_tunnel(std::vector<testing::WallDisc> discs) {
+  SyntheticTunnel t;
+  t.length_m = 50.0;
+  t.points_per_profile = 1000;
+  t.discs = std::move(discs);
+  return t;
+}
+
+// The discs' targets but those named X (a disc that is no surveyed target).
+SurveyData surveyed(const SyntheticTunnel& t) {
+  SurveyData d;
+  for (const Target& target : t.targets()) {
+    if (target.id != "X") d.targets.push_back(target);
+  }
+  return d;
+}
+
+// The tunnel's scan extracted with the INS heading 0.05 degrees off (the dead
+// reckoning's frame the control's but for its origin): the whole scan, the windows
+// (two fitted centres may plan them) and the windows from three matched targets only.
+struct PairRuns {
+  ExtractionResult whole, windows, three;
+};
+PairRuns pair_runs(const SyntheticTunnel& t, const std::string& name) {
+  const std::filesystem::path dir = testing::test_dir("extraction-pair-" + name);
+  const std::filesystem::path scan = dir / "scan.las";
+  t.write_scan(scan);
+  const Trajectory coarse = coarse_of(t, 0.05);
+  ExtractionOptions whole, windows, three;
+  whole.windows.enabled = false;
+  three.windows.pair_max_rotation_deg = 0.0;
+  PairRuns out{extract_targets(t.config(scan), surveyed(t), coarse, whole),
+               extract_targets(t.config(scan), surveyed(t), coarse, windows),
+               extract_targets(t.config(scan), surveyed(t), coarse, three)};
+  std::filesystem::remove_all(dir);
+  return out;
+}
+
+TEST(ExtractionPairLeadIn, TwoTargetsAndTheInsHeadingPlanTheWindows) {
+  // T1 and T2 fix the alignment with the heading: the lead-in ends ~3 m after T2
+  // (+ the rest of its 256 K point chunk, 4.7 m here), not after T3 at 22 m.
+  const SyntheticTunnel t = pair_tunnel({{"T1", 1.5, deg_to_rad(-75.0), 0.15},
+                                         {"T2", 4.0, deg_to_rad(70.0), 0.15},
+                                         {"T3", 22.0, deg_to_rad(-100.0), 0.15},
+                                         {"T4", 34.0, deg_to_rad(80.0), 0.15},
+                                         {"T5", 46.0, deg_to_rad(-80.0), 0.15}});
+  const PairRuns r = pair_runs(t, "heading");
+  ASSERT_EQ(r.whole.found.size(), 5u);
+  expect_same_targets(r.windows, r.whole);
+  expect_same_targets(r.three, r.whole);
+  EXPECT_EQ(r.windows.bright_points, r.whole.bright_points);
+  EXPECT_EQ(r.windows.windows, 3);  // T3, T4, T5
+  EXPECT_EQ(r.three.windows, 2);    // T4, T5
+  EXPECT_LT(r.windows.points_read, 0.8 * static_cast<double>(r.three.points_read));
+}
+
+TEST(ExtractionPairLeadIn, TwoTargetsAsFarApartAsTwoOthersWaitForAThird) {
+  // T1 -> T2 is the same step as T3 -> T4: the pair does not say which it is.
+  const SyntheticTunnel t = pair_tunnel({{"T1", 1.5, deg_to_rad(-75.0), 0.15},
+                                         {"T2", 4.0, deg_to_rad(70.0), 0.15},
+                                         {"T3", 22.0, deg_to_rad(-75.0), 0.15},
+                                         {"T4", 24.5, deg_to_rad(70.0), 0.15},
+                                         {"T5", 46.0, deg_to_rad(-80.0), 0.15}});
+  const PairRuns r = pair_runs(t, "same-step");
+  ASSERT_EQ(r.whole.found.size(), 5u);
+  expect_same_targets(r.windows, r.whole);
+  EXPECT_EQ(r.windows.points_read, r.three.points_read);
+  EXPECT_EQ(r.windows.windows, r.three.windows);
+  EXPECT_GT(r.windows.windows, 0);
+}
+
+TEST(ExtractionPairLeadIn, AWrongPairIsNotBorneOutAndTheWholeScanIsRead) {
+  // X, a disc that is no surveyed target, then T1: the same step as T3 -> T4, and no
+  // other pair's: the windows planned from it lie 18 m off. The final matching keeps
+  // neither of its matches: the whole scan is read, and every target found.
+  const SyntheticTunnel t = pair_tunnel({{"X", 2.0, deg_to_rad(95.0), 0.15},
+                                         {"T1", 3.5, deg_to_rad(-75.0), 0.15},
+                                         {"T2", 12.0, deg_to_rad(80.0), 0.15},
+                                         {"T3", 20.0, deg_to_rad(95.0), 0.15},
+                                         {"T4", 21.5, deg_to_rad(-75.0), 0.15},
+                                         {"T5", 30.0, deg_to_rad(-80.0), 0.15},
+                                         {"T6", 46.0, deg_to_rad(75.0), 0.15}});
+  const PairRuns r = pair_runs(t, "wrong");
+  ASSERT_EQ(r.whole.found.size(), 6u);
+  EXPECT_EQ(r.whole.unmatched.size(), 1u);  // X
+  expect_same_targets(r.windows, r.whole);
+  expect_same_targets(r.three, r.whole);
+  EXPECT_EQ(r.windows.windows, 0);
+  EXPECT_GT(r.windows.points_read, r.windows.scan_points);  // the attempt, then all of it
+  EXPECT_EQ(r.windows.unmatched.size(), 1u);
+}
+
+TEST(TargetWindows, APairOfCentresFitsOnePairOfTargetsWithTheHeading) {
+  const Vec3 shift(500.0, 1000.0, 40.0);  // control = coarse + shift
+  // A -> B is the step C -> D, A -> C the step B -> D; A -> D is no other pair's.
+  const std::vector<Target> targets = {{"A", shift + Vec3(2.7, 10.0, 1.0)},
+                                       {"B", shift + Vec3(-2.7, 14.0, 1.5)},
+                                       {"C", shift + Vec3(2.7, 40.0, 1.0)},
+                                       {"D", shift + Vec3(-2.7, 44.0, 1.5)}};
+  auto coarse = [&](std::size_t j) -> Vec3 { return targets[j].position_nav - shift; };
+  const MatchOptions match;
+  TargetWindowOptions options;
+  const auto ad = pair_with_heading(targets, coarse(0), coarse(3), match, options);
+  ASSERT_TRUE(ad.has_value());
+  EXPECT_EQ((*ad)[0], 0u);
+  EXPECT_EQ((*ad)[1], 3u);
+  EXPECT_FALSE(pair_with_heading(targets, coarse(0), coarse(1), match, options).has_value());
+  EXPECT_FALSE(pair_with_heading(targets, coarse(0), coarse(2), match, options).has_value());
+  // D turned about A by 0.5 degrees: still A -> D (within 1 degree); by 2 degrees: no
+  // pair lies in that direction.
+  auto turned = [&](double deg) -> Vec3 {
+    const Vec3 d = coarse(3) - coarse(0);
+    const double h = deg_to_rad(deg);
+    return coarse(0) + Vec3(std::cos(h) * d.x() - std::sin(h) * d.y(), std::sin(h) * d.x() + std::cos(h) * d.y(),
+                            d.z());
+  };
+  EXPECT_TRUE(pair_with_heading(targets, coarse(0), turned(0.5), match, options).has_value());
+  EXPECT_FALSE(pair_with_heading(targets, coarse(0), turned(2.0), match, options).has_value());
+  // Without the heading (angle 0), or closer than min_pair_distance_m: nothing.
+  EXPECT_FALSE(pair_with_heading(targets, coarse(0), coarse(0) + Vec3(0.5, 0.0, 0.0), match, options).has_value());
+  options.pair_max_rotation_deg = 0.0;
+  EXPECT_FALSE(pair_with_heading(targets, coarse(0), coarse(3), match, options).has_value());
 }
 
 // A straight track heading north at 1 m/s from (0, 0), 200 Hz; targets 2.7 m to the side.

@@ -8,6 +8,8 @@
 #include <unordered_map>
 #include <vector>
 
+#include "tmls/core/angles.hpp"
+
 namespace tmls::scan {
 
 bool TargetWindowOptions::validate(std::string* error) const {
@@ -21,6 +23,9 @@ bool TargetWindowOptions::validate(std::string* error) const {
     return fail("target windows: max_target_offset_m must be > 0");
   }
   if (lead_in_matches < 2) return fail("target windows: lead_in_matches must be at least 2");
+  if (!(pair_max_rotation_deg >= 0.0) || !(pair_max_rotation_deg < 90.0)) {
+    return fail("target windows: pair_max_rotation_deg must be in [0, 90)");
+  }
   if (local_neighbours < 1) return fail("target windows: local_neighbours must be at least 1");
   return true;
 }
@@ -142,6 +147,34 @@ std::vector<TimeSpan> plan_target_windows(const Trajectory& coarse, double scann
     spans.push_back({begin - scanner_time_offset_s, end - scanner_time_offset_s});
   }
   return merge_spans(std::move(spans));
+}
+
+std::optional<std::array<std::size_t, 2>> pair_with_heading(const std::vector<Target>& targets,
+                                                            const Vec3& first_coarse, const Vec3& second_coarse,
+                                                            const MatchOptions& match,
+                                                            const TargetWindowOptions& options) {
+  if (!(options.pair_max_rotation_deg > 0.0)) return std::nullopt;
+  const Vec3 d_coarse = second_coarse - first_coarse;
+  const double length = std::hypot(d_coarse.x(), d_coarse.y());
+  if (!(length >= match.min_pair_distance_m)) return std::nullopt;
+  const double tolerance = match.pair_tolerance_m + match.pair_tolerance_rel * length;
+  const double max_rotation = deg_to_rad(options.pair_max_rotation_deg);
+  std::optional<std::array<std::size_t, 2>> found;
+  for (std::size_t a = 0; a < targets.size(); ++a) {
+    for (std::size_t b = 0; b < targets.size(); ++b) {
+      if (a == b) continue;
+      const Vec3 d = targets[b].position_nav - targets[a].position_nav;
+      if (std::fabs(std::hypot(d.x(), d.y()) - length) > tolerance) continue;
+      if (std::fabs(d.z() - d_coarse.z()) > tolerance) continue;
+      // The rotation about Up taking the centres' direction onto the targets'.
+      const double rotation = std::atan2(d_coarse.x() * d.y() - d_coarse.y() * d.x(),
+                                         d_coarse.x() * d.x() + d_coarse.y() * d.y());
+      if (std::fabs(rotation) > max_rotation) continue;
+      if (found) return std::nullopt;  // a second pair fits: ambiguous
+      found = std::array<std::size_t, 2>{a, b};
+    }
+  }
+  return found;
 }
 
 std::vector<TimeSpan> merge_spans(std::vector<TimeSpan> spans) {

@@ -17,7 +17,9 @@
 // with p_k the track centre, f_k the horizontal forward direction at k and d the
 // horizontal distance from the target to the nearest matched one (the dead
 // reckoning drifts with the distance travelled from the targets that place it).
+#include <array>
 #include <cstddef>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -44,6 +46,14 @@ struct TargetWindowOptions {
   // three, pairs and the triangle they form fix the alignment (two alone fit every
   // pair of targets as far apart).
   int lead_in_matches = 3;
+  // Two fitted centres suffice when the dead reckoning's heading is the INS's (its
+  // frame the grid's but for its origin): of the pairs of targets as far apart as the
+  // two centres (the matching's pair tolerance), one alone may lie in a direction
+  // within this angle of theirs (pair_with_heading). The INS course is aligned to
+  // 0.06 deg (0.10 at most) and holds 0.01 deg/h (Han 2022 Table 2); 0 = always
+  // lead_in_matches. The windows so planned stand only if the final matching keeps
+  // both and matches a third.
+  double pair_max_rotation_deg = 1.0;
   int local_neighbours = 4;
   bool validate(std::string* error) const;
 };
@@ -67,6 +77,18 @@ struct MatchedTarget {
 std::vector<TimeSpan> plan_target_windows(const Trajectory& coarse, double scanner_time_offset_s,
                                           const std::vector<Target>& targets, const std::vector<MatchedTarget>& matched,
                                           const HorizontalRigid& fallback, const TargetWindowOptions& options);
+
+// The one ordered pair of targets that fits two centres (coarse frame, in time order)
+// with the dead reckoning's heading taken as right (TargetWindowOptions::
+// pair_max_rotation_deg): its horizontal distance within match.pair_tolerance_m +
+// match.pair_tolerance_rel x the centres', its height difference within the same, the
+// rotation about Up taking the centres' direction onto its own within the angle.
+// Nothing when no pair or several fit, or the centres lie less than
+// match.min_pair_distance_m apart.
+std::optional<std::array<std::size_t, 2>> pair_with_heading(const std::vector<Target>& targets,
+                                                            const Vec3& first_coarse, const Vec3& second_coarse,
+                                                            const MatchOptions& match,
+                                                            const TargetWindowOptions& options);
 
 // Merges overlapping or touching spans (sorted by begin on return).
 std::vector<TimeSpan> merge_spans(std::vector<TimeSpan> spans);

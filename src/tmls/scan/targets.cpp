@@ -290,6 +290,30 @@ std::vector<MatchedTarget> matched_targets(const MatchResult& match, const std::
   return out;
 }
 
+// The first two fitted centres of the lead-in, in time order and within
+// match.pair_window of each other, that one pair of targets fits with the INS heading
+// (pair_with_heading), on those targets; empty if none.
+std::vector<MatchedTarget> pair_in_lead_in(const std::vector<ExtractedTarget>& fitted,
+                                           const std::vector<Target>& targets, const ExtractionOptions& options) {
+  std::vector<std::size_t> order;
+  for (std::size_t k = 0; k < fitted.size(); ++k) {
+    if (fitted[k].problem.empty()) order.push_back(k);
+  }
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t a, std::size_t b) { return fitted[a].time_s < fitted[b].time_s; });
+  const std::size_t window = static_cast<std::size_t>(std::max(1, options.match.pair_window));
+  for (std::size_t i = 0; i < order.size(); ++i) {
+    for (std::size_t k = i + 1; k < order.size() && k <= i + window; ++k) {
+      const Vec3& first = fitted[order[i]].position_coarse_nav;
+      const Vec3& second = fitted[order[k]].position_coarse_nav;
+      if (const auto pair = pair_with_heading(targets, first, second, options.match, options.windows)) {
+        return {{(*pair)[0], first}, {(*pair)[1], second}};
+      }
+    }
+  }
+  return {};
+}
+
 bool inside_any(const std::vector<TimeSpan>& spans, double t) {
   return std::any_of(spans.begin(), spans.end(), [&](const TimeSpan& s) { return s.begin_s <= t && t <= s.end_s; });
 }
@@ -300,10 +324,25 @@ struct WindowedRead {
   bool whole_scan = false;           // the lead-in reached the end: a full read, in time order
   std::vector<TimeSpan> spans_read;  // the lead-in from the scan's start, then the windows
   std::string why_not;               // when !used
+  // The two targets the windows were planned from, when two sufficed
+  // (pair_in_lead_in); empty when lead_in_matches were matched.
+  std::vector<MatchedTarget> planned_from_pair;
 };
 
+// Whether the final matching bears out windows planned from two targets: it keeps
+// both (the same centres on the same targets) and matches a third.
+bool confirms_pair(const std::vector<MatchedTarget>& matched, const std::vector<MatchedTarget>& pair) {
+  if (matched.size() < 3) return false;
+  return std::all_of(pair.begin(), pair.end(), [&](const MatchedTarget& p) {
+    return std::any_of(matched.begin(), matched.end(), [&](const MatchedTarget& m) {
+      return m.target == p.target && m.centre_coarse == p.centre_coarse;
+    });
+  });
+}
+
 // docs/pointcloud.md "Reading only near the targets": the scan from its start until
-// `lead_in_matches` targets are matched; then the windows planned from them
+// `lead_in_matches` targets are matched, or two centres fix the alignment with the INS
+// heading (pair_in_lead_in); then the windows planned from them
 // (target_windows.hpp), each as a run of its own. `set` holds the clusters.
 WindowedRead read_near_targets(ScanTimeRange& range, const SurveyConfig& config, const SurveyData& data,
                                const Trajectory& coarse, const ExtractionOptions& options, ClusterSet& set,
@@ -324,9 +363,20 @@ WindowedRead read_near_targets(ScanTimeRange& range, const SurveyConfig& config,
   auto plan = [&]() {
     fitted_seen = set.fitted().size();
     const MatchResult match = match_fitted(set.fitted(), data.targets, options.match, &which);
-    if (match.matched < options.windows.lead_in_matches) return;
-    windows = plan_target_windows(coarse, config.calibration.scanner_time_offset_s, data.targets,
-                                  matched_targets(match, which, set.fitted()), match.seed, options.windows);
+    const double offset = config.calibration.scanner_time_offset_s;
+    if (match.matched >= options.windows.lead_in_matches) {
+      windows = plan_target_windows(coarse, offset, data.targets, matched_targets(match, which, set.fitted()),
+                                    match.seed, options.windows);
+      out.planned_from_pair.clear();
+      return;
+    }
+    std::vector<MatchedTarget> pair = pair_in_lead_in(set.fitted(), data.targets, options);
+    if (pair.empty()) return;
+    const HorizontalRigid A = fit_horizontal({pair[0].centre_coarse, pair[1].centre_coarse},
+                                             {data.targets[pair[0].target].position_nav,
+                                              data.targets[pair[1].target].position_nav});
+    windows = plan_target_windows(coarse, offset, data.targets, pair, A, options.windows);
+    out.planned_from_pair = std::move(pair);
   };
   // The records read narrow (ScanTimeRange::RecordFilter): marked are those that may
   // be bright or begin a profile, a superset (below), each tested again where it is
@@ -505,7 +555,8 @@ ExtractionResult extract_targets(const SurveyConfig& config, const SurveyData& d
       result.windows = static_cast<int>(windowed.spans_read.size()) - 1;
       // Every target must lie well inside what was read by the final alignment too
       // (half the windows' lengths around its place predicted from the targets matched
-      // now): else a window may have missed it, and the scan is read in full.
+      // now), and windows planned from two targets must be borne out by the final
+      // matching: else a window may have missed a target, and the scan is read in full.
       TargetWindowOptions check = options.windows;
       check.half_length_m *= 0.5;
       check.growth_per_m *= 0.5;
@@ -514,9 +565,16 @@ ExtractionResult extract_targets(const SurveyConfig& config, const SurveyData& d
           matched.empty() ? std::vector<TimeSpan>{}
                           : plan_target_windows(coarse, config.calibration.scanner_time_offset_s, data.targets,
                                                 matched, match.seed, check);
-      if (matched.empty() || !spans_cover(windowed.spans_read, needed)) {
+      const bool confirmed = windowed.planned_from_pair.empty() || confirms_pair(matched, windowed.planned_from_pair);
+      const bool covered = !matched.empty() && spans_cover(windowed.spans_read, needed);
+      if (!confirmed) {
+        feedback.info("target extraction: the two targets the windows were planned from are not borne out by a "
+                      "third; reading the whole scan");
+      } else if (!covered) {
         feedback.info("target extraction: the targets matched place some target outside the spans read near them; "
                       "reading the whole scan");
+      }
+      if (!confirmed || !covered) {
         done = false;
         result.windows = 0;
         fitted.clear();
