@@ -3,10 +3,12 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <limits>
 
 #include "io_test_util.hpp"
 #include "tmls/core/error.hpp"
@@ -395,6 +397,63 @@ TEST(LasReader, ReadsLas10To13Formats0To5) {
       EXPECT_EQ(pts[3].gps_time, (format == 1 || format >= 3) ? 1.5 : 0.0);
       EXPECT_TRUE(std::isnan(pts[3].chainage_m));
     }
+  }
+}
+
+// read() with LasTimeBounds: the least and greatest time of each read's points, as
+// std::min / std::max over them (a NaN passed over), LAS and LAZ alike; +inf / -inf
+// for a read of nothing or of NaN times only; 0 / 0 for formats without GPS time.
+TEST(LasReader, ReadGivesTheTimeBoundsOfItsPoints) {
+  ScratchDir dir;
+  auto points = make_points(5000, Vec3(1000.0, 2000.0, 10.0));
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double inf = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    if (i % 7 == 3) points[i].gps_time = 2000.0 - 0.5 * static_cast<double>(i % 11);  // out of order
+    if (i % 13 == 5) points[i].gps_time = nan;
+  }
+  for (std::size_t i = 1000; i < 1300; ++i) points[i].gps_time = nan;  // a read of NaN times only
+  points[4998].gps_time = -5.0;  // the least time of the last read
+  for (const bool laz : {false, true}) {
+    SCOPED_TRACE(laz ? "LAZ" : "LAS");
+    const auto path = dir / (laz ? "times.laz" : "times.las");
+    LasWriterOptions options;
+    options.laz = laz;
+    LasWriter writer(path, options);
+    writer.write(points);
+    writer.close();
+    LasReader reader(path);
+    std::vector<LasPoint> got;
+    std::size_t from = 0;
+    for (const std::size_t chunk : {1000u, 300u, 1u, 2000u, 1699u}) {
+      LasTimeBounds times;
+      ASSERT_EQ(reader.read(got, chunk, times), chunk);
+      double lo = inf, hi = -inf;
+      for (const LasPoint& p : got) {
+        lo = std::min(lo, p.gps_time);
+        hi = std::max(hi, p.gps_time);
+      }
+      EXPECT_EQ(times.min_s, lo) << "from " << from;
+      EXPECT_EQ(times.max_s, hi) << "from " << from;
+      if (from == 1000) EXPECT_EQ(times.min_s, inf);
+      if (from == 1300) EXPECT_EQ(times.min_s, got[0].gps_time);
+      if (from == 3301) EXPECT_EQ(times.min_s, -5.0);
+      from += chunk;
+    }
+    LasTimeBounds none{0.0, 0.0};
+    EXPECT_EQ(reader.read(got, 10, none), 0u);
+    EXPECT_EQ(none.min_s, inf);
+    EXPECT_EQ(none.max_s, -inf);
+  }
+  for (const int format : {0, 1}) {
+    const auto path = dir / "legacy.las";
+    write_bytes(path, legacy_las(2, format, 5));
+    LasReader reader(path);
+    std::vector<LasPoint> got;
+    LasTimeBounds times;
+    ASSERT_EQ(reader.read(got, 10, times), 5u);
+    EXPECT_EQ(times.min_s, 0.0) << format;
+    EXPECT_EQ(times.max_s, format == 1 ? 2.0 : 0.0) << format;
   }
 }
 

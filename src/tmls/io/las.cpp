@@ -273,9 +273,12 @@ namespace {
 // with the GPS time at byte 20 in formats 1, 3, 4 and 5). The legacy 8-bit scan angle
 // rank (whole degrees, -90 to 90) and the format 6-10 scan angle (0.006 degree units)
 // mean the same angle: 0 at nadir, positive to the right of the direction of travel.
+// The points' time bounds are kept beside (LasTimeBounds): one compare each on a time
+// already in a register, where a pass of its own would read the points again.
 template <bool Modern, bool HasTime, bool HasChainage>
 void decode_points(const std::uint8_t* r, std::size_t rl, std::ptrdiff_t chainage_at, const LasHeaderInfo& info,
-                   std::span<LasPoint> out) {
+                   std::span<LasPoint> out, LasTimeBounds& times) {
+  double t_min = times.min_s, t_max = times.max_s;
   const double sx = info.scale.x(), sy = info.scale.y(), sz = info.scale.z();
   const double ox = info.offset.x(), oy = info.offset.y(), oz = info.offset.z();
   constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
@@ -305,7 +308,11 @@ void decode_points(const std::uint8_t* r, std::size_t rl, std::ptrdiff_t chainag
       std::memcpy(&p.classification, r + 16, 2);
       p.scan_angle_deg = static_cast<float>(get<std::int16_t>(r + 18) * kScanAngleUnitDeg);
       p.point_source_id = get<std::uint16_t>(r + 20);
-      p.gps_time = get<double>(r + 22);
+      const double t = get<double>(r + 22);
+      p.gps_time = t;
+      // As std::min / std::max: a NaN time leaves the bounds as they are.
+      t_min = t < t_min ? t : t_min;
+      t_max = t_max < t ? t : t_max;
     } else {
       p.return_number = r[14] & 0x07;
       p.number_of_returns = (r[14] >> 3) & 0x07;
@@ -313,11 +320,16 @@ void decode_points(const std::uint8_t* r, std::size_t rl, std::ptrdiff_t chainag
       p.scan_angle_deg = static_cast<float>(static_cast<std::int8_t>(r[16]));
       p.user_data = r[17];
       p.point_source_id = get<std::uint16_t>(r + 18);
-      p.gps_time = HasTime ? get<double>(r + 20) : 0.0;
+      const double t = HasTime ? get<double>(r + 20) : 0.0;
+      p.gps_time = t;
+      t_min = t < t_min ? t : t_min;
+      t_max = t_max < t ? t : t_max;
     }
     p.chainage_m = HasChainage ? get<double>(r + chainage_at) : kNaN;
     r += rl;
   }
+  times.min_s = t_min;
+  times.max_s = t_max;
 }
 
 }  // namespace
@@ -528,7 +540,7 @@ namespace {
 // Records as stored to points, one loop per layout, so that the per-point work has no
 // format branches.
 void decode_layout(const LasHeaderInfo& info, std::ptrdiff_t chainage_at, const std::uint8_t* r,
-                   std::span<LasPoint> block) {
+                   std::span<LasPoint> block, LasTimeBounds& times) {
   const std::size_t rl = info.point_record_length;
   const bool modern = info.point_format >= 6;
   const unsigned f = info.point_format;
@@ -536,19 +548,25 @@ void decode_layout(const LasHeaderInfo& info, std::ptrdiff_t chainage_at, const 
   const bool chainage = chainage_at >= 0;
   const std::ptrdiff_t at = chainage_at;
   if (modern) {
-    if (chainage) decode_points<true, true, true>(r, rl, at, info, block);
-    else decode_points<true, true, false>(r, rl, 0, info, block);
+    if (chainage) decode_points<true, true, true>(r, rl, at, info, block, times);
+    else decode_points<true, true, false>(r, rl, 0, info, block, times);
   } else if (has_time) {
-    if (chainage) decode_points<false, true, true>(r, rl, at, info, block);
-    else decode_points<false, true, false>(r, rl, 0, info, block);
+    if (chainage) decode_points<false, true, true>(r, rl, at, info, block, times);
+    else decode_points<false, true, false>(r, rl, 0, info, block, times);
   } else {
-    if (chainage) decode_points<false, false, true>(r, rl, at, info, block);
-    else decode_points<false, false, false>(r, rl, 0, info, block);
+    if (chainage) decode_points<false, false, true>(r, rl, at, info, block, times);
+    else decode_points<false, false, false>(r, rl, 0, info, block, times);
   }
 }
 }  // namespace
 
 std::size_t LasReader::read(std::vector<LasPoint>& out, std::size_t max_points) {
+  LasTimeBounds times;
+  return read(out, max_points, times);
+}
+
+std::size_t LasReader::read(std::vector<LasPoint>& out, std::size_t max_points, LasTimeBounds& times) {
+  times = LasTimeBounds{};
   Impl& m = *impl_;
   const LasHeaderInfo& info = m.info;
   const std::size_t n = static_cast<std::size_t>(
@@ -564,7 +582,7 @@ std::size_t LasReader::read(std::vector<LasPoint>& out, std::size_t max_points) 
   for (std::size_t done = 0; done < n;) {
     const std::size_t k = std::min(kBlock, n - done);
     m.read_records(m.buffer.data(), k, m.read_count + done);
-    decode_layout(info, m.chainage_at, m.buffer.data(), std::span<LasPoint>(out.data() + done, k));
+    decode_layout(info, m.chainage_at, m.buffer.data(), std::span<LasPoint>(out.data() + done, k), times);
     done += k;
   }
   m.read_count += n;
@@ -612,7 +630,8 @@ void LasReader::decode(std::span<const std::uint8_t> bytes, std::vector<LasPoint
   const Impl& m = *impl_;
   const std::size_t n = bytes.size() / m.info.point_record_length;
   out.resize(n);
-  decode_layout(m.info, m.chainage_at, bytes.data(), std::span<LasPoint>(out.data(), n));
+  LasTimeBounds times;
+  decode_layout(m.info, m.chainage_at, bytes.data(), std::span<LasPoint>(out.data(), n), times);
 }
 
 }  // namespace tmls

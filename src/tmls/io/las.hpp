@@ -37,6 +37,14 @@ struct LasHeaderInfo : LasHeader {
   bool has_chainage = false;       // an extra-bytes double named "chainage"
 };
 
+// The least and greatest GPS time of a run of points, a NaN time passed over: +inf and
+// -inf when there are none, or every time is NaN; 0 and 0 for the point formats
+// without GPS time (0 and 2), whose points read a time of 0.
+struct LasTimeBounds {
+  double min_s = std::numeric_limits<double>::infinity();
+  double max_s = -std::numeric_limits<double>::infinity();
+};
+
 struct LasWriterOptions {
   Vec3 scale = Vec3::Constant(0.0001);   // 0.1 mm
   // Offsets; when not set, taken from the first point written, rounded to whole
@@ -91,6 +99,9 @@ class LasReader {
   const std::filesystem::path& path() const;
   // Replaces `out` with up to `max_points` next points; returns how many (0 at the end).
   std::size_t read(std::vector<LasPoint>& out, std::size_t max_points = 1 << 20);
+  // The same, with the least and greatest GPS time of the points read, found as their
+  // times are decoded (no second pass over them).
+  std::size_t read(std::vector<LasPoint>& out, std::size_t max_points, LasTimeBounds& times);
   // read() in two steps, so that the decode can run elsewhere (on other threads):
   // read_raw replaces `bytes` with up to `max_points` next records as stored (LAZ
   // decompressed), returns how many; decode turns such records into points, the

@@ -66,6 +66,7 @@ namespace {
 // One chunk of the stream: read, transformed in place, then written out.
 struct Batch {
   std::vector<LasPoint> points;
+  LasTimeBounds times;  // of `points` as read (scanner time)
   std::vector<Vec3> unrolled_xyz;
   std::vector<LasPoint> unrolled;
   std::vector<Georeferencer::TileRun> runs;  // of `points` (and `unrolled`)
@@ -217,23 +218,9 @@ class BatchPoses {
   void assign(Batch& b, const std::filesystem::path& file, std::uint64_t first_point) {
     b.warning.clear();
     if (!whole_geo_) {
-      // The earliest and latest time, two of each side by side. A NaN time is passed over
-      // here and placed as over the whole trajectory (Georeferencer: NaN coordinates).
-      constexpr double inf = std::numeric_limits<double>::infinity();
-      double lo[2] = {inf, inf}, hi[2] = {-inf, -inf};
-      const std::size_t n = b.points.size();
-      for (std::size_t k = 0; k + 1 < n; k += 2) {
-        for (int j = 0; j < 2; ++j) {
-          const double t = b.points[k + static_cast<std::size_t>(j)].gps_time;
-          lo[j] = std::min(lo[j], t);
-          hi[j] = std::max(hi[j], t);
-        }
-      }
-      if (n % 2 == 1) {
-        lo[0] = std::min(lo[0], b.points[n - 1].gps_time);
-        hi[0] = std::max(hi[0], b.points[n - 1].gps_time);
-      }
-      const double t_lo = std::min(lo[0], lo[1]), t_hi = std::max(hi[0], hi[1]);
+      // The earliest and latest time, as the reader decoded them. A NaN time is passed
+      // over there and placed as over the whole trajectory (Georeferencer: NaN coordinates).
+      const double t_lo = b.times.min_s, t_hi = b.times.max_s;
       const double most = std::numeric_limits<double>::max();
       const bool finite = t_lo >= -most && t_hi <= most;  // also false when every time is NaN
       // The survey times of the points (as transform() forms them) lie in [lo, hi] + offset.
@@ -336,7 +323,7 @@ CloudResult write_cloud(const SurveyConfig& config, const TrajectoryOpener& open
                                        while (reader_index < readers.size()) {
                                          Batch* b = pool.get();
                                          const std::size_t n =
-                                             readers[reader_index]->read(b->points, options.chunk_points);
+                                             readers[reader_index]->read(b->points, options.chunk_points, b->times);
                                          if (n > 0) {
                                            b->read = n;
                                            poses.assign(*b, config.files.scan[reader_index], read_in_file);
