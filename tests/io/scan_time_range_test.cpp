@@ -298,7 +298,7 @@ TEST(ScanTimeRangeLaz, EmptyChunksAreNoEntriesAndSpansReadAcrossThem) {
 
 // The narrow read (read_span with a RecordFilter): the same records as the decoded
 // read, piece by piece, each decoded by RecordPiece::point as read() decodes it, their
-// times and bisections on the stored records, the filter's marks rebased to the part of
+// times, scan angles and bisections on the stored records, the filter's marks rebased to the part of
 // the piece in the span; the fields the filter looks at raw are those decoded.
 std::vector<LasPoint> narrow_span(ScanTimeRange& range, double t0, double t1, std::vector<std::size_t>* marked,
                                   std::size_t chunk = 4096) {
@@ -319,6 +319,7 @@ std::vector<LasPoint> narrow_span(ScanTimeRange& range, double t0, double t1, st
     for (std::size_t i = 0; i < piece.size(); ++i) {
       got.push_back(piece.point(i));
       EXPECT_EQ(piece.time_s(i), got.back().gps_time);
+      EXPECT_EQ(piece.angle_deg(i), static_cast<double>(got.back().scan_angle_deg));
     }
     const double mid = piece.time_s(piece.size() / 2);
     EXPECT_EQ(piece.time_s(piece.lower_bound(mid)), mid);
@@ -404,7 +405,7 @@ TEST(ScanTimeRangeAtPlace, RecordsAtTheirPlaceOnTwoThreads) {
 }
 
 // A legacy LAS 1.2 record (R15 tables 8 and 10, formats 1 and 3): the GPS time at byte
-// 20, the scan angle a whole-degree int8 at byte 16.
+// 20, the scan angle a whole-degree int8 at byte 16 (RecordPiece::angle_deg as decoded).
 TEST(ScanTimeRangeFields, LegacyFormatsFieldsAreTheDecodedOnes) {
   test::ScratchDir dir;
   for (const int format : {1, 3}) {
@@ -447,6 +448,7 @@ TEST(ScanTimeRangeFields, LegacyFormatsFieldsAreTheDecodedOnes) {
             const LasPoint& want = all[50 + seen];
             EXPECT_EQ(piece.point(i).x, want.x);
             EXPECT_EQ(piece.time_s(i), want.gps_time);
+            EXPECT_EQ(piece.angle_deg(i), static_cast<double>(want.scan_angle_deg));
             const std::uint8_t* r = b.data() + header + rl * (50 + seen);
             EXPECT_EQ(f.intensity(r), want.intensity);
             EXPECT_EQ(static_cast<float>(f.angle_units<false>(r) * f.angle_unit_deg), want.scan_angle_deg);

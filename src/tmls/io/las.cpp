@@ -634,4 +634,12 @@ void LasReader::decode(std::span<const std::uint8_t> bytes, std::vector<LasPoint
   decode_layout(m.info, m.chainage_at, bytes.data(), std::span<LasPoint>(out.data(), n), times);
 }
 
+LasPoint LasReader::decode_record(const std::uint8_t* record) const {
+  const Impl& m = *impl_;
+  LasPoint point;
+  LasTimeBounds times;
+  decode_layout(m.info, m.chainage_at, record, std::span<LasPoint>(&point, 1), times);
+  return point;
+}
+
 }  // namespace tmls

@@ -108,6 +108,8 @@ class LasReader {
   // same as read() gives, and touches nothing of the read.
   std::size_t read_raw(std::vector<std::uint8_t>& bytes, std::size_t max_points);
   void decode(std::span<const std::uint8_t> bytes, std::vector<LasPoint>& out) const;
+  // One record as stored (record length bytes) to its point, as decode gives it.
+  LasPoint decode_record(const std::uint8_t* record) const;
   // LAS (not LAZ): records [first, first + count) as stored, to `to` (count x record
   // length bytes), read at their place without moving the sequential read; safe on
   // several threads at once. InputError as read().

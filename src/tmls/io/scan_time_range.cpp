@@ -9,6 +9,7 @@
 #include <cmath>
 #include <exception>
 #include <limits>
+#include <ranges>
 
 #include "tmls/io/byte_order.hpp"
 #include "tmls/io/las_header.hpp"
@@ -25,6 +26,16 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // decode to the sink.
 constexpr std::size_t kPiecePoints = std::size_t{1} << 14;
 constexpr std::size_t kLivePieces = 4;
+
+// The first of records [lo, hi) whose GPS time is not `before` (a predicate true, then
+// false over them, as over records in time order).
+template <class Before>
+std::size_t first_not_before(const ScanTimeRange::RecordFields& fields, const std::uint8_t* records, std::size_t lo,
+                             std::size_t hi, Before before) {
+  const auto index = std::views::iota(lo, hi);
+  const auto it = std::ranges::partition_point(index, [&](std::size_t i) { return before(fields.time_s(records, i)); });
+  return lo + static_cast<std::size_t>(it - index.begin());
+}
 }  // namespace
 
 ScanTimeRange::ScanTimeRange(const std::vector<std::filesystem::path>& files, std::size_t order_samples) {
@@ -124,33 +135,22 @@ ScanTimeRange::RecordFields ScanTimeRange::RecordFields::of(const LasHeader& hea
 }
 
 LasPoint ScanTimeRange::RecordPiece::point(std::size_t i) const {
-  std::vector<LasPoint> one;
-  reader_.decode(bytes_.subspan(i * fields_.length, fields_.length), one);
-  return one.front();
+  return reader_.decode_record(bytes_.data() + i * fields_.length);
 }
 
-double ScanTimeRange::RecordPiece::time_s(std::size_t i) const {
-  return bytes::get<double>(bytes_.data() + i * fields_.length + fields_.time_at);
+double ScanTimeRange::RecordPiece::angle_deg(std::size_t i) const {
+  const std::uint8_t* r = bytes_.data() + i * fields_.length;
+  const int units = fields_.angle_16bit ? RecordFields::angle_units<true>(r) : RecordFields::angle_units<false>(r);
+  // As LasReader decodes it: a float of units x unit.
+  return static_cast<float>(units * fields_.angle_unit_deg);
 }
 
 std::size_t ScanTimeRange::RecordPiece::lower_bound(double t) const {
-  std::size_t lo = 0, hi = size();
-  while (lo < hi) {
-    const std::size_t mid = lo + (hi - lo) / 2;
-    if (time_s(mid) < t) lo = mid + 1;
-    else hi = mid;
-  }
-  return lo;
+  return first_not_before(fields_, bytes_.data(), 0, size(), [t](double time) { return time < t; });
 }
 
 std::size_t ScanTimeRange::RecordPiece::upper_bound(double t) const {
-  std::size_t lo = 0, hi = size();
-  while (lo < hi) {
-    const std::size_t mid = lo + (hi - lo) / 2;
-    if (time_s(mid) <= t) lo = mid + 1;
-    else hi = mid;
-  }
-  return lo;
+  return first_not_before(fields_, bytes_.data(), 0, size(), [t](double time) { return time <= t; });
 }
 
 // What the pieces become on the way: decoded (a Sink) or marked (a RecordFilter), and
@@ -269,14 +269,13 @@ bool ScanTimeRange::read_span(double t_begin, double t_end, std::size_t chunk_po
       // checked in turn): the records in order from the first, then the span's bounds
       // among them by bisection. Past a record after t_end nothing is checked, as when
       // the records were checked one by one up to there.
-      const std::uint8_t* times = piece->stored.data() + fields.time_at;
+      const std::uint8_t* records = piece->stored.data();
       const std::size_t size = piece->stored.size() / fields.length;
-      auto time = [&](std::size_t i) { return bytes::get<double>(times + i * fields.length); };
       std::size_t ordered = size;  // records [0, ordered) are in time order
       if (size > 0) {
         // Four at a time; where four are not all in order, one at a time to find the record.
         const std::size_t length = fields.length;
-        const std::uint8_t* t_at = times;
+        const std::uint8_t* t_at = records + fields.time_at;
         double before = bytes::get<double>(t_at);
         std::size_t i = 1;
         for (; i + 4 <= size; i += 4) {
@@ -294,17 +293,10 @@ bool ScanTimeRange::read_span(double t_begin, double t_end, std::size_t chunk_po
           before = t;
         }
       }
-      // The first record of the ordered ones for which `after(t)`, a predicate false then true.
-      auto first = [&](std::size_t lo, std::size_t hi, auto after) {
-        while (lo < hi) {
-          const std::size_t mid = lo + (hi - lo) / 2;
-          if (after(time(mid))) hi = mid;
-          else lo = mid + 1;
-        }
-        return lo;
-      };
-      const std::size_t end = first(0, ordered, [&](double t) { return t >= t_begin && t > t_end; });
-      const std::size_t begin = first(0, end, [&](double t) { return t >= t_begin; });
+      // The span's bounds among the ordered records.
+      const std::size_t end =
+          first_not_before(fields, records, 0, ordered, [&](double t) { return !(t >= t_begin && t > t_end); });
+      const std::size_t begin = first_not_before(fields, records, 0, end, [&](double t) { return !(t >= t_begin); });
       const bool past_end = end < ordered;
       const std::size_t disorder = !past_end && ordered < size ? ordered : 0;
       piece->begin = begin;
@@ -324,7 +316,7 @@ bool ScanTimeRange::read_span(double t_begin, double t_end, std::size_t chunk_po
       if (finished.load(std::memory_order_relaxed)) return;
       if (p->error) std::rethrow_exception(p->error);
       const std::size_t size = p->stored.size() / fields.length;
-      auto time_of = [&](std::size_t i) { return bytes::get<double>(p->stored.data() + i * fields.length + fields.time_at); };
+      auto time_of = [&](std::size_t i) { return fields.time_s(p->stored.data(), i); };
       auto decided = [&](bool a) {
         answer = a;
         finished.store(true, std::memory_order_relaxed);

@@ -74,6 +74,10 @@ class ScanTimeRange {
     bool angle_16bit = false;
     double angle_unit_deg = 1.0;
     static RecordFields of(const LasHeader& header);
+    // The GPS time of record i of `records`.
+    double time_s(const std::uint8_t* records, std::size_t i) const {
+      return bytes::get<double>(records + i * length + time_at);
+    }
     static constexpr std::size_t kIntensityAt = 12, kAngleAtWide = 18, kAngleAtNarrow = 16;
     static std::uint16_t intensity(const std::uint8_t* r) { return bytes::get<std::uint16_t>(r + kIntensityAt); }
     // The scan angle in angle_unit_deg; Wide: angle_16bit (formats 6-10).
@@ -98,7 +102,9 @@ class ScanTimeRange {
     std::span<const std::uint32_t> marks() const { return marks_; }  // indices into this piece
     // Record i decoded as LasReader::read gives it.
     LasPoint point(std::size_t i) const;
-    double time_s(std::size_t i) const;
+    double time_s(std::size_t i) const { return fields_.time_s(bytes_.data(), i); }
+    // Record i's scan angle alone, the same as point(i).scan_angle_deg.
+    double angle_deg(std::size_t i) const;
     // Index of the first record with GPS time >= t (the piece is in time order).
     std::size_t lower_bound(double t) const;
     std::size_t upper_bound(double t) const;  // ... > t

@@ -441,7 +441,7 @@ WindowedRead read_near_targets(ScanTimeRange& range, const SurveyConfig& config,
       taken = 0;
     } else {
       for (const std::uint32_t i : piece.marks()) {
-        if (i > 0 && !visit(i, piece.point(i - 1).scan_angle_deg)) {
+        if (i > 0 && !visit(i, piece.angle_deg(i - 1))) {
           taken = i;
           break;
         }
@@ -449,7 +449,7 @@ WindowedRead read_near_targets(ScanTimeRange& range, const SurveyConfig& config,
     }
     times.see(piece, taken);
     if (taken < n) return false;
-    run_angle = piece.point(n - 1).scan_angle_deg;
+    run_angle = piece.angle_deg(n - 1);
     progress.update(range.points_read());
     return true;
   };
