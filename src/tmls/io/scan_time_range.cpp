@@ -9,7 +9,6 @@
 #include <cmath>
 #include <exception>
 #include <limits>
-#include <ranges>
 
 #include "tmls/io/byte_order.hpp"
 #include "tmls/io/las_header.hpp"
@@ -32,9 +31,19 @@ constexpr std::size_t kLivePieces = 4;
 template <class Before>
 std::size_t first_not_before(const ScanTimeRange::RecordFields& fields, const std::uint8_t* records, std::size_t lo,
                              std::size_t hi, Before before) {
-  const auto index = std::views::iota(lo, hi);
-  const auto it = std::ranges::partition_point(index, [&](std::size_t i) { return before(fields.time_s(records, i)); });
-  return lo + static_cast<std::size_t>(it - index.begin());
+  // std::partition_point's bisection over the indices (std::ranges over an iota_view
+  // does not compile with clang 14 and libstdc++ 12, the sanitizer build's pair).
+  std::size_t count = hi - lo;
+  while (count > 0) {
+    const std::size_t half = count / 2;
+    if (before(fields.time_s(records, lo + half))) {
+      lo += half + 1;
+      count -= half + 1;
+    } else {
+      count = half;
+    }
+  }
+  return lo;
 }
 }  // namespace
 
