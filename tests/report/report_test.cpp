@@ -1,5 +1,6 @@
 // report.html from an output folder, on the fixture of fixture.hpp.
 #include <gtest/gtest.h>
+#include <fmt/format.h>
 
 #include <cmath>
 #include <filesystem>
@@ -7,6 +8,7 @@
 #include <chrono>
 #include <fstream>
 #include <regex>
+#include <tuple>
 #include <span>
 #include <sstream>
 #include <vector>
@@ -307,6 +309,57 @@ TEST(ReportCloud, RunsGiveTheCellsOfEachPoint) {
   EXPECT_EQ(a.marks[0].distance_m, b.marks[0].distance_m);
 }
 
+// Profiles as a scanner gives them: the angle sweeps slowly, so that many points in a
+// row fall in one cell (summed by the runs before they go to it), the chunks cut
+// through such runs, and a few points placed from the track come in between.
+TEST(ReportCloud, RunsSumTheCellsOfLongSweeps) {
+  CloudViewRequest req;
+  req.track.time_s = {0.0, 4.0};
+  req.track.chainage_m = {0.0, 4.0};
+  req.track.east_m = {0.0, 0.0};
+  req.track.north_m = {0.0, 4.0};
+  req.track.height_m = {0.0, 0.0};
+  req.track.heading_deg = {0.0, 0.0};
+  req.zoom_from_m = 1.0;
+  req.zoom_to_m = 1.5;
+  req.overview_columns = 1100;
+  std::vector<tmls::LasPoint> points;
+  std::size_t k = 0;
+  for (int profile = 0; profile < 400; ++profile) {
+    const double c = 0.01 * profile;
+    for (int i = 0; i < 1800; ++i, ++k) {
+      tmls::LasPoint p;
+      p.gps_time = c;
+      p.chainage_m = k % 1013 == 0 ? std::nan("") : c;
+      p.scan_angle_deg = -180.0f + 0.2f * static_cast<float>(i);
+      p.intensity = static_cast<std::uint16_t>((k * 7919) % 65536);
+      p.y = c;
+      p.z = 2.5;
+      points.push_back(p);
+    }
+  }
+  CloudViewBuilder by_runs(req, points.size(), true);
+  CloudViewBuilder by_track(req, points.size(), false);
+  for (std::size_t i = 0; i < points.size(); i += 1000) {
+    const std::span<const tmls::LasPoint> chunk(points.data() + i, std::min<std::size_t>(1000, points.size() - i));
+    by_runs.add(chunk);
+    by_track.add(chunk);
+  }
+  const CloudViews a = by_runs.finish(), b = by_track.finish();
+  ASSERT_TRUE(a.available);
+  EXPECT_EQ(a.points_used, points.size());
+  for (const auto& [x, y, what] : {std::tuple{&a.overview, &b.overview, "overview"}, std::tuple{&a.zoom, &b.zoom, "zoom"}}) {
+    ASSERT_EQ(x->value.size(), y->value.size()) << what;
+    std::size_t filled = 0;
+    for (std::size_t i = 0; i < x->value.size(); ++i) {
+      const float u = x->value[i], v = y->value[i];
+      ASSERT_TRUE((std::isnan(u) && std::isnan(v)) || u == v) << what << " cell " << i << ": " << u << " " << v;
+      filled += !std::isnan(u);
+    }
+    EXPECT_GT(filled, x->value.size() / 2) << what;
+  }
+}
+
 TEST(ReportFolder, ReadsTheFixture) {
   const fs::path dir = fresh_dir("read");
   auto o = light();
@@ -334,6 +387,68 @@ TEST(ReportFolder, ThinsLongFiles) {
   EXPECT_LT(f.trajectory.rows(), 1200u);
   // The last epoch is kept.
   EXPECT_NEAR(f.trajectory.column("time_s")->back(), 1000.0 + 284.0, 0.051);
+}
+
+// With a stride, the rows kept (every third and the last) hold what every row's
+// reading gives them; of the rows between, only the number of fields is checked.
+TEST(ReportFolder, StrideKeepsTheValuesOfTheRowsKept) {
+  const fs::path dir = fresh_dir("stride");
+  std::string text = "# comment\ntime_s,id,value\n";
+  for (int i = 0; i <= 10; ++i) text += fmt::format("{},T{},{}\n", 0.1 * i, i, i == 5 ? "" : fmt::format("{:.7f}", 1.0 / (i + 1)));
+  fixture::fixture_write(dir / "t.csv", text);
+  const CsvTable all = read_csv_table(dir / "t.csv");
+  const CsvTable some = read_csv_table(dir / "t.csv", 3);
+  ASSERT_EQ(all.rows(), 11u);
+  ASSERT_EQ(some.rows(), 5u);  // rows 0, 3, 6, 9 and the last, 10
+  ASSERT_EQ(some.names, all.names);
+  const std::size_t kept[] = {0, 3, 6, 9, 10};
+  for (std::size_t c = 0; c < all.columns.size(); ++c) {
+    for (std::size_t r = 0; r < 5; ++r) {
+      const double u = some.columns[c][r], v = all.columns[c][kept[r]];
+      EXPECT_TRUE((std::isnan(u) && std::isnan(v)) || u == v) << all.names[c] << " row " << kept[r];
+    }
+  }
+  EXPECT_TRUE(std::isnan(some.column("id")->back()));       // text: not a number
+  EXPECT_EQ(some.column("value")->back(), 0.0909091);        // the last row's text, 1/11 to 7 decimals
+
+  // The last row is read even when the stride leaves it out: a text there fails.
+  fixture::fixture_write(dir / "last.csv", "time_s,value\n1,2\n2,3\n3,x\n");
+  EXPECT_THROW(read_csv_table(dir / "last.csv", 2), tmls::InputError);
+  // A row left out with a field too many still fails; one with a text value there does not.
+  fixture::fixture_write(dir / "fields.csv", "time_s,value\n1,2\n2,3,4\n3,4\n");
+  EXPECT_THROW(read_csv_table(dir / "fields.csv", 2), tmls::InputError);
+  fixture::fixture_write(dir / "between.csv", "time_s,value\n1,2\n2,x\n3,4\n");
+  EXPECT_THROW(read_csv_table(dir / "between.csv", 1), tmls::InputError);
+  EXPECT_EQ(read_csv_table(dir / "between.csv", 2).column("value")->back(), 4.0);
+}
+
+// The tables as ReportAhead reads them while the evaluation writes deviations.csv:
+// that file only after the call that says it is there, the others before.
+TEST(ReportFolder, DeviationsReadAfterTheirCall) {
+  const fs::path dir = fresh_dir("deviations_later");
+  auto o = light();
+  o.cloud = false;
+  fixture::write_fixture_output(dir, o);
+  const OutputFolder whole = read_output_folder(dir);
+  const fs::path deviations = dir / "diagnostics" / "deviations.csv";
+  const fs::path later = dir / "deviations.later";
+  fs::rename(deviations, later);
+  int calls = 0;
+  const OutputFolder t = read_output_tables(dir, 20000, true, [&] {
+    ++calls;
+    fs::rename(later, deviations);
+  });
+  EXPECT_EQ(calls, 1);
+  EXPECT_TRUE(t.table_problems.empty());
+  ASSERT_TRUE(t.deviations.loaded);
+  EXPECT_EQ(t.deviations.columns, whole.deviations.columns);
+  EXPECT_EQ(t.trajectory.rows(), whole.trajectory.rows());
+  EXPECT_EQ(t.error_states.columns, whole.error_states.columns);
+  // Without the call, deviations.csv is read at once: here, missing (not a problem).
+  fs::rename(deviations, later);
+  const OutputFolder none = read_output_tables(dir, 20000, true);
+  EXPECT_FALSE(none.deviations.loaded);
+  EXPECT_TRUE(none.table_problems.empty());
 }
 
 TEST(ReportFolder, ProblemsInFileOrderThoughReadOnTwoThreads) {
@@ -626,6 +741,23 @@ TEST(ReportPage, WorkDoneAheadGivesThePageOfTheFolder) {
     with_ahead = write_html_report(dir, ReportOptions{}, tmls::null_feedback(), &ahead);
   }
   const std::string page_ahead = without_timings(slurp(dir / "report.html"));
+
+  // As `tmls process` reads them: all tables but deviations.csv while it is still to be
+  // written, deviations.csv once it is (the order: ReportFolder.DeviationsReadAfterTheirCall).
+  const fs::path deviations = dir / "diagnostics" / "deviations.csv";
+  const fs::path later = dir / "deviations.later";
+  ASSERT_TRUE(fs::exists(deviations));
+  {
+    ReportAhead ahead(ReportOptions{});
+    fs::rename(deviations, later);
+    ahead.read_tables(dir, true);
+    fs::rename(later, deviations);
+    ahead.deviations_written();
+    ahead.set_cloud_views(as_stored(views));
+    write_html_report(dir, ReportOptions{}, tmls::null_feedback(), &ahead);
+  }
+  EXPECT_TRUE(without_timings(slurp(dir / "report.html")) == page_alone) << "the page differs when deviations.csv comes later";
+
   EXPECT_EQ(with_ahead.figures, alone.figures);
   EXPECT_EQ(with_ahead.figures_missing, alone.figures_missing);
   EXPECT_NE(page_ahead.find("Gathered while the point stage wrote"), std::string::npos);

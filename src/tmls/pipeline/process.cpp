@@ -293,6 +293,10 @@ ProcessSummary run_process(const ProcessOptions& options, Feedback& outer_feedba
         },
         [&] { write_diagnostics(out / "diagnostics", nav_result, spilled); });
     wr_clock.done(static_cast<double>(trajectory.size));
+    // The report reads these files while the evaluation (one core) and the point stage
+    // run, deviations.csv once the evaluation has written it (report/html_report.hpp,
+    // ReportAhead).
+    if (report_ahead) report_ahead->read_tables(out, true);
 
     // 6. Evaluation against the reference trajectory (SPEC 2 `reference`).
     Evaluation evaluation;
@@ -309,9 +313,7 @@ ProcessSummary run_process(const ProcessOptions& options, Feedback& outer_feedba
       ev_clock.done(static_cast<double>(evaluation.after.size()));
     }
 
-    // The report reads the trajectory files while the point stage runs
-    // (report/html_report.hpp, ReportAhead): every one of them is written.
-    if (report_ahead) report_ahead->read_tables(out);
+    if (report_ahead) report_ahead->deviations_written();
 
     // 7. The point cloud.
     scan::CloudResult cloud;

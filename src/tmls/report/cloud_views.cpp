@@ -694,41 +694,62 @@ void CloudViewBuilder::add(std::span<const LasPoint> points) {
   const State::AngleRun* const angle_begin = st.angle_runs.data();
   const std::size_t angle_runs = st.angle_runs.size();
   std::uint64_t unused = 0;
+  // The overview cell of the points since the cell last changed, and their sum and
+  // count: added to the cell when it changes (the same integers as point by point,
+  // without a store and a load of the same cell for every point).
+  std::uint64_t* cell_sum = row >= 0 && overview_sum ? overview_sum + row : nullptr;
+  std::uint32_t* cell_count = cell_sum ? overview_count + row : nullptr;
+  std::uint64_t sum = 0;
+  std::uint32_t count = 0;
+  auto flush = [&] {
+    if (count) {
+      *cell_sum += sum;
+      *cell_count += count;
+      sum = 0;
+      count = 0;
+    }
+  };
   for (const LasPoint& p : points) {
     const double c = p.chainage_m;
-    if (!(c >= c_lo && c < c_hi)) [[unlikely]] {
-      if (!std::isfinite(c)) {  // placed from the track, alone
-        unused += 1 - st.add_each(std::span<const LasPoint>(&p, 1));
-        continue;
-      }
-      c_run = &st.chainage_run(c, c_run->index);
-      c_lo = c_run->lo;
-      c_hi = c_run->hi;
-      overview_sum = c_run->overview_sum;
-      overview_count = c_run->overview_count;
-      more = c_run->more();
-    }
     const float f = p.scan_angle_deg;
-    if (!(f >= a_lo && f < a_hi)) [[unlikely]] {
-      // The sweep goes on into the next row (either way), else look it up.
-      const std::size_t i = a_run->index;  // none: past the runs
-      if (i < angle_runs && f >= a_hi && i + 1 < angle_runs && f < angle_begin[i + 1].hi) {
-        a_run = angle_begin + i + 1;
-      } else if (i < angle_runs && f < a_lo && i > 0 && f >= angle_begin[i - 1].lo) {
-        a_run = angle_begin + i - 1;
-      } else {
-        a_run = &st.angle_run(f, i);
+    if (!(c >= c_lo && c < c_hi) || !(f >= a_lo && f < a_hi)) [[unlikely]] {
+      flush();
+      if (!(c >= c_lo && c < c_hi)) {
+        if (!std::isfinite(c)) {  // placed from the track, alone
+          unused += 1 - st.add_each(std::span<const LasPoint>(&p, 1));
+          continue;
+        }
+        c_run = &st.chainage_run(c, c_run->index);
+        c_lo = c_run->lo;
+        c_hi = c_run->hi;
+        overview_sum = c_run->overview_sum;
+        overview_count = c_run->overview_count;
+        more = c_run->more();
       }
-      a_lo = a_run->lo;
-      a_hi = a_run->hi;
-      row = a_run->row;
+      if (!(f >= a_lo && f < a_hi)) {
+        // The sweep goes on into the next row (either way), else look it up.
+        const std::size_t i = a_run->index;  // none: past the runs
+        if (i < angle_runs && f >= a_hi && i + 1 < angle_runs && f < angle_begin[i + 1].hi) {
+          a_run = angle_begin + i + 1;
+        } else if (i < angle_runs && f < a_lo && i > 0 && f >= angle_begin[i - 1].lo) {
+          a_run = angle_begin + i - 1;
+        } else {
+          a_run = &st.angle_run(f, i);
+        }
+        a_lo = a_run->lo;
+        a_hi = a_run->hi;
+        row = a_run->row;
+      }
+      cell_sum = row >= 0 && overview_sum ? overview_sum + row : nullptr;
+      cell_count = cell_sum ? overview_count + row : nullptr;
     }
-    if (row >= 0 && overview_sum) {
-      overview_sum[row] += p.intensity;
-      ++overview_count[row];
+    if (cell_sum) {
+      sum += p.intensity;
+      ++count;
     }
     if (more) [[unlikely]] st.more_point(*c_run, row, p);
   }
+  flush();
   st.chainage_now = c_run;
   st.angle_now = a_run;
   st.views.points_used += points.size() - unused;

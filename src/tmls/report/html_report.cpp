@@ -597,6 +597,8 @@ struct ReportAhead::State {
   Gnuplot gp;
   std::future<OutputFolder> tables;  // the folder as read once its tables were written
   std::optional<CloudViews> views;
+  std::promise<void> deviations;     // diagnostics/deviations.csv written, or none to come
+  bool deviations_said = false;
 };
 
 ReportAhead::ReportAhead(fs::path out_dir, const ReportOptions& options) : ReportAhead(options) {
@@ -604,19 +606,32 @@ ReportAhead::ReportAhead(fs::path out_dir, const ReportOptions& options) : Repor
 }
 
 ReportAhead::ReportAhead(const ReportOptions& options)
-    : state_(std::make_unique<State>(State{{}, Gnuplot(options.gnuplot), {}, {}})) {
+    : state_(std::make_unique<State>(State{{}, Gnuplot(options.gnuplot), {}, {}, {}, false})) {
   state_->gp.start_ahead();
 }
 
-void ReportAhead::read_tables(fs::path out_dir) {
-  // Only the reading: drawing the plots here too, beside the point stage, took the
-  // processor from it and made the whole run slower on two cores (docs/report.md#plots).
+void ReportAhead::read_tables(fs::path out_dir, bool deviations_to_come) {
+  // Only the reading, one table after the other, so that it takes one core at most:
+  // drawing the plots here too, beside the point stage, took the processor from it and
+  // made the whole run slower on two cores (docs/report.md#plots).
   state_->out_dir = std::move(out_dir);
-  state_->tables = std::async(std::launch::async, [dir = state_->out_dir] { return read_output_folder(dir); });
+  if (!deviations_to_come) deviations_written();
+  state_->tables = std::async(std::launch::async, [dir = state_->out_dir, written = state_->deviations.get_future()] {
+    return read_output_tables(dir, 20000, true, [&] { written.wait(); });
+  });
+}
+
+void ReportAhead::deviations_written() {
+  if (state_->deviations_said) return;
+  state_->deviations_said = true;
+  state_->deviations.set_value();
 }
 
 ReportAhead::~ReportAhead() {
-  if (state_ && state_->tables.valid()) state_->tables.wait();
+  if (state_ && state_->tables.valid()) {
+    deviations_written();
+    state_->tables.wait();
+  }
 }
 
 void ReportAhead::set_cloud_views(CloudViews views) { state_->views = std::move(views); }
@@ -637,7 +652,10 @@ ReportStats write_html_report(const fs::path& out_dir, const ReportOptions& opti
   if (!ahead) own_gnuplot.emplace(options.gnuplot);
   const Gnuplot& gp = ahead ? ahead->state_->gp : *own_gnuplot;
   std::optional<OutputFolder> read_ahead;
-  if (ahead && ahead->state_->tables.valid()) read_ahead = ahead->state_->tables.get();
+  if (ahead && ahead->state_->tables.valid()) {
+    ahead->deviations_written();  // the folder is complete
+    read_ahead = ahead->state_->tables.get();
+  }
   const bool views_ahead = ahead && ahead->state_->views.has_value();
   const std::filesystem::path stored_views = out_dir / "diagnostics" / "cloud_views.json";
   std::future<StoredViews> stored_views_read;

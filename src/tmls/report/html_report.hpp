@@ -68,8 +68,11 @@ class ReportAhead {
   // (Gnuplot::start_ahead), so that their start overlaps earlier work; the tables
   // are read from read_tables().
   explicit ReportAhead(const ReportOptions& options);
-  // Starts reading the tables of `out_dir` in the background, once they are written.
-  void read_tables(std::filesystem::path out_dir);
+  // Starts reading the tables of `out_dir` in the background, once they are written;
+  // with `deviations_to_come`, once all but diagnostics/deviations.csv are, which is
+  // read after deviations_written() (or the report) says it is there or will not be.
+  void read_tables(std::filesystem::path out_dir, bool deviations_to_come = false);
+  void deviations_written();
   ~ReportAhead();  // waits for the background work
   ReportAhead(const ReportAhead&) = delete;
   ReportAhead& operator=(const ReportAhead&) = delete;

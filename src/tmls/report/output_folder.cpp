@@ -3,8 +3,10 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <fstream>
+#include <functional>
 #include <future>
 #include <limits>
 
@@ -48,6 +50,19 @@ double cell_number(const CsvReader& r, std::size_t k) {
   return r.number(k);
 }
 
+// The number of a field's text as CsvReader::number reads it (a '+' allowed, the
+// whole text a finite number), else InputError at that line and column.
+double field_number(const fs::path& path, std::size_t line, const std::string& column, std::string_view s) {
+  const std::string_view original = s;
+  if (s.front() == '+') s.remove_prefix(1);
+  double value = 0.0;
+  const auto [ptr, ec] = std::from_chars(s.data(), s.data() + s.size(), value);
+  if (ec != std::errc() || ptr != s.data() + s.size() || !std::isfinite(value)) {
+    throw InputError(path.string(), line, column, fmt::format("'{}' is not a finite number", original));
+  }
+  return value;
+}
+
 }  // namespace
 
 const std::vector<double>* CsvTable::column(std::string_view name) const {
@@ -75,31 +90,38 @@ CsvTable read_csv_table(const fs::path& path, std::size_t stride) {
   table.names = unique;
   table.columns.resize(unique.size());
   std::vector<bool> text(unique.size(), false);
-  std::vector<double> last(unique.size(), kNaN);
+  // The numbers of a row between the kept ones are not read (its fields are still
+  // counted): its cells' text is kept instead, as the row may be the last, which is kept.
+  std::vector<std::string> skipped(unique.size());
   std::size_t row = 0;
   bool last_kept = true;
+  auto keep = [&](std::size_t k, double v) { table.columns[k].push_back(v); };
   while (reader.next()) {
+    last_kept = row % stride == 0;
     for (std::size_t k = 0; k < unique.size(); ++k) {
       if (text[k]) {
-        last[k] = kNaN;
+        if (last_kept) keep(k, kNaN);
+        continue;
+      }
+      if (!last_kept) {
+        skipped[k].assign(reader.is_empty(k) ? std::string_view() : reader.text(k));
         continue;
       }
       try {
-        last[k] = cell_number(reader, k);
+        keep(k, cell_number(reader, k));
       } catch (const InputError&) {
         if (row != 0) throw;   // a column that began numeric must stay numeric
         text[k] = true;        // a text column (an id): not plotted
-        last[k] = kNaN;
+        keep(k, kNaN);
       }
-    }
-    last_kept = row % stride == 0;
-    if (last_kept) {
-      for (std::size_t k = 0; k < unique.size(); ++k) table.columns[k].push_back(last[k]);
     }
     ++row;
   }
   if (!last_kept && row > 0) {
-    for (std::size_t k = 0; k < unique.size(); ++k) table.columns[k].push_back(last[k]);
+    const std::size_t line = reader.line();
+    for (std::size_t k = 0; k < unique.size(); ++k) {
+      keep(k, text[k] || skipped[k].empty() ? kNaN : field_number(path, line, unique[k], skipped[k]));
+    }
   }
   table.loaded = true;
   return table;
@@ -143,31 +165,25 @@ double interpolate(const std::vector<double>& xs, const std::vector<double>& ys,
   return ys[i - 1] + f * (ys[i] - ys[i - 1]);
 }
 
-OutputFolder read_output_folder(const fs::path& dir, std::size_t max_rows, const OutputFolder* tables_read_before) {
+namespace {
+
+// The six tables read_output_tables reads, with their problems.
+void take_tables(OutputFolder from, OutputFolder& to) {
+  to.trajectory = std::move(from.trajectory);
+  to.dead_reckoning = std::move(from.dead_reckoning);
+  to.error_states = std::move(from.error_states);
+  to.roll = std::move(from.roll);
+  to.attitude_smoothing = std::move(from.attitude_smoothing);
+  to.deviations = std::move(from.deviations);
+  to.table_problems = std::move(from.table_problems);
+}
+
+}  // namespace
+
+OutputFolder read_output_tables(const fs::path& dir, std::size_t max_rows, bool one_thread,
+                                const std::function<void()>& before_deviations) {
   OutputFolder out;
   out.dir = dir;
-  auto problem = [&](const std::string& file, const std::string& what) {
-    out.problems.push_back(fmt::format("{}: {}", file, what));
-  };
-  std::error_code ec;
-
-  const fs::path json_path = dir / "report.json";
-  if (!fs::exists(json_path, ec)) {
-    problem("report.json", "missing");
-  } else {
-    try {
-      std::ifstream in(json_path);
-      out.report = nlohmann::json::parse(in);
-      if (!out.report.is_object()) {
-        problem("report.json", "not a JSON object");
-        out.report = nullptr;
-      }
-    } catch (const std::exception& e) {
-      problem("report.json", fmt::format("unreadable ({})", e.what()));
-      out.report = nullptr;
-    }
-  }
-
   // Each table with the problem it had (empty: none), so that the long files can be
   // read on two threads and their problems still listed in this order.
   struct Load {
@@ -201,18 +217,49 @@ OutputFolder read_output_folder(const fs::path& dir, std::size_t max_rows, const
       // deviations.csv exists only when the survey names a reference: not a problem.
       {&OutputFolder::deviations, "diagnostics/deviations.csv", true, true, {}},
   };
-  if (tables_read_before) {
-    for (const Load& l : loads) out.*l.table = tables_read_before->*l.table;
-    out.table_problems = tables_read_before->table_problems;
+  const std::size_t deviations = loads.size() - 1;
+  if (one_thread) {
+    for (std::size_t k = 0; k < deviations; ++k) load(loads[k]);
   } else {
     // trajectory.csv, the longest, on a thread of its own (the others are read meanwhile).
     auto trajectory = std::async(std::launch::async, [&] { load(loads[0]); });
-    for (std::size_t k = 1; k < loads.size(); ++k) load(loads[k]);
+    for (std::size_t k = 1; k < deviations; ++k) load(loads[k]);
     trajectory.get();
-    for (const Load& l : loads) {
-      if (!l.problem.empty()) out.table_problems.push_back(fmt::format("{}: {}", l.rel, l.problem));
+  }
+  if (before_deviations) before_deviations();
+  load(loads[deviations]);
+  for (const Load& l : loads) {
+    if (!l.problem.empty()) out.table_problems.push_back(fmt::format("{}: {}", l.rel, l.problem));
+  }
+  return out;
+}
+
+OutputFolder read_output_folder(const fs::path& dir, std::size_t max_rows, const OutputFolder* tables_read_before) {
+  OutputFolder out;
+  out.dir = dir;
+  auto problem = [&](const std::string& file, const std::string& what) {
+    out.problems.push_back(fmt::format("{}: {}", file, what));
+  };
+  std::error_code ec;
+
+  const fs::path json_path = dir / "report.json";
+  if (!fs::exists(json_path, ec)) {
+    problem("report.json", "missing");
+  } else {
+    try {
+      std::ifstream in(json_path);
+      out.report = nlohmann::json::parse(in);
+      if (!out.report.is_object()) {
+        problem("report.json", "not a JSON object");
+        out.report = nullptr;
+      }
+    } catch (const std::exception& e) {
+      problem("report.json", fmt::format("unreadable ({})", e.what()));
+      out.report = nullptr;
     }
   }
+
+  take_tables(tables_read_before ? *tables_read_before : read_output_tables(dir, max_rows), out);
   out.problems.insert(out.problems.end(), out.table_problems.begin(), out.table_problems.end());
 
   const fs::path targets_path = dir / "targets.csv";

@@ -4,6 +4,7 @@
 // in `problems` and the report says so instead of failing.
 #include <cstddef>
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -25,7 +26,8 @@ struct CsvTable {
 };
 
 // Reads every column (header after any '#' lines), keeping every `stride`-th row
-// (and the last). Throws InputError (file, line, column) on a malformed file.
+// (and the last). Throws InputError (file, line, column) on a malformed file; of the
+// rows left out, only the number of fields is checked, their numbers are not read.
 CsvTable read_csv_table(const std::filesystem::path& path, std::size_t stride = 1);
 
 // Roughly how many rows a CSV file holds, from its size (for choosing a stride).
@@ -68,6 +70,15 @@ struct OutputFolder {
 // written (html_report.hpp, ReportAhead); the rest is read.
 OutputFolder read_output_folder(const std::filesystem::path& dir, std::size_t max_rows = 20000,
                                 const OutputFolder* tables_read_before = nullptr);
+
+// Only the six tables of read_output_folder (trajectory.csv and the diagnostics),
+// with their problems in table_problems, read as it reads them; the rest is left
+// empty. `one_thread`: read one after the other (else trajectory.csv on a thread of
+// its own). `before_deviations`, when given, is called before diagnostics/deviations.csv,
+// the last, is read (html_report.hpp, ReportAhead: the others are read while it is
+// being written).
+OutputFolder read_output_tables(const std::filesystem::path& dir, std::size_t max_rows = 20000, bool one_thread = false,
+                                const std::function<void()>& before_deviations = {});
 
 // Linear interpolation of `y` at `x` over rising `xs` (clamped at the ends).
 double interpolate(const std::vector<double>& xs, const std::vector<double>& ys, double x);
