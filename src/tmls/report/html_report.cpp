@@ -729,6 +729,26 @@ ReportStats write_html_report(const fs::path& out_dir, const ReportOptions& opti
   h += "<h2>1. Summary</h2>\n";
   summary_section(h, f, verdict, checks);
 
+  // The cloud's figures (their images encoded) are built beside the trajectory's.
+  struct CloudFigures {
+    FigureScript overview, zoom;
+    std::vector<FigureScript> sections;
+  };
+  std::future<CloudFigures> cloud_figures;
+  if (options.read_cloud && !f.tiles.empty() && cloud.available) {
+    cloud_figures = std::async(std::launch::async, [&cloud] {
+      CloudFigures c;
+      c.overview = unrolled_figure(cloud.overview, cloud.marks, "whole survey", 1160, 400);
+      if (!cloud.zoom.empty()) {
+        c.zoom = unrolled_figure(cloud.zoom, cloud.marks,
+                                 fmt::format("{} to {}", format_chainage(cloud.zoom.x0, 1),
+                                             format_chainage(cloud.zoom.x0 + cloud.zoom.width * cloud.zoom.dx, 1)),
+                                 1160, 400);
+      }
+      for (const auto& section : cloud.sections) c.sections.push_back(section_figure(section));
+      return c;
+    });
+  }
   const TrajectoryFigures figures = trajectory_figures(f);
   h += "<h2>2. Plan view</h2>\n";
   page.figure(figures.plan,
@@ -770,21 +790,20 @@ ReportStats write_html_report(const fs::path& out_dir, const ReportOptions& opti
     for (const auto& n : cloud.notes) h += "<p class=\"notice\">" + html_escape(n) + "</p>\n";
     if (cloud.available) {
       h += "<h3>Unrolled lining, mean intensity</h3>\n";
-      page.figure(unrolled_figure(cloud.overview, cloud.marks, "whole survey", 1160, 400),
+      const CloudFigures c = cloud_figures.get();
+      page.figure(c.overview,
                   "Chainage across, angle round the tunnel up (crown in the middle, looking up-chainage). Circles: targets "
                   "as found in the cloud. Blue-grey: no return.");
       if (!cloud.zoom.empty()) {
-        page.figure(unrolled_figure(cloud.zoom, cloud.marks,
-                                    fmt::format("{} to {}", format_chainage(cloud.zoom.x0, 1),
-                                                format_chainage(cloud.zoom.x0 + cloud.zoom.width * cloud.zoom.dx, 1)),
-                                    1160, 400),
+        page.figure(c.zoom,
                     "Zoom at 2 cm across, around a check target: ring joints are the dark marks repeated across the lining at the ring length "
                     "(each profile crosses a joint over a short arc, so a sparse scan shows them as dashes), targets are the bright discs.");
       }
       h += "<h3>Cross-sections</h3>\n";
       if (cloud.sections.empty()) h += "<p class=\"notice\">No points near the chosen chainages.</p>\n";
-      for (const auto& s : cloud.sections) {
-        page.figure(section_figure(s), fmt::format("{}: slice {:.0f} mm thick, brightest return per cell.", format_chainage(s.chainage_m), s.thickness_m * 1000.0), "small");
+      for (std::size_t k = 0; k < cloud.sections.size(); ++k) {
+        const CrossSection& s = cloud.sections[k];
+        page.figure(c.sections[k], fmt::format("{}: slice {:.0f} mm thick, brightest return per cell.", format_chainage(s.chainage_m), s.thickness_m * 1000.0), "small");
       }
       h += fmt::format("<p class=\"note\">{} {} points from {} tile(s){}{}; chainage {}.</p>\n",
                        cloud.gathered_in_stream ? "Gathered while the point stage wrote" : "Read",
