@@ -42,6 +42,20 @@ TEST(CsvReader, ColumnsByNameAnyOrderWithCommentsAndExtras) {
   EXPECT_FALSE(csv.next());
 }
 
+// raw(): the field as text() gives it, trimmed, but without the UTF-8 check; empty
+// for an absent column.
+TEST(CsvReader, RawFieldIsTheTrimmedTextUnchecked) {
+  ScratchDir dir;
+  const auto path = write_text(dir / "raw.csv", "a,b\n  1.5 ,x\xff\n");
+  CsvReader csv(path, {"a", "b"}, {"absent"});
+  ASSERT_TRUE(csv.next());
+  EXPECT_EQ(csv.raw(0), "1.5");
+  EXPECT_EQ(csv.raw(0), csv.text(0));
+  EXPECT_EQ(csv.raw(1), "x\xff");
+  EXPECT_THROW(csv.text(1), InputError);
+  EXPECT_EQ(csv.raw(2), "");
+}
+
 TEST(CsvReader, ManyRowsAcrossBufferRefills) {
   ScratchDir dir;
   std::string text = "i,x\n";

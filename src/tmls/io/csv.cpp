@@ -299,6 +299,8 @@ std::string_view CsvReader::text(std::size_t k) const {
   return s;
 }
 
+std::string_view CsvReader::raw(std::size_t k) const { return has_column(k) ? std::string_view(impl_->fields[k]) : std::string_view(); }
+
 std::size_t CsvReader::line() const { return impl_->row_line; }
 const std::filesystem::path& CsvReader::path() const { return impl_->path; }
 const std::string& CsvReader::column_name(std::size_t k) const { return impl_->names.at(k); }

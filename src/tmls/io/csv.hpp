@@ -35,6 +35,9 @@ class CsvReader {
   double number_in(std::size_t k, double lo, double hi, const char* unit) const;
   // The raw field text, surrounding white space removed.
   std::string_view text(std::size_t k) const;
+  // The same without the UTF-8 check (empty when the column is absent): for a field
+  // that is only kept, to be read as a number or text later. Valid until next().
+  std::string_view raw(std::size_t k) const;
 
   std::size_t line() const;                      // 1-based line of the current row
   const std::filesystem::path& path() const;

@@ -58,7 +58,9 @@ double field_number(const fs::path& path, std::size_t line, const std::string& c
   double value = 0.0;
   const auto [ptr, ec] = std::from_chars(s.data(), s.data() + s.size(), value);
   if (ec != std::errc() || ptr != s.data() + s.size() || !std::isfinite(value)) {
-    throw InputError(path.string(), line, column, fmt::format("'{}' is not a finite number", original));
+    const bool printable = std::all_of(original.begin(), original.end(), [](char ch) { return ch >= 0x20 && ch < 0x7f; });
+    throw InputError(path.string(), line, column,
+                     printable ? fmt::format("'{}' is not a finite number", original) : "not a finite number");
   }
   return value;
 }
@@ -104,7 +106,7 @@ CsvTable read_csv_table(const fs::path& path, std::size_t stride) {
         continue;
       }
       if (!last_kept) {
-        skipped[k].assign(reader.is_empty(k) ? std::string_view() : reader.text(k));
+        skipped[k].assign(reader.raw(k));
         continue;
       }
       try {
