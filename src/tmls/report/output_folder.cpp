@@ -236,7 +236,7 @@ OutputFolder read_output_tables(const fs::path& dir, std::size_t max_rows, bool 
   return out;
 }
 
-OutputFolder read_output_folder(const fs::path& dir, std::size_t max_rows, const OutputFolder* tables_read_before) {
+OutputFolder read_output_folder(const fs::path& dir, std::size_t max_rows, OutputFolder* tables_read_before) {
   OutputFolder out;
   out.dir = dir;
   auto problem = [&](const std::string& file, const std::string& what) {
@@ -261,7 +261,7 @@ OutputFolder read_output_folder(const fs::path& dir, std::size_t max_rows, const
     }
   }
 
-  take_tables(tables_read_before ? *tables_read_before : read_output_tables(dir, max_rows), out);
+  take_tables(tables_read_before ? std::move(*tables_read_before) : read_output_tables(dir, max_rows), out);
   out.problems.insert(out.problems.end(), out.table_problems.begin(), out.table_problems.end());
 
   const fs::path targets_path = dir / "targets.csv";

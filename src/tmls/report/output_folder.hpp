@@ -66,10 +66,10 @@ struct OutputFolder {
 // Never throws for a missing or malformed file (it goes to `problems`); `max_rows`
 // bounds the rows kept from each long CSV. `tables_read_before`: a reading of the same
 // folder whose six tables (trajectory.csv and the diagnostics, with their problems)
-// are taken instead of being read again, as `tmls process` does once they are
-// written (html_report.hpp, ReportAhead); the rest is read.
+// are taken (moved out) instead of being read again, as `tmls process` does once
+// they are written (html_report.hpp, ReportAhead); the rest is read.
 OutputFolder read_output_folder(const std::filesystem::path& dir, std::size_t max_rows = 20000,
-                                const OutputFolder* tables_read_before = nullptr);
+                                OutputFolder* tables_read_before = nullptr);
 
 // Only the six tables of read_output_folder (trajectory.csv and the diagnostics),
 // with their problems in table_problems, read as it reads them; the rest is left
