@@ -9,6 +9,7 @@
 #include <fstream>
 #include <regex>
 #include <tuple>
+#include <utility>
 #include <span>
 #include <sstream>
 #include <vector>
@@ -217,6 +218,36 @@ void push_with_neighbours(std::vector<T>& out, T v, int steps, T lo, T hi) {
 // see the same chainages (f = t / 8 and 8 f are exact), so every view must come out the same, also for points on and
 // one float beside every column, row and near-map edge and the ends of the section's
 // (1 +- 3 m) and the mark's (1.5 +- 1 m) reach, and angles outside [-180, 180].
+// The views of `points` gathered twice, in chunks of `chunk` points: by the runs of
+// cells (CloudViewBuilder's fast path) and point by point.
+std::pair<CloudViews, CloudViews> views_by_runs_and_by_point(const CloudViewRequest& req,
+                                                             const std::vector<tmls::LasPoint>& points,
+                                                             std::size_t chunk) {
+  CloudViewBuilder by_runs(req, points.size(), true);
+  CloudViewBuilder by_point(req, points.size(), false);
+  for (std::size_t i = 0; i < points.size(); i += chunk) {
+    const std::span<const tmls::LasPoint> part(points.data() + i, std::min(chunk, points.size() - i));
+    by_runs.add(part);
+    by_point.add(part);
+  }
+  return {by_runs.finish(), by_point.finish()};
+}
+
+// Two rasters cell for cell the same (NaN where the other is NaN), with at least
+// `min_filled` cells that are not NaN.
+void expect_same_raster(const Raster& x, const Raster& y, const char* what, std::size_t min_filled) {
+  ASSERT_EQ(x.width, y.width) << what;
+  ASSERT_EQ(x.height, y.height) << what;
+  ASSERT_EQ(x.value.size(), y.value.size()) << what;
+  std::size_t filled = 0;
+  for (std::size_t i = 0; i < x.value.size(); ++i) {
+    const float u = x.value[i], v = y.value[i];
+    ASSERT_TRUE((std::isnan(u) && std::isnan(v)) || u == v) << what << " cell " << i << ": " << u << " " << v;
+    filled += !std::isnan(u);
+  }
+  EXPECT_GE(filled, min_filled) << what;
+}
+
 TEST(ReportCloud, RunsGiveTheCellsOfEachPoint) {
   CloudViewRequest req;
   req.track.time_s = {0.0, 8.0};
@@ -271,38 +302,19 @@ TEST(ReportCloud, RunsGiveTheCellsOfEachPoint) {
   }
   for (std::size_t i = 0; i < points.size(); i += 97) points[i].chainage_m = std::nan("");  // from the track
 
-  CloudViewBuilder by_runs(req, points.size(), true);
-  CloudViewBuilder by_track(req, points.size(), false);
-  for (std::size_t i = 0; i < points.size(); i += 333) {
-    const std::span<const tmls::LasPoint> chunk(points.data() + i, std::min<std::size_t>(333, points.size() - i));
-    by_runs.add(chunk);
-    by_track.add(chunk);
-  }
-  const CloudViews a = by_runs.finish(), b = by_track.finish();
+  const auto [a, b] = views_by_runs_and_by_point(req, points, 333);
   ASSERT_TRUE(a.available);
   EXPECT_EQ(a.points_used, points.size());
   EXPECT_EQ(a.points_used, b.points_used);
-  auto same = [](const Raster& x, const Raster& y, const char* what, std::size_t min_filled) {
-    ASSERT_EQ(x.width, y.width) << what;
-    ASSERT_EQ(x.height, y.height) << what;
-    ASSERT_EQ(x.value.size(), y.value.size()) << what;
-    std::size_t filled = 0;
-    for (std::size_t i = 0; i < x.value.size(); ++i) {
-      const float u = x.value[i], v = y.value[i];
-      ASSERT_TRUE((std::isnan(u) && std::isnan(v)) || u == v) << what << " cell " << i << ": " << u << " " << v;
-      filled += !std::isnan(u);
-    }
-    EXPECT_GE(filled, min_filled) << what;
-  };
-  same(a.overview, b.overview, "overview", a.overview.value.size() / 4);
-  same(a.zoom, b.zoom, "zoom", a.zoom.value.size() / 4);
+  expect_same_raster(a.overview, b.overview, "overview", a.overview.value.size() / 4);
+  expect_same_raster(a.zoom, b.zoom, "zoom", a.zoom.value.size() / 4);
   EXPECT_EQ(a.overview.width, 160);
   EXPECT_EQ(a.zoom.width, 25);
   ASSERT_EQ(a.sections.size(), 1u);
   ASSERT_EQ(b.sections.size(), 1u);
   EXPECT_GT(a.sections[0].points, 10u);
   EXPECT_EQ(a.sections[0].points, b.sections[0].points);
-  same(a.sections[0].image, b.sections[0].image, "section", 10);
+  expect_same_raster(a.sections[0].image, b.sections[0].image, "section", 10);
   ASSERT_EQ(a.marks.size(), 1u);
   ASSERT_EQ(b.marks.size(), 1u);
   EXPECT_EQ(a.marks[0].angle_deg, b.marks[0].angle_deg);
@@ -338,26 +350,11 @@ TEST(ReportCloud, RunsSumTheCellsOfLongSweeps) {
       points.push_back(p);
     }
   }
-  CloudViewBuilder by_runs(req, points.size(), true);
-  CloudViewBuilder by_track(req, points.size(), false);
-  for (std::size_t i = 0; i < points.size(); i += 1000) {
-    const std::span<const tmls::LasPoint> chunk(points.data() + i, std::min<std::size_t>(1000, points.size() - i));
-    by_runs.add(chunk);
-    by_track.add(chunk);
-  }
-  const CloudViews a = by_runs.finish(), b = by_track.finish();
+  const auto [a, b] = views_by_runs_and_by_point(req, points, 1000);
   ASSERT_TRUE(a.available);
   EXPECT_EQ(a.points_used, points.size());
-  for (const auto& [x, y, what] : {std::tuple{&a.overview, &b.overview, "overview"}, std::tuple{&a.zoom, &b.zoom, "zoom"}}) {
-    ASSERT_EQ(x->value.size(), y->value.size()) << what;
-    std::size_t filled = 0;
-    for (std::size_t i = 0; i < x->value.size(); ++i) {
-      const float u = x->value[i], v = y->value[i];
-      ASSERT_TRUE((std::isnan(u) && std::isnan(v)) || u == v) << what << " cell " << i << ": " << u << " " << v;
-      filled += !std::isnan(u);
-    }
-    EXPECT_GT(filled, x->value.size() / 2) << what;
-  }
+  expect_same_raster(a.overview, b.overview, "overview", a.overview.value.size() / 2 + 1);
+  expect_same_raster(a.zoom, b.zoom, "zoom", a.zoom.value.size() / 2 + 1);
 }
 
 TEST(ReportFolder, ReadsTheFixture) {
