@@ -218,6 +218,18 @@ void push_with_neighbours(std::vector<T>& out, T v, int steps, T lo, T hi) {
 // see the same chainages (f = t / 8 and 8 f are exact), so every view must come out the same, also for points on and
 // one float beside every column, row and near-map edge and the ends of the section's
 // (1 +- 3 m) and the mark's (1.5 +- 1 m) reach, and angles outside [-180, 180].
+// A request over a straight track from (0, 0, 0) heading north at 1 m/s for `length_m`.
+CloudViewRequest straight_north(double length_m) {
+  CloudViewRequest req;
+  req.track.time_s = {0.0, length_m};
+  req.track.chainage_m = {0.0, length_m};
+  req.track.east_m = {0.0, 0.0};
+  req.track.north_m = {0.0, length_m};
+  req.track.height_m = {0.0, 0.0};
+  req.track.heading_deg = {0.0, 0.0};
+  return req;
+}
+
 // The views of `points` gathered twice, in chunks of `chunk` points: by the runs of
 // cells (CloudViewBuilder's fast path) and point by point.
 std::pair<CloudViews, CloudViews> views_by_runs_and_by_point(const CloudViewRequest& req,
@@ -249,13 +261,7 @@ void expect_same_raster(const Raster& x, const Raster& y, const char* what, std:
 }
 
 TEST(ReportCloud, RunsGiveTheCellsOfEachPoint) {
-  CloudViewRequest req;
-  req.track.time_s = {0.0, 8.0};
-  req.track.chainage_m = {0.0, 8.0};
-  req.track.east_m = {0.0, 0.0};
-  req.track.north_m = {0.0, 8.0};
-  req.track.height_m = {0.0, 0.0};
-  req.track.heading_deg = {0.0, 0.0};
+  CloudViewRequest req = straight_north(8.0);
   req.section_chainages_m = {1.0};
   req.section_thickness_m = 0.05;
   req.zoom_from_m = 2.0;
@@ -325,13 +331,7 @@ TEST(ReportCloud, RunsGiveTheCellsOfEachPoint) {
 // row fall in one cell (summed by the runs before they go to it), the chunks cut
 // through such runs, and a few points placed from the track come in between.
 TEST(ReportCloud, RunsSumTheCellsOfLongSweeps) {
-  CloudViewRequest req;
-  req.track.time_s = {0.0, 4.0};
-  req.track.chainage_m = {0.0, 4.0};
-  req.track.east_m = {0.0, 0.0};
-  req.track.north_m = {0.0, 4.0};
-  req.track.height_m = {0.0, 0.0};
-  req.track.heading_deg = {0.0, 0.0};
+  CloudViewRequest req = straight_north(4.0);
   req.zoom_from_m = 1.0;
   req.zoom_to_m = 1.5;
   req.overview_columns = 1100;
