@@ -269,20 +269,31 @@ bool CsvReader::has_column(std::size_t k) const {
 
 bool CsvReader::is_empty(std::size_t k) const { return !has_column(k) || impl_->fields[k].empty(); }
 
-double CsvReader::number(std::size_t k) const {
-  const Impl& m = *impl_;
-  if (!has_column(k)) fail(k, "column not in the file");
-  std::string_view s = m.fields[k];
-  if (s.empty()) fail(k, "empty value, expected a number");
-  const std::string_view original = s;
+double csv_field_number(std::string_view field, std::string* problem) {
+  problem->clear();
+  if (field.empty()) {
+    *problem = "empty value, expected a number";
+    return 0.0;
+  }
+  std::string_view s = field;
   if (s.front() == '+') s.remove_prefix(1);
   double value = 0.0;
   const auto [ptr, ec] = std::from_chars(s.data(), s.data() + s.size(), value);
-  if (ec == std::errc::result_out_of_range) fail(k, fmt::format("{} is out of range for a double", quote_field(original)));
-  if (ec != std::errc() || ptr != s.data() + s.size()) {
-    fail(k, fmt::format("{} is not a number", quote_field(original)));
+  if (ec == std::errc::result_out_of_range) {
+    *problem = fmt::format("{} is out of range for a double", quote_field(field));
+  } else if (ec != std::errc() || ptr != s.data() + s.size()) {
+    *problem = fmt::format("{} is not a number", quote_field(field));
+  } else if (!std::isfinite(value)) {
+    *problem = fmt::format("{} is not a finite number", quote_field(field));
   }
-  if (!std::isfinite(value)) fail(k, fmt::format("{} is not a finite number", quote_field(original)));
+  return value;
+}
+
+double CsvReader::number(std::size_t k) const {
+  if (!has_column(k)) fail(k, "column not in the file");
+  std::string problem;
+  const double value = csv_field_number(impl_->fields[k], &problem);
+  if (!problem.empty()) fail(k, problem);
   return value;
 }
 

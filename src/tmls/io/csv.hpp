@@ -50,6 +50,10 @@ class CsvReader {
   std::unique_ptr<Impl> impl_;
 };
 
+// A field's text (white space removed) as CsvReader::number reads it: a finite
+// number, a leading '+' allowed; else `problem` says why (the message number() gives).
+double csv_field_number(std::string_view field, std::string* problem);
+
 // SPEC 2: times rise strictly within a file. check() reads column k of the current
 // row as a number and throws InputError naming this line and the previous one when
 // it is not greater than the previous time.

@@ -3,7 +3,6 @@
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <charconv>
 #include <cmath>
 #include <fstream>
 #include <functional>
@@ -48,21 +47,6 @@ std::vector<std::string> read_header(const fs::path& path) {
 double cell_number(const CsvReader& r, std::size_t k) {
   if (r.is_empty(k)) return kNaN;
   return r.number(k);
-}
-
-// The number of a field's text as CsvReader::number reads it (a '+' allowed, the
-// whole text a finite number), else InputError at that line and column.
-double field_number(const fs::path& path, std::size_t line, const std::string& column, std::string_view s) {
-  const std::string_view original = s;
-  if (s.front() == '+') s.remove_prefix(1);
-  double value = 0.0;
-  const auto [ptr, ec] = std::from_chars(s.data(), s.data() + s.size(), value);
-  if (ec != std::errc() || ptr != s.data() + s.size() || !std::isfinite(value)) {
-    const bool printable = std::all_of(original.begin(), original.end(), [](char ch) { return ch >= 0x20 && ch < 0x7f; });
-    throw InputError(path.string(), line, column,
-                     printable ? fmt::format("'{}' is not a finite number", original) : "not a finite number");
-  }
-  return value;
 }
 
 }  // namespace
@@ -122,7 +106,13 @@ CsvTable read_csv_table(const fs::path& path, std::size_t stride) {
   if (!last_kept && row > 0) {
     const std::size_t line = reader.line();
     for (std::size_t k = 0; k < unique.size(); ++k) {
-      keep(k, text[k] || skipped[k].empty() ? kNaN : field_number(path, line, unique[k], skipped[k]));
+      if (text[k] || skipped[k].empty()) {
+        keep(k, kNaN);
+        continue;
+      }
+      std::string problem;
+      keep(k, csv_field_number(skipped[k], &problem));
+      if (!problem.empty()) throw InputError(path.string(), line, unique[k], problem);
     }
   }
   table.loaded = true;
