@@ -26,14 +26,20 @@ std::vector<double> path_chainage(const Trajectory& trajectory, double start_cha
   return chainage;
 }
 
-Georeferencer::Georeferencer(const Trajectory& trajectory, const Calibration& calibration,
-                             double start_chainage_m, int chainage_direction)
+Georeferencer::Georeferencer(const Trajectory& trajectory, const Calibration& calibration, int chainage_direction,
+                             const char* empty_message)
     : trajectory_(trajectory),
       R_body_scanner_(R_parent_from_mounting(calibration.scanner_boresight)),
       lever_arm_body_(calibration.scanner_lever_arm_body),
       time_offset_s_(calibration.scanner_time_offset_s),
       direction_(chainage_direction >= 0 ? 1 : -1) {
-  if (trajectory.empty()) throw std::invalid_argument("georeferencing needs a trajectory with at least one epoch");
+  if (trajectory.empty()) throw std::invalid_argument(empty_message);
+}
+
+Georeferencer::Georeferencer(const Trajectory& trajectory, const Calibration& calibration,
+                             double start_chainage_m, int chainage_direction)
+    : Georeferencer(trajectory, calibration, chainage_direction,
+                    "georeferencing needs a trajectory with at least one epoch") {
   inside_from_s_ = trajectory.time_s.front();
   inside_to_s_ = trajectory.time_s.back();
   if (trajectory.has_chainage()) {
@@ -46,12 +52,7 @@ Georeferencer::Georeferencer(const Trajectory& trajectory, const Calibration& ca
 
 Georeferencer::Georeferencer(const Trajectory& window, const Calibration& calibration, int chainage_direction,
                              WindowEnds ends)
-    : trajectory_(window),
-      R_body_scanner_(R_parent_from_mounting(calibration.scanner_boresight)),
-      lever_arm_body_(calibration.scanner_lever_arm_body),
-      time_offset_s_(calibration.scanner_time_offset_s),
-      direction_(chainage_direction >= 0 ? 1 : -1) {
-  if (window.empty()) throw std::invalid_argument("georeferencing needs a window with at least one epoch");
+    : Georeferencer(window, calibration, chainage_direction, "georeferencing needs a window with at least one epoch") {
   if (window.chainage_m.size() != window.size()) throw std::invalid_argument("a trajectory window needs its chainage");
   constexpr double inf = std::numeric_limits<double>::infinity();
   inside_from_s_ = ends.first ? window.time_s.front() : -inf;

@@ -112,10 +112,14 @@ class Georeferencer {
   int chainage_direction() const { return direction_; }
 
  private:
+  // What both constructors share: the trajectory (std::invalid_argument with
+  // `empty_message` when it has no epoch), the scanner's mounting and the direction.
+  Georeferencer(const Trajectory& trajectory, const Calibration& calibration, int chainage_direction,
+                const char* empty_message);
   ScannerPose epoch_pose(std::size_t k) const;
 
   const Trajectory& trajectory_;
-  double inside_from_s_, inside_to_s_;  // survey time: outside before / after (+-inf: not a window's end)
+  double inside_from_s_ = 0.0, inside_to_s_ = 0.0;  // survey time: outside before / after (+-inf: not a window's end)
   Mat3 R_body_scanner_;
   Vec3 lever_arm_body_;
   double time_offset_s_;
